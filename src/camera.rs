@@ -1,0 +1,221 @@
+//! The camera: pinhole intrinsics plus the five Brown-Conrady coefficients.
+
+use crate::error::{ensure_finite, ensure_positive, Error};
+use crate::Real;
+
+/// Pinhole intrinsics in pixels; pixel centres sit at integer coordinates (OpenCV's
+/// convention), so the image spans `[-0.5, width - 0.5]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Intrinsics<T: Real = f64> {
+    /// Focal length along x, pixels.
+    pub fx: T,
+    /// Focal length along y, pixels.
+    pub fy: T,
+    /// Principal point x, pixels.
+    pub cx: T,
+    /// Principal point y, pixels.
+    pub cy: T,
+}
+
+/// The five Brown-Conrady coefficients in OpenCV's order and sign convention: radial
+/// `k1, k2, k3` (barrel distortion is `k1 < 0`) and tangential `p1, p2`.
+///
+/// `Default` is no distortion.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Distortion<T: Real = f64> {
+    /// Radial coefficient of r².
+    pub k1: T,
+    /// Radial coefficient of r⁴.
+    pub k2: T,
+    /// Radial coefficient of r⁶.
+    pub k3: T,
+    /// First tangential coefficient.
+    pub p1: T,
+    /// Second tangential coefficient.
+    pub p2: T,
+}
+
+/// An image size in pixels; both sides must be non-zero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ImageSize {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+}
+
+impl ImageSize {
+    /// A size, checked.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when a side is zero.
+    pub fn new(width: u32, height: u32) -> Result<Self, Error> {
+        let size = ImageSize { width, height };
+        size.validate()?;
+        Ok(size)
+    }
+
+    /// Checks that both sides are non-zero.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] naming the zero side.
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.width == 0 {
+            return Err(Error::invalid("width", "must be greater than zero"));
+        }
+        if self.height == 0 {
+            return Err(Error::invalid("height", "must be greater than zero"));
+        }
+        Ok(())
+    }
+
+    /// Number of pixels, `width · height`.
+    #[must_use]
+    pub fn pixel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+}
+
+/// A validated camera: intrinsics and distortion, all finite, focal lengths positive.
+///
+/// The fields are private so that every `Camera` is valid; the valid-domain radius is
+/// computed once here. Build one with [`Camera::new`] or [`Camera::from_hfov`]. The image
+/// size is passed to the whole-image operations that need it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera<T: Real = f64> {
+    intrinsics: Intrinsics<T>,
+    distortion: Distortion<T>,
+    /// Square of [`Distortion::fold_radius`], cached.
+    fold_radius_sq: T,
+}
+
+impl<T: Real> Camera<T> {
+    /// A camera from intrinsics and distortion.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when a value is NaN or infinite, or `fx` or `fy` is not
+    /// greater than zero.
+    pub fn new(intrinsics: Intrinsics<T>, distortion: Distortion<T>) -> Result<Self, Error> {
+        ensure_positive("fx", intrinsics.fx)?;
+        ensure_positive("fy", intrinsics.fy)?;
+        ensure_finite("cx", intrinsics.cx)?;
+        ensure_finite("cy", intrinsics.cy)?;
+        ensure_finite("k1", distortion.k1)?;
+        ensure_finite("k2", distortion.k2)?;
+        ensure_finite("k3", distortion.k3)?;
+        ensure_finite("p1", distortion.p1)?;
+        ensure_finite("p2", distortion.p2)?;
+        let fold_radius = distortion.fold_radius();
+        Ok(Camera {
+            intrinsics,
+            distortion,
+            fold_radius_sq: fold_radius * fold_radius,
+        })
+    }
+
+    /// A distortion-free camera from its horizontal field of view:
+    /// `fx = fy = (width / 2) / tan(hfov / 2)`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when `hfov_deg` is not inside (0°, 180°), the size has a
+    /// zero side, or a value is not finite.
+    ///
+    /// See also [`Camera::hfov_deg`], the way back.
+    pub fn from_hfov(hfov_deg: T, size: ImageSize, cx: T, cy: T) -> Result<Self, Error> {
+        ensure_finite("hfov_deg", hfov_deg)?;
+        size.validate()?;
+        if !(hfov_deg > T::ZERO && hfov_deg < T::from_f64(180.0)) {
+            return Err(Error::invalid(
+                "hfov_deg",
+                "must lie strictly between 0 and 180 degrees",
+            ));
+        }
+        let half_angle = hfov_deg * T::PI / T::from_f64(360.0);
+        let f = T::from_f64(f64::from(size.width)) * T::HALF / half_angle.tan();
+        let intrinsics = Intrinsics {
+            fx: f,
+            fy: f,
+            cx,
+            cy,
+        };
+        Camera::new(intrinsics, Distortion::default())
+    }
+
+    /// The same intrinsics with other coefficients.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when a coefficient is not finite.
+    pub fn with_distortion(&self, distortion: Distortion<T>) -> Result<Self, Error> {
+        Camera::new(self.intrinsics, distortion)
+    }
+
+    /// The intrinsics.
+    #[must_use]
+    pub fn intrinsics(&self) -> &Intrinsics<T> {
+        &self.intrinsics
+    }
+
+    /// The distortion coefficients.
+    #[must_use]
+    pub fn distortion(&self) -> &Distortion<T> {
+        &self.distortion
+    }
+
+    /// Square of the valid-domain radius in normalized coordinates (infinite when unbounded).
+    #[must_use]
+    pub fn fold_radius_squared(&self) -> T {
+        self.fold_radius_sq
+    }
+
+    /// Horizontal field of view in degrees for an image `width` pixels wide:
+    /// `2 · atan((width / 2) / fx)`.
+    #[must_use]
+    pub fn hfov_deg(&self, width: u32) -> T {
+        let half = T::from_f64(f64::from(width)) * T::HALF / self.intrinsics.fx;
+        T::TWO * half.atan() * T::from_f64(180.0) / T::PI
+    }
+
+    /// Pixel → normalized image coordinates: `((u - cx) / fx, (v - cy) / fy)`.
+    #[must_use]
+    #[inline(always)]
+    pub fn to_normalized(&self, pixel: T::Vec2) -> T::Vec2 {
+        let (u, v) = T::xy(pixel);
+        let k = &self.intrinsics;
+        T::vec2((u - k.cx) / k.fx, (v - k.cy) / k.fy)
+    }
+
+    /// Normalized image coordinates → pixel: `(fx·x + cx, fy·y + cy)`.
+    #[must_use]
+    #[inline(always)]
+    pub fn to_pixel(&self, normalized: T::Vec2) -> T::Vec2 {
+        let (x, y) = T::xy(normalized);
+        let k = &self.intrinsics;
+        T::vec2(k.fx * x + k.cx, k.fy * y + k.cy)
+    }
+
+    /// Converts to the other precision (or the same), re-validating.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when a value does not fit the target precision (an `f64`
+    /// focal length beyond `f32::MAX`, say).
+    pub fn convert<U: Real>(&self) -> Result<Camera<U>, Error> {
+        let k = &self.intrinsics;
+        let d = &self.distortion;
+        let c = |v: T| U::from_f64(v.to_f64());
+        Camera::new(
+            Intrinsics {
+                fx: c(k.fx),
+                fy: c(k.fy),
+                cx: c(k.cx),
+                cy: c(k.cy),
+            },
+            Distortion {
+                k1: c(d.k1),
+                k2: c(d.k2),
+                k3: c(d.k3),
+                p1: c(d.p1),
+                p2: c(d.p2),
+            },
+        )
+    }
+}

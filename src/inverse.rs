@@ -1,0 +1,296 @@
+//! The inverse model: undistorting points by damped Newton on the full 2-D model.
+//!
+//! OpenCV's `undistortPoints` runs five unchecked fixed-point steps by default and returns
+//! whatever they reach, garbage outside the valid domain (OpenCV issues 6091, 20736, 27916;
+//! Kornia 4285). Here every step is a Newton step with the analytic Jacobian, shortened
+//! (halved) until it stays inside the valid domain and lowers the residual, and each result
+//! says how the solve ended.
+
+use crate::batch::{map_in_place, map_into};
+use crate::model::Local;
+use crate::{Camera, Error, Real};
+
+/// When the inverse stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Criteria<T: Real = f64> {
+    /// Most Newton steps before giving up.
+    pub max_iterations: u32,
+    /// Target residual `|distort(x) - target|`, in pixels of the camera.
+    pub tolerance_px: T,
+}
+
+impl<T: Real> Default for Criteria<T> {
+    /// 1e-12 px in f64, 1e-4 px in f32; 100 steps (typically 3 to 6 are used).
+    fn default() -> Self {
+        Criteria {
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+            tolerance_px: T::UNDISTORT_TOLERANCE_PX,
+        }
+    }
+}
+
+/// Default of [`Criteria::max_iterations`].
+const DEFAULT_MAX_ITERATIONS: u32 = 100;
+/// How many times a Newton step is halved before the solve counts as stalled.
+const MAX_STEP_HALVINGS: u32 = 60;
+/// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
+/// Jacobian determinant) is reported as outside the domain rather than as not converged.
+const NEAR_FOLD: f64 = 0.05;
+
+/// The outcome of one inverse solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Undistortion<T: Real = f64> {
+    /// The undistorted point, in the units of the call (normalized or pixels).
+    pub point: T::Vec2,
+    /// Whether the residual met the tolerance.
+    pub converged: bool,
+    /// Newton steps taken.
+    pub iterations: u32,
+    /// Final residual `|distort(point) - target|` in pixels.
+    pub residual_px: T,
+}
+
+impl<T: Real> Undistortion<T> {
+    /// The point if the solve converged.
+    ///
+    /// # Errors
+    /// [`Error::NotConverged`] otherwise.
+    pub fn into_point(self) -> Result<T::Vec2, Error> {
+        if self.converged {
+            Ok(self.point)
+        } else {
+            Err(Error::NotConverged)
+        }
+    }
+}
+
+/// How a batch of inverse solves went. Failed points were written as NaN.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BatchReport<T: Real = f64> {
+    /// Points that were NaN or infinite.
+    pub invalid: usize,
+    /// Points outside the valid domain.
+    pub out_of_domain: usize,
+    /// Points whose solve did not meet the tolerance.
+    pub not_converged: usize,
+    /// Largest residual among the converged points, pixels.
+    pub max_residual_px: T,
+    /// Most Newton steps any point took.
+    pub max_iterations: u32,
+}
+
+impl<T: Real> BatchReport<T> {
+    /// `Ok` when every point converged, else the most telling error: invalid input first,
+    /// then out of domain, then not converged.
+    ///
+    /// # Errors
+    /// As described.
+    pub fn status(&self) -> Result<(), Error> {
+        if self.invalid > 0 {
+            Err(Error::invalid(
+                "points",
+                "contains a point that is NaN or infinite",
+            ))
+        } else if self.out_of_domain > 0 {
+            Err(Error::OutOfDomain)
+        } else if self.not_converged > 0 {
+            Err(Error::NotConverged)
+        } else {
+            Ok(())
+        }
+    }
+
+    fn record(&mut self, outcome: &Result<Undistortion<T>, Error>) {
+        match outcome {
+            Ok(s) if s.converged => {
+                if s.residual_px > self.max_residual_px {
+                    self.max_residual_px = s.residual_px;
+                }
+                self.max_iterations = self.max_iterations.max(s.iterations);
+            }
+            Ok(s) => {
+                self.not_converged += 1;
+                self.max_iterations = self.max_iterations.max(s.iterations);
+            }
+            Err(Error::OutOfDomain) => self.out_of_domain += 1,
+            Err(_) => self.invalid += 1,
+        }
+    }
+}
+
+impl<T: Real> Camera<T> {
+    /// Undistorts a normalized distorted point: finds the normalized ideal point `x` in the
+    /// valid domain with `distort(x) = target`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when the target is not finite; [`Error::OutOfDomain`] when
+    /// no point of the valid domain maps onto it. A solve that runs out of iterations is
+    /// `Ok` with `converged == false`.
+    pub fn undistort_normalized(
+        &self,
+        target: T::Vec2,
+        criteria: &Criteria<T>,
+    ) -> Result<Undistortion<T>, Error> {
+        let (tx, ty) = T::xy(target);
+        self.solve(tx, ty, criteria)
+    }
+
+    /// Distorted pixel → ideal pixel; the inverse of [`Camera::distort_pixel`].
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_normalized`].
+    pub fn undistort_pixel(
+        &self,
+        distorted: T::Vec2,
+        criteria: &Criteria<T>,
+    ) -> Result<Undistortion<T>, Error> {
+        let mut solution = self.undistort_normalized(self.to_normalized(distorted), criteria)?;
+        solution.point = self.to_pixel(solution.point);
+        Ok(solution)
+    }
+
+    /// Undistorts a batch of distorted pixels into `output` (which may be longer). Points that
+    /// fail are written as NaN and counted in the report; the others are still written.
+    ///
+    /// # Errors
+    /// [`Error::BufferTooSmall`] when `output` is shorter than `input`. Per-point failures
+    /// are not errors here: see [`BatchReport::status`].
+    pub fn undistort_pixels(
+        &self,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> Result<BatchReport<T>, Error> {
+        let mut report = BatchReport::default();
+        map_into(input, output, |p| {
+            self.undistort_recorded(p, criteria, &mut report)
+        })?;
+        Ok(report)
+    }
+
+    /// Undistorts a batch of distorted pixels in place; as [`Camera::undistort_pixels`].
+    #[must_use = "the report says which points failed"]
+    pub fn undistort_pixels_in_place(
+        &self,
+        points: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> BatchReport<T> {
+        let mut report = BatchReport::default();
+        map_in_place(points, |p| {
+            self.undistort_recorded(p, criteria, &mut report)
+        });
+        report
+    }
+
+    #[inline(always)]
+    fn undistort_recorded(
+        &self,
+        distorted: T::Vec2,
+        criteria: &Criteria<T>,
+        report: &mut BatchReport<T>,
+    ) -> T::Vec2 {
+        let outcome = self.undistort_pixel(distorted, criteria);
+        report.record(&outcome);
+        match outcome {
+            Ok(s) if s.converged => s.point,
+            _ => T::vec2(T::NAN, T::NAN),
+        }
+    }
+
+    /// Damped Newton on `distort(x) - target = 0`, in normalized coordinates.
+    #[inline(always)]
+    fn solve(&self, tx: T, ty: T, criteria: &Criteria<T>) -> Result<Undistortion<T>, Error> {
+        if !(tx.is_finite() && ty.is_finite()) {
+            return Err(Error::invalid(
+                "point",
+                "must be finite (not NaN or infinite)",
+            ));
+        }
+        if self.radially_out_of_reach(tx, ty) {
+            return Err(Error::OutOfDomain);
+        }
+        let d = self.distortion();
+        let (fx, fy) = (self.intrinsics().fx, self.intrinsics().fy);
+        // Squared pixel residual of the iterate (x, y) with its local model `l`.
+        let residual = |x: T, y: T, l: &Local<T>| {
+            let rx = fx * ((x - tx) + l.dx);
+            let ry = fy * ((y - ty) + l.dy);
+            (rx * rx + ry * ry, (x - tx) + l.dx, (y - ty) + l.dy)
+        };
+
+        // Start at the target itself, pulled towards the centre until inside the domain
+        // (the centre always is: the Jacobian there is the identity).
+        let (mut x, mut y) = (tx, ty);
+        let mut l = d.local(x, y);
+        while !self.local_is_valid(x, y, &l) {
+            x *= T::HALF;
+            y *= T::HALF;
+            l = d.local(x, y);
+        }
+        let (mut res_sq, mut rx, mut ry) = residual(x, y, &l);
+        let tol_sq = criteria.tolerance_px * criteria.tolerance_px;
+        let mut iterations = 0;
+        let mut stalled = false;
+        while res_sq > tol_sq && iterations < criteria.max_iterations {
+            iterations += 1;
+            let det = l.determinant();
+            let sx = (l.j11 * rx - l.j01 * ry) / det;
+            let sy = (l.j00 * ry - l.j01 * rx) / det;
+            let mut t = T::ONE;
+            let mut accepted = false;
+            for _ in 0..MAX_STEP_HALVINGS {
+                let (nx, ny) = (x - t * sx, y - t * sy);
+                let nl = d.local(nx, ny);
+                if self.local_is_valid(nx, ny, &nl) {
+                    let (n_res_sq, n_rx, n_ry) = residual(nx, ny, &nl);
+                    if n_res_sq < res_sq {
+                        (x, y, l, res_sq, rx, ry) = (nx, ny, nl, n_res_sq, n_rx, n_ry);
+                        accepted = true;
+                        break;
+                    }
+                }
+                t *= T::HALF;
+            }
+            if !accepted {
+                stalled = true;
+                break;
+            }
+        }
+        let converged = res_sq <= tol_sq;
+        if !converged
+            && (stalled || iterations == criteria.max_iterations)
+            && self.near_fold(x, y, &l)
+        {
+            return Err(Error::OutOfDomain);
+        }
+        Ok(Undistortion {
+            point: T::vec2(x, y),
+            converged,
+            iterations,
+            residual_px: res_sq.sqrt(),
+        })
+    }
+
+    #[inline(always)]
+    fn local_is_valid(&self, x: T, y: T, l: &Local<T>) -> bool {
+        x * x + y * y < self.fold_radius_squared() && l.determinant() > T::ZERO
+    }
+
+    /// Without tangential terms the valid image is exactly the disk the fold circle maps to:
+    /// a target on or beyond it has no valid preimage.
+    #[inline(always)]
+    fn radially_out_of_reach(&self, tx: T, ty: T) -> bool {
+        let d = self.distortion();
+        let s = self.fold_radius_squared();
+        if d.p1 != T::ZERO || d.p2 != T::ZERO || !s.is_finite() {
+            return false;
+        }
+        let radial = T::ONE + s * (d.k1 + s * (d.k2 + s * d.k3));
+        tx * tx + ty * ty >= s * radial * radial
+    }
+
+    fn near_fold(&self, x: T, y: T, l: &Local<T>) -> bool {
+        let margin = T::from_f64(NEAR_FOLD);
+        x * x + y * y > (T::ONE - margin) * self.fold_radius_squared() || l.determinant() < margin
+    }
+}

@@ -1,0 +1,183 @@
+//! The forward Brown-Conrady model and its analytic Jacobian.
+//!
+//! For a normalized ideal point `(x, y)` with `r² = x² + y²`, the paper's equation (OpenCV's
+//! plumb-bob model for these five coefficients):
+//!
+//! ```text
+//! radial = 1 + k1·r² + k2·r⁴ + k3·r⁶
+//! x_d = x·radial + 2·p1·x·y + p2·(r² + 2·x²)
+//! y_d = y·radial + p1·(r² + 2·y²) + 2·p2·x·y
+//! ```
+
+use crate::batch;
+use crate::{Camera, Distortion, Error, Real};
+
+/// The displacement of one normalized point and the model's Jacobian there.
+///
+/// The Jacobian of this model is symmetric (`∂x_d/∂y = ∂y_d/∂x`), so three entries suffice.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Local<T> {
+    /// `x_d - x`.
+    pub dx: T,
+    /// `y_d - y`.
+    pub dy: T,
+    /// `∂x_d/∂x`.
+    pub j00: T,
+    /// `∂x_d/∂y = ∂y_d/∂x`.
+    pub j01: T,
+    /// `∂y_d/∂y`.
+    pub j11: T,
+}
+
+impl<T: Real> Local<T> {
+    /// Determinant of the Jacobian.
+    #[inline(always)]
+    pub fn determinant(&self) -> T {
+        self.j00 * self.j11 - self.j01 * self.j01
+    }
+}
+
+impl<T: Real> Distortion<T> {
+    /// No distortion.
+    pub const NONE: Self = Distortion {
+        k1: T::ZERO,
+        k2: T::ZERO,
+        k3: T::ZERO,
+        p1: T::ZERO,
+        p2: T::ZERO,
+    };
+
+    /// `x_d - x`, `y_d - y`, evaluated without forming `x_d` so that small displacements
+    /// keep their relative precision.
+    #[inline(always)]
+    pub(crate) fn displacement_xy(&self, x: T, y: T) -> (T, T) {
+        let x2 = x * x;
+        let y2 = y * y;
+        let xy = x * y;
+        let r2 = x2 + y2;
+        let radial_excess = r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
+        let two_xy = xy + xy;
+        let dx = x * radial_excess + self.p1 * two_xy + self.p2 * (r2 + x2 + x2);
+        let dy = y * radial_excess + self.p1 * (r2 + y2 + y2) + self.p2 * two_xy;
+        (dx, dy)
+    }
+
+    /// Displacement and Jacobian at one normalized point.
+    #[inline(always)]
+    pub(crate) fn local(&self, x: T, y: T) -> Local<T> {
+        let x2 = x * x;
+        let y2 = y * y;
+        let xy = x * y;
+        let r2 = x2 + y2;
+        let radial_excess = r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
+        let radial = T::ONE + radial_excess;
+        // d(radial)/d(r²), doubled: ∂radial/∂x = 2x·slope.
+        let slope2 = T::TWO * (self.k1 + r2 * (T::TWO * self.k2 + T::from_f64(3.0) * r2 * self.k3));
+        let two_xy = xy + xy;
+        let two_p1 = self.p1 + self.p1;
+        let two_p2 = self.p2 + self.p2;
+        let three = T::from_f64(3.0);
+        Local {
+            dx: x * radial_excess + self.p1 * two_xy + self.p2 * (r2 + x2 + x2),
+            dy: y * radial_excess + self.p1 * (r2 + y2 + y2) + self.p2 * two_xy,
+            j00: radial + x2 * slope2 + two_p1 * y + three * two_p2 * x,
+            j01: xy * slope2 + two_p1 * x + two_p2 * y,
+            j11: radial + y2 * slope2 + three * two_p1 * y + two_p2 * x,
+        }
+    }
+
+    /// Distorts a normalized ideal point.
+    ///
+    /// See also [`Distortion::jacobian`], and [`Camera::undistort_normalized`] for the inverse.
+    #[must_use]
+    #[inline(always)]
+    pub fn distort(&self, point: T::Vec2) -> T::Vec2 {
+        let (x, y) = T::xy(point);
+        let (dx, dy) = self.displacement_xy(x, y);
+        T::vec2(x + dx, y + dy)
+    }
+
+    /// `distort(p) - p`: how far the model moves a normalized point.
+    #[must_use]
+    #[inline(always)]
+    pub fn displacement(&self, point: T::Vec2) -> T::Vec2 {
+        let (x, y) = T::xy(point);
+        let (dx, dy) = self.displacement_xy(x, y);
+        T::vec2(dx, dy)
+    }
+
+    /// The analytic 2×2 Jacobian `∂(x_d, y_d)/∂(x, y)` at a normalized ideal point.
+    #[must_use]
+    #[inline(always)]
+    pub fn jacobian(&self, point: T::Vec2) -> T::Mat2 {
+        let (x, y) = T::xy(point);
+        let l = self.local(x, y);
+        T::mat2(l.j00, l.j01, l.j01, l.j11)
+    }
+}
+
+impl<T: Real> Camera<T> {
+    /// Distorts a normalized ideal point (the camera's [`Distortion::distort`]).
+    #[must_use]
+    #[inline(always)]
+    pub fn distort_normalized(&self, point: T::Vec2) -> T::Vec2 {
+        self.distortion().distort(point)
+    }
+
+    /// Ideal (undistorted) pixel → distorted pixel, as `cv::projectPoints` with the camera
+    /// at the origin maps the point `((u - cx) / fx, (v - cy) / fy, 1)`.
+    ///
+    /// NaN in gives NaN out; see [`Camera::distort_pixels`] for the checked batch form.
+    #[must_use]
+    #[inline(always)]
+    pub fn distort_pixel(&self, ideal: T::Vec2) -> T::Vec2 {
+        self.to_pixel(self.distort_normalized(self.to_normalized(ideal)))
+    }
+
+    /// `|distort_pixel(p) - p|` in pixels, computed from the displacement itself so that it
+    /// stays exact for small shifts far from the origin.
+    #[must_use]
+    #[inline(always)]
+    pub fn displacement_px(&self, ideal: T::Vec2) -> T {
+        self.normalized_length_px(self.distortion().displacement(self.to_normalized(ideal)))
+    }
+
+    /// The length in pixels of a normalized offset.
+    #[inline(always)]
+    pub(crate) fn normalized_length_px(&self, offset: T::Vec2) -> T {
+        let (dx, dy) = T::xy(offset);
+        let k = self.intrinsics();
+        let (du, dv) = (k.fx * dx, k.fy * dy);
+        (du * du + dv * dv).sqrt()
+    }
+
+    /// The Jacobian of [`Camera::distort_pixel`]: `∂(u_d, v_d)/∂(u, v)`.
+    #[must_use]
+    pub fn pixel_jacobian(&self, ideal: T::Vec2) -> T::Mat2 {
+        let (x, y) = T::xy(self.to_normalized(ideal));
+        let l = self.distortion().local(x, y);
+        let k = self.intrinsics();
+        let ratio = k.fx / k.fy;
+        T::mat2(l.j00, l.j01 * ratio, l.j01 / ratio, l.j11)
+    }
+
+    /// Distorts a batch of ideal pixels into `output` (which may be longer than `input`).
+    ///
+    /// # Errors
+    /// [`Error::BufferTooSmall`] when `output` is shorter than `input`;
+    /// [`Error::InvalidArgument`] when an input point is not finite or lands at infinity
+    /// (all points are still written, those as NaN or infinity).
+    pub fn distort_pixels(&self, input: &[T::Vec2], output: &mut [T::Vec2]) -> Result<(), Error> {
+        batch::map_into(input, output, |p| self.distort_pixel(p))?;
+        batch::ensure_all_finite::<T>("points", &output[..input.len()])
+    }
+
+    /// Distorts a batch of ideal pixels in place.
+    ///
+    /// # Errors
+    /// As [`Camera::distort_pixels`].
+    pub fn distort_pixels_in_place(&self, points: &mut [T::Vec2]) -> Result<(), Error> {
+        batch::map_in_place(points, |p| self.distort_pixel(p));
+        batch::ensure_all_finite::<T>("points", points)
+    }
+}
