@@ -48,9 +48,9 @@ pub(crate) fn monic_cubic_real_roots<T: Real>(a: T, b: T, c: T) -> Vec<T, 3> {
         // Three real roots (trigonometric form).
         let theta = (r / q3.sqrt()).acos();
         let m = -T::TWO * q.sqrt();
-        let third = T::from_f64(2.0 / 3.0) * T::PI;
+        let turn = T::TWO * T::PI;
         for k in 0..3 {
-            let angle = (theta + T::from_f64(f64::from(k)) * third) / three;
+            let angle = (theta + T::from_f64(f64::from(k)) * turn) / three;
             // Capacity is 3 and the loop pushes exactly 3.
             let _ = roots.push(m * angle.cos() - shift);
         }

@@ -11,6 +11,12 @@ use crate::model::Local;
 use crate::{Camera, Error, Real};
 
 /// When the inverse stops.
+///
+/// A solve converges when its residual meets `tolerance_px`. The residual is computed to a
+/// few ulps of the distortion's displacement, so for points displaced by hundreds of pixels
+/// or more (far outside real images) 1e-12 px can lie below what `f64` resolves; a solve
+/// that stalls there, at its rounding floor, also counts as converged and reports its
+/// residual.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Criteria<T: Real = f64> {
     /// Most Newton steps before giving up.
@@ -36,13 +42,16 @@ const MAX_STEP_HALVINGS: u32 = 60;
 /// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
 /// Jacobian determinant) is reported as outside the domain rather than as not converged.
 const NEAR_FOLD: f64 = 0.05;
+/// Ulps of the residual's terms that rounding may leave in it; see `rounding_floor_px`.
+const ROUNDING_FLOOR_ULPS: f64 = 8.0;
 
 /// The outcome of one inverse solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Undistortion<T: Real = f64> {
     /// The undistorted point, in the units of the call (normalized or pixels).
     pub point: T::Vec2,
-    /// Whether the residual met the tolerance.
+    /// Whether the residual met the tolerance, or the rounding floor of the precision where
+    /// that lies above the tolerance (see [`Criteria`]).
     pub converged: bool,
     /// Newton steps taken.
     pub iterations: u32,
@@ -249,6 +258,9 @@ impl<T: Real> Camera<T> {
                         break;
                     }
                 }
+                if t * (sx.abs() + sy.abs()) <= T::EPSILON * (x.abs() + y.abs()) {
+                    break; // the step no longer moves the iterate
+                }
                 t *= T::HALF;
             }
             if !accepted {
@@ -256,19 +268,27 @@ impl<T: Real> Camera<T> {
                 break;
             }
         }
-        let converged = res_sq <= tol_sq;
-        if !converged
-            && (stalled || iterations == criteria.max_iterations)
-            && self.near_fold(x, y, &l)
-        {
+        let residual_px = res_sq.sqrt();
+        let converged =
+            res_sq <= tol_sq || (stalled && residual_px <= self.rounding_floor_px(x, y, tx, ty));
+        if !converged && self.near_fold(x, y, &l) {
             return Err(Error::OutOfDomain);
         }
-        Ok(Undistortion {
-            point: T::vec2(x, y),
-            converged,
-            iterations,
-            residual_px: res_sq.sqrt(),
-        })
+        Ok(Undistortion { point: T::vec2(x, y), converged, iterations, residual_px })
+    }
+
+    /// The residual's rounding error at `(x, y)`: a few ulps of the largest terms summed in
+    /// it, in pixels. A solve that stalls there has found the answer to the precision of
+    /// `T`; only displacements of hundreds of pixels or more reach 1e-12 px this way in f64.
+    fn rounding_floor_px(&self, x: T, y: T, tx: T, ty: T) -> T {
+        let d = self.distortion();
+        let r2 = x * x + y * y;
+        let radial_terms = r2 * (d.k1.abs() + r2 * (d.k2.abs() + r2 * d.k3.abs()));
+        let tangential_terms = T::from_f64(3.0) * (d.p1.abs() + d.p2.abs()) * r2;
+        let magnitude = |v: T, t: T| v.abs() * radial_terms + tangential_terms + (v - t).abs();
+        let k = self.intrinsics();
+        let scale = k.fx * magnitude(x, tx) + k.fy * magnitude(y, ty);
+        T::from_f64(ROUNDING_FLOOR_ULPS) * T::EPSILON * scale
     }
 
     #[inline(always)]

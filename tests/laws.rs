@@ -1,0 +1,166 @@
+//! Property tests: the laws the model, its inverse, the domain and the ranges obey.
+
+mod support;
+
+use brown_conrady::glam::DVec2;
+use brown_conrady::{
+    BisectionCriteria, Camera, Coefficient, Criteria, ImageSize, Real, ShiftBudget, SplitMix64,
+};
+use proptest::prelude::*;
+use support::{camera, coefficients, distance, intrinsics, point_within};
+
+/// Largest normalized radius the round-trip tests use: far beyond any real lens's image.
+const R_CAP: f64 = 2.5;
+
+fn round_trip<T: Real>(k: [f64; 4], d: [f64; 5], fraction: f64, angle: f64) -> Result<(), TestCaseError> {
+    let cam = camera::<T>(k, d);
+    let ideal = point_within(&cam, fraction, angle, R_CAP);
+    prop_assume!(cam.is_valid_normalized(ideal));
+    let ideal_px = cam.to_pixel(ideal);
+    let distorted_px = cam.distort_pixel(ideal_px);
+    let criteria = Criteria::<T>::default();
+    let solved = cam
+        .undistort_pixel(distorted_px, &criteria)
+        .map_err(|e| TestCaseError::fail(format!("{e} for ideal {ideal:?}")))?;
+    prop_assert!(solved.converged, "not converged: {solved:?}");
+    // Independently: the forward model at the answer, in f64, lands on the target.
+    let cam64 = cam.convert::<f64>().unwrap();
+    let (ux, uy) = T::xy(solved.point);
+    let (tx, ty) = T::xy(distorted_px);
+    let reprojected = cam64.distort_pixel(DVec2::new(ux.to_f64(), uy.to_f64()));
+    let target = DVec2::new(tx.to_f64(), ty.to_f64());
+    // The pixel coordinates carry a few ulps of their magnitude, and the residual a few ulps
+    // of the displacement (which matters only for displacements of hundreds of pixels).
+    let displacement = (target - DVec2::new(ux.to_f64(), uy.to_f64())).length();
+    let ulps = T::EPSILON.to_f64() * (4.0 * target.abs().max_element().max(1.0) + 32.0 * displacement);
+    let error = (reprojected - target).length();
+    prop_assert!(
+        error <= criteria.tolerance_px.to_f64() + ulps,
+        "reprojection error {error:e} px > tolerance for {solved:?}"
+    );
+    // It is the same point (well-conditioned away from the fold).
+    if fraction < 0.9 {
+        let scale = if T::EPSILON.to_f64() > 1e-10 { 1e-2 } else { 1e-6 };
+        prop_assert!(distance::<T>(solved.point, ideal_px) < scale, "{solved:?} vs {ideal_px:?}");
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn undistort_inverts_distort_f64(k in intrinsics(), d in coefficients(), f in 0.0..0.999f64, a in 0.0..6.3f64) {
+        round_trip::<f64>(k, d, f, a)?;
+    }
+
+    #[test]
+    fn undistort_inverts_distort_f32(k in intrinsics(), d in coefficients(), f in 0.0..0.999f64, a in 0.0..6.3f64) {
+        round_trip::<f32>(k, d, f, a)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    #[test]
+    fn jacobian_matches_central_differences(d in coefficients(), x in -1.5..1.5f64, y in -1.5..1.5f64) {
+        let cam = camera::<f64>([1000.0, 1000.0, 0.0, 0.0], d);
+        let p = DVec2::new(x, y);
+        let j = cam.distortion().jacobian(p);
+        let h = 1e-6;
+        let dx = (cam.distort_normalized(p + DVec2::X * h) - cam.distort_normalized(p - DVec2::X * h)) / (2.0 * h);
+        let dy = (cam.distort_normalized(p + DVec2::Y * h) - cam.distort_normalized(p - DVec2::Y * h)) / (2.0 * h);
+        let scale = 1.0 + j.x_axis.length() + j.y_axis.length();
+        prop_assert!((j.x_axis - dx).length() <= 1e-7 * scale, "∂/∂x {} vs {dx}", j.x_axis);
+        prop_assert!((j.y_axis - dy).length() <= 1e-7 * scale, "∂/∂y {} vs {dy}", j.y_axis);
+        // And the pixel Jacobian is the same map seen through the intrinsics.
+        let cam2 = camera::<f64>([900.0, 700.0, 500.0, 400.0], d);
+        let pj = cam2.pixel_jacobian(cam2.to_pixel(p));
+        let nj = cam2.distortion().jacobian(p);
+        prop_assert!((pj.x_axis.y - nj.x_axis.y * 700.0 / 900.0).abs() <= 1e-12 * scale);
+    }
+
+    #[test]
+    fn fold_radius_is_the_first_zero_of_the_radial_slope(d in coefficients()) {
+        let dist = camera::<f64>([1000.0; 4], d).distortion().to_owned();
+        let slope = |s: f64| 1.0 + 3.0 * dist.k1 * s + 5.0 * dist.k2 * s * s + 7.0 * dist.k3 * s * s * s;
+        let r_max = dist.fold_radius();
+        // Positive everywhere before it (checked on a fine grid out to r_max or r = 10).
+        let reach = if r_max.is_finite() { r_max * r_max } else { 100.0 };
+        for i in 0..2000 {
+            let s = reach * f64::from(i) / 2000.0;
+            prop_assert!(slope(s) > 0.0, "slope({s}) = {} before r_max² = {reach}", slope(s));
+        }
+        if r_max.is_finite() {
+            let s = r_max * r_max;
+            prop_assert!(slope(s).abs() <= 1e-9 * (1.0 + s * s * s), "slope at r_max² = {}", slope(s));
+        }
+    }
+
+    #[test]
+    fn intervals_are_tight_and_safe(k in wide_angle_intrinsics(), d in coefficients(), which in 0..5usize, extra in 0.5..200.0f64, u in 0.0..1.0f64) {
+        let cam = camera::<f64>(k, d);
+        let budget = cam.displacement_px(DVec2::ZERO) + extra;
+        let shift = ShiftBudget::at_top_left(budget);
+        let coefficient = Coefficient::ALL[which];
+        let range = cam.coefficient_interval(coefficient, &shift, &BisectionCriteria::default()).unwrap();
+        prop_assert!(range.is_bounded(), "{range:?}");
+        let current = coefficient.get(cam.distortion());
+        prop_assert!(range.lo <= current && current <= range.hi);
+        let at = |v: f64| cam.with_distortion(coefficient.set(*cam.distortion(), v)).unwrap().displacement_px(DVec2::ZERO);
+        // Tight: each end moves the point by the budget, to 1e-9 px.
+        prop_assert!((at(range.lo) - budget).abs() <= 1e-9, "lo {} moves {}", range.lo, at(range.lo));
+        prop_assert!((at(range.hi) - budget).abs() <= 1e-9, "hi {} moves {}", range.hi, at(range.hi));
+        // Safe: never beyond the budget inside.
+        let inside = range.lo + (range.hi - range.lo) * u;
+        prop_assert!(at(inside) <= budget, "{inside} moves {}", at(inside));
+        // And equal to the closed form: |a + c·b| = budget is a quadratic in c.
+        let (lo, hi) = closed_form_interval(&cam, coefficient, budget);
+        let width = range.hi - range.lo;
+        prop_assert!((range.lo - lo).abs() <= 1e-7 * width && (range.hi - hi).abs() <= 1e-7 * width,
+            "bisection [{}, {}] vs closed form [{lo}, {hi}]", range.lo, range.hi);
+    }
+
+    #[test]
+    fn sampler_is_deterministic_and_within_budget(seed in any::<u64>(), hfov in 40.0..120.0f64, budget in 2.0..60.0f64) {
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(hfov, size, 319.5, 239.5).unwrap();
+        let shift = ShiftBudget::at_top_left(budget);
+        let a = pinhole.sample_distortion(size, &shift, &mut SplitMix64::new(seed)).unwrap();
+        let b = pinhole.sample_distortion(size, &shift, &mut SplitMix64::new(seed)).unwrap();
+        prop_assert_eq!(a, b);
+        prop_assert_eq!(a.intrinsics(), pinhole.intrinsics());
+        prop_assert!(a.displacement_px(DVec2::ZERO) <= budget + 1e-9);
+        prop_assert!(a.image_in_domain(size));
+    }
+}
+
+/// Intrinsics whose top-left pixel lies within 2 normalized units of the centre (an H-FOV
+/// up to about 127°), so that displacements stay within what 1e-9 px resolves.
+fn wide_angle_intrinsics() -> impl Strategy<Value = [f64; 4]> {
+    (200.0..2000.0f64, 0.2..2.0f64, 0.2..2.0f64).prop_map(|(f, ax, ay)| [f, f, ax * f, ay * f])
+}
+
+/// The interval of one coefficient from the quadratic `|a + c·b|² = budget²`, where the
+/// pixel displacement is `a + c·b` (the model is affine in each coefficient).
+fn closed_form_interval(cam: &Camera<f64>, coefficient: Coefficient, budget: f64) -> (f64, f64) {
+    let at = |v: f64| {
+        let c = cam.with_distortion(coefficient.set(*cam.distortion(), v)).unwrap();
+        c.distort_pixel(DVec2::ZERO)
+    };
+    let a = at(0.0);
+    let b = at(1.0) - a;
+    // |a + c b|² = budget²  →  (b·b) c² + 2 (a·b) c + (a·a - budget²) = 0
+    let (qa, qb, qc) = (b.dot(b), 2.0 * a.dot(b), a.dot(a) - budget * budget);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    ((-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa))
+}
+
+#[test]
+fn sampling_from_the_principal_point_is_an_error() {
+    let size = ImageSize::new(640, 480).unwrap();
+    let cam = Camera::from_hfov(60.0, size, 0.0, 0.0).unwrap();
+    let err = cam.sample_distortion(size, &ShiftBudget::at_top_left(10.0), &mut SplitMix64::new(1));
+    assert!(matches!(err, Err(brown_conrady::Error::InvalidArgument { name: "point_of_interest", .. })), "{err:?}");
+}
