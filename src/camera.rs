@@ -87,6 +87,8 @@ pub struct Camera<T: Real = f64> {
     distortion: Distortion<T>,
     /// Square of [`Distortion::fold_radius`], cached.
     fold_radius_sq: T,
+    /// `1 / fx` and `1 / fy`, cached: pixel → normalized is a multiplication, as in OpenCV.
+    inv_focal: (T, T),
 }
 
 impl<T: Real> Camera<T> {
@@ -110,6 +112,7 @@ impl<T: Real> Camera<T> {
             intrinsics,
             distortion,
             fold_radius_sq: fold_radius * fold_radius,
+            inv_focal: (T::ONE / intrinsics.fx, T::ONE / intrinsics.fy),
         })
     }
 
@@ -175,13 +178,14 @@ impl<T: Real> Camera<T> {
         T::TWO * half.atan() * T::from_f64(180.0) / T::PI
     }
 
-    /// Pixel → normalized image coordinates: `((u - cx) / fx, (v - cy) / fy)`.
+    /// Pixel → normalized image coordinates: `((u - cx) / fx, (v - cy) / fy)`, evaluated
+    /// as a multiplication by the cached reciprocal focal lengths.
     #[must_use]
     #[inline(always)]
     pub fn to_normalized(&self, pixel: T::Vec2) -> T::Vec2 {
         let (u, v) = T::xy(pixel);
-        let k = &self.intrinsics;
-        T::vec2((u - k.cx) / k.fx, (v - k.cy) / k.fy)
+        let (x, y) = self.normalized_xy(u, v);
+        T::vec2(x, y)
     }
 
     /// Normalized image coordinates → pixel: `(fx·x + cx, fy·y + cy)`.
@@ -189,8 +193,20 @@ impl<T: Real> Camera<T> {
     #[inline(always)]
     pub fn to_pixel(&self, normalized: T::Vec2) -> T::Vec2 {
         let (x, y) = T::xy(normalized);
+        let (u, v) = self.pixel_xy(x, y);
+        T::vec2(u, v)
+    }
+
+    #[inline(always)]
+    pub(crate) fn normalized_xy(&self, u: T, v: T) -> (T, T) {
         let k = &self.intrinsics;
-        T::vec2(k.fx * x + k.cx, k.fy * y + k.cy)
+        ((u - k.cx) * self.inv_focal.0, (v - k.cy) * self.inv_focal.1)
+    }
+
+    #[inline(always)]
+    pub(crate) fn pixel_xy(&self, x: T, y: T) -> (T, T) {
+        let k = &self.intrinsics;
+        (k.fx * x + k.cx, k.fy * y + k.cy)
     }
 
     /// Converts to the other precision (or the same), re-validating.

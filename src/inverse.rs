@@ -6,7 +6,7 @@
 //! (halved) until it stays inside the valid domain and lowers the residual, and each result
 //! says how the solve ended.
 
-use crate::batch::{map_in_place, map_into};
+use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, LANES};
 use crate::model::Local;
 use crate::{Camera, Error, Real};
 
@@ -39,6 +39,9 @@ impl<T: Real> Default for Criteria<T> {
 const DEFAULT_MAX_ITERATIONS: u32 = 100;
 /// How many times a Newton step is halved before the solve counts as stalled.
 const MAX_STEP_HALVINGS: u32 = 60;
+/// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
+/// unfinished points go to the damped solver.
+const LOCKSTEP_ITERATIONS: u32 = 8;
 /// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
 /// Jacobian determinant) is reported as outside the domain rather than as not converged.
 const NEAR_FOLD: f64 = 0.05;
@@ -109,20 +112,32 @@ impl<T: Real> BatchReport<T> {
         }
     }
 
-    fn record(&mut self, outcome: &Result<Undistortion<T>, Error>) {
+    /// Counts one solve and returns the point to write: the answer, or NaN on failure.
+    /// `max_residual_px` holds the squared residual until the batch ends.
+    fn record(&mut self, outcome: &Result<Undistortion<T>, Error>) -> T::Vec2 {
+        let nan = T::vec2(T::NAN, T::NAN);
         match outcome {
             Ok(s) if s.converged => {
-                if s.residual_px > self.max_residual_px {
-                    self.max_residual_px = s.residual_px;
+                let sq = s.residual_px * s.residual_px;
+                if sq > self.max_residual_px {
+                    self.max_residual_px = sq;
                 }
                 self.max_iterations = self.max_iterations.max(s.iterations);
+                s.point
             }
             Ok(s) => {
                 self.not_converged += 1;
                 self.max_iterations = self.max_iterations.max(s.iterations);
+                nan
             }
-            Err(Error::OutOfDomain) => self.out_of_domain += 1,
-            Err(_) => self.invalid += 1,
+            Err(Error::OutOfDomain) => {
+                self.out_of_domain += 1;
+                nan
+            }
+            Err(_) => {
+                self.invalid += 1;
+                nan
+            }
         }
     }
 }
@@ -161,6 +176,10 @@ impl<T: Real> Camera<T> {
     /// Undistorts a batch of distorted pixels into `output` (which may be longer). Points that
     /// fail are written as NaN and counted in the report; the others are still written.
     ///
+    /// Chunks of points first take plain Newton steps in lockstep (vectorized); a point
+    /// whose result is not a converged point of the valid domain is then solved again, alone,
+    /// by the damped solver of [`Camera::undistort_pixel`], so the answers are the same.
+    ///
     /// # Errors
     /// [`Error::BufferTooSmall`] when `output` is shorter than `input`. Per-point failures
     /// are not errors here: see [`BatchReport::status`].
@@ -171,9 +190,8 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> Result<BatchReport<T>, Error> {
         let mut report = BatchReport::default();
-        map_into(input, output, |p| {
-            self.undistort_recorded(p, criteria, &mut report)
-        })?;
+        map_chunks_into(input, output, |chunk| self.undistort_chunk(chunk, criteria, &mut report))?;
+        report.max_residual_px = report.max_residual_px.sqrt();
         Ok(report)
     }
 
@@ -185,24 +203,67 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> BatchReport<T> {
         let mut report = BatchReport::default();
-        map_in_place(points, |p| {
-            self.undistort_recorded(p, criteria, &mut report)
-        });
+        map_chunks_in_place(points, |chunk| self.undistort_chunk(chunk, criteria, &mut report));
+        report.max_residual_px = report.max_residual_px.sqrt();
         report
     }
 
+    /// One chunk of the batch inverse. `report.max_residual_px` holds the squared residual
+    /// until the batch ends.
     #[inline(always)]
-    fn undistort_recorded(
-        &self,
-        distorted: T::Vec2,
-        criteria: &Criteria<T>,
-        report: &mut BatchReport<T>,
-    ) -> T::Vec2 {
-        let outcome = self.undistort_pixel(distorted, criteria);
-        report.record(&outcome);
-        match outcome {
-            Ok(s) if s.converged => s.point,
-            _ => T::vec2(T::NAN, T::NAN),
+    fn undistort_chunk(&self, chunk: &mut Chunk<T>, criteria: &Criteria<T>, report: &mut BatchReport<T>) {
+        let d = self.distortion();
+        let (fx, fy) = (self.intrinsics().fx, self.intrinsics().fy);
+        let tol_sq = criteria.tolerance_px * criteria.tolerance_px;
+        let mut tx = [T::ZERO; LANES];
+        let mut ty = [T::ZERO; LANES];
+        for i in 0..LANES {
+            (tx[i], ty[i]) = self.normalized_xy(chunk.x[i], chunk.y[i]);
+        }
+        let (mut x, mut y) = (tx, ty);
+        let mut res_sq = [T::ZERO; LANES];
+        let mut valid = [false; LANES];
+        let mut steps = [0u32; LANES];
+        let max_steps = criteria.max_iterations.min(LOCKSTEP_ITERATIONS);
+        let mut round = 0;
+        loop {
+            let may_step = round < max_steps;
+            let mut all_done = true;
+            for i in 0..LANES {
+                let l = d.local(x[i], y[i]);
+                let rx = (x[i] - tx[i]) + l.dx;
+                let ry = (y[i] - ty[i]) + l.dy;
+                res_sq[i] = fx * rx * (fx * rx) + fy * ry * (fy * ry);
+                let det = l.determinant();
+                valid[i] = x[i] * x[i] + y[i] * y[i] < self.fold_radius_squared() && det > T::ZERO;
+                let done = res_sq[i] <= tol_sq;
+                let inv = T::ONE / det;
+                let sx = (l.j11 * rx - l.j01 * ry) * inv;
+                let sy = (l.j00 * ry - l.j01 * rx) * inv;
+                let active = !done & may_step;
+                x[i] = if active { x[i] - sx } else { x[i] };
+                y[i] = if active { y[i] - sy } else { y[i] };
+                steps[i] += u32::from(active);
+                all_done &= done;
+            }
+            if all_done || !may_step {
+                break;
+            }
+            round += 1;
+        }
+        for i in 0..chunk.len {
+            if valid[i] && res_sq[i] <= tol_sq {
+                (chunk.x[i], chunk.y[i]) = self.pixel_xy(x[i], y[i]);
+                if res_sq[i] > report.max_residual_px {
+                    report.max_residual_px = res_sq[i];
+                }
+                report.max_iterations = report.max_iterations.max(steps[i]);
+            } else {
+                let p = T::vec2(chunk.x[i], chunk.y[i]);
+                let outcome = self.undistort_pixel(p, criteria);
+                let q = report.record(&outcome);
+                (chunk.x[i], chunk.y[i]) = T::xy(q);
+            }
         }
     }
 

@@ -34,7 +34,7 @@
 //!
 //! # fn main() -> Result<(), brown_conrady::Error> {
 //! let size = ImageSize::new(1920, 1080)?;
-//! let pinhole = Camera::from_hfov(90.0, size, 959.5, 539.5)?;
+//! let pinhole = Camera::<f64>::from_hfov(90.0, size, 959.5, 539.5)?;
 //! let camera = pinhole.with_distortion(Distortion { k1: -0.2, k2: 0.05, ..Distortion::NONE })?;
 //!
 //! let ideal = DVec2::new(100.0, 80.0);

@@ -9,7 +9,7 @@
 //! y_d = y·radial + p1·(r² + 2·y²) + 2·p2·x·y
 //! ```
 
-use crate::batch;
+use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, FiniteProbe, LANES};
 use crate::{Camera, Distortion, Error, Real};
 
 /// The displacement of one normalized point and the model's Jacobian there.
@@ -168,8 +168,9 @@ impl<T: Real> Camera<T> {
     /// [`Error::InvalidArgument`] when an input point is not finite or lands at infinity
     /// (all points are still written, those as NaN or infinity).
     pub fn distort_pixels(&self, input: &[T::Vec2], output: &mut [T::Vec2]) -> Result<(), Error> {
-        batch::map_into(input, output, |p| self.distort_pixel(p))?;
-        batch::ensure_all_finite::<T>("points", &output[..input.len()])
+        let mut probe = FiniteProbe::new();
+        map_chunks_into(input, output, |chunk| self.distort_chunk(chunk, &mut probe))?;
+        probe.finish("points")
     }
 
     /// Distorts a batch of ideal pixels in place.
@@ -177,7 +178,18 @@ impl<T: Real> Camera<T> {
     /// # Errors
     /// As [`Camera::distort_pixels`].
     pub fn distort_pixels_in_place(&self, points: &mut [T::Vec2]) -> Result<(), Error> {
-        batch::map_in_place(points, |p| self.distort_pixel(p));
-        batch::ensure_all_finite::<T>("points", points)
+        let mut probe = FiniteProbe::new();
+        map_chunks_in_place(points, |chunk| self.distort_chunk(chunk, &mut probe));
+        probe.finish("points")
+    }
+
+    #[inline(always)]
+    fn distort_chunk(&self, chunk: &mut Chunk<T>, probe: &mut FiniteProbe<T>) {
+        for i in 0..LANES {
+            let (x, y) = self.normalized_xy(chunk.x[i], chunk.y[i]);
+            let (dx, dy) = self.distortion().displacement_xy(x, y);
+            (chunk.x[i], chunk.y[i]) = self.pixel_xy(x + dx, y + dy);
+        }
+        probe.feed(chunk);
     }
 }
