@@ -17,7 +17,13 @@ fn camera<T: Real>() -> Camera<T> {
     let size = ImageSize::new(1920, 1080).expect("size");
     let c = T::from_f64;
     let pinhole = Camera::from_hfov(c(90.0), size, c(959.5), c(539.5)).expect("camera");
-    let d = Distortion { k1: c(-0.28), k2: c(0.09), k3: c(-0.012), p1: c(0.0007), p2: c(-0.0004) };
+    let d = Distortion {
+        k1: c(-0.28),
+        k2: c(0.09),
+        k3: c(-0.012),
+        p1: c(0.0007),
+        p2: c(-0.0004),
+    };
     pinhole.with_distortion(d).expect("camera")
 }
 
@@ -25,7 +31,12 @@ fn camera<T: Real>() -> Camera<T> {
 fn pixels<T: Real>() -> Vec<T::Vec2> {
     let mut rng = SplitMix64::new(1);
     (0..POINTS)
-        .map(|_| T::vec2(T::from_f64(rng.next_f64() * 1919.0), T::from_f64(rng.next_f64() * 1079.0)))
+        .map(|_| {
+            T::vec2(
+                T::from_f64(rng.next_f64() * 1919.0),
+                T::from_f64(rng.next_f64() * 1079.0),
+            )
+        })
         .collect()
 }
 
@@ -36,7 +47,10 @@ fn forward<T: Real>(c: &mut Criterion, name: &str) {
     let mut group = c.benchmark_group("forward");
     group.throughput(Throughput::Elements(POINTS as u64));
     group.bench_function(name, |b| {
-        b.iter(|| cam.distort_pixels(black_box(&input), black_box(&mut output)).expect("finite"))
+        b.iter(|| {
+            cam.distort_pixels(black_box(&input), black_box(&mut output))
+                .expect("finite")
+        })
     });
     group.finish();
 }
@@ -52,7 +66,8 @@ fn inverse<T: Real>(c: &mut Criterion, name: &str) {
     group.throughput(Throughput::Elements(POINTS as u64));
     group.bench_function(name, |b| {
         b.iter(|| {
-            let report = cam.undistort_pixels(black_box(&distorted), black_box(&mut output), &criteria);
+            let report =
+                cam.undistort_pixels(black_box(&distorted), black_box(&mut output), &criteria);
             assert_eq!(report.expect("sizes").status(), Ok(()));
         })
     });

@@ -36,7 +36,10 @@ pub(crate) fn map_chunks_into<T: Real>(
 
 /// Runs `kernel` over `points` in chunks, in place.
 #[inline(always)]
-pub(crate) fn map_chunks_in_place<T: Real>(points: &mut [T::Vec2], mut kernel: impl FnMut(&mut Chunk<T>)) {
+pub(crate) fn map_chunks_in_place<T: Real>(
+    points: &mut [T::Vec2],
+    mut kernel: impl FnMut(&mut Chunk<T>),
+) {
     for part in points.chunks_mut(LANES) {
         let mut chunk = load::<T>(part);
         kernel(&mut chunk);
@@ -46,7 +49,11 @@ pub(crate) fn map_chunks_in_place<T: Real>(points: &mut [T::Vec2], mut kernel: i
 
 #[inline(always)]
 fn load<T: Real>(points: &[T::Vec2]) -> Chunk<T> {
-    let mut chunk = Chunk { x: [T::ZERO; LANES], y: [T::ZERO; LANES], len: points.len() };
+    let mut chunk = Chunk {
+        x: [T::ZERO; LANES],
+        y: [T::ZERO; LANES],
+        len: points.len(),
+    };
     for (i, &p) in points.iter().enumerate().take(LANES) {
         (chunk.x[i], chunk.y[i]) = T::xy(p);
     }
@@ -68,7 +75,9 @@ pub(crate) struct FiniteProbe<T> {
 
 impl<T: Real> FiniteProbe<T> {
     pub fn new() -> Self {
-        FiniteProbe { lanes: [T::ZERO; LANES] }
+        FiniteProbe {
+            lanes: [T::ZERO; LANES],
+        }
     }
 
     #[inline(always)]
@@ -84,7 +93,10 @@ impl<T: Real> FiniteProbe<T> {
         if self.lanes.iter().all(|&v| v == T::ZERO) {
             Ok(())
         } else {
-            Err(Error::invalid(name, "contains a point that is NaN or infinite, or maps to infinity"))
+            Err(Error::invalid(
+                name,
+                "contains a point that is NaN or infinite, or maps to infinity",
+            ))
         }
     }
 }

@@ -190,7 +190,9 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> Result<BatchReport<T>, Error> {
         let mut report = BatchReport::default();
-        map_chunks_into(input, output, |chunk| self.undistort_chunk(chunk, criteria, &mut report))?;
+        map_chunks_into(input, output, |chunk| {
+            self.undistort_chunk(chunk, criteria, &mut report)
+        })?;
         report.max_residual_px = report.max_residual_px.sqrt();
         Ok(report)
     }
@@ -203,7 +205,9 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> BatchReport<T> {
         let mut report = BatchReport::default();
-        map_chunks_in_place(points, |chunk| self.undistort_chunk(chunk, criteria, &mut report));
+        map_chunks_in_place(points, |chunk| {
+            self.undistort_chunk(chunk, criteria, &mut report)
+        });
         report.max_residual_px = report.max_residual_px.sqrt();
         report
     }
@@ -211,7 +215,12 @@ impl<T: Real> Camera<T> {
     /// One chunk of the batch inverse. `report.max_residual_px` holds the squared residual
     /// until the batch ends.
     #[inline(always)]
-    fn undistort_chunk(&self, chunk: &mut Chunk<T>, criteria: &Criteria<T>, report: &mut BatchReport<T>) {
+    fn undistort_chunk(
+        &self,
+        chunk: &mut Chunk<T>,
+        criteria: &Criteria<T>,
+        report: &mut BatchReport<T>,
+    ) {
         let d = self.distortion();
         let (fx, fy) = (self.intrinsics().fx, self.intrinsics().fy);
         let tol_sq = criteria.tolerance_px * criteria.tolerance_px;
@@ -335,7 +344,12 @@ impl<T: Real> Camera<T> {
         if !converged && self.near_fold(x, y, &l) {
             return Err(Error::OutOfDomain);
         }
-        Ok(Undistortion { point: T::vec2(x, y), converged, iterations, residual_px })
+        Ok(Undistortion {
+            point: T::vec2(x, y),
+            converged,
+            iterations,
+            residual_px,
+        })
     }
 
     /// The residual's rounding error at `(x, y)`: a few ulps of the largest terms summed in

@@ -90,7 +90,9 @@ fn strong_distortion_needs_and_gets_damping() {
     let r_max = cam.distortion().fold_radius();
     let ideal = DVec2::new(0.995 * r_max, 0.0);
     let target = cam.distort_normalized(ideal);
-    let s = cam.undistort_normalized(target, &Criteria::default()).unwrap();
+    let s = cam
+        .undistort_normalized(target, &Criteria::default())
+        .unwrap();
     assert!(s.converged, "{s:?}");
     assert!((s.point - ideal).length() < 1e-6, "{s:?}");
     assert!(cam.is_valid_normalized(s.point));

@@ -12,7 +12,12 @@ use support::{camera, coefficients, distance, intrinsics, point_within};
 /// Largest normalized radius the round-trip tests use: far beyond any real lens's image.
 const R_CAP: f64 = 2.5;
 
-fn round_trip<T: Real>(k: [f64; 4], d: [f64; 5], fraction: f64, angle: f64) -> Result<(), TestCaseError> {
+fn round_trip<T: Real>(
+    k: [f64; 4],
+    d: [f64; 5],
+    fraction: f64,
+    angle: f64,
+) -> Result<(), TestCaseError> {
     let cam = camera::<T>(k, d);
     let ideal = point_within(&cam, fraction, angle, R_CAP);
     prop_assume!(cam.is_valid_normalized(ideal));
@@ -32,7 +37,8 @@ fn round_trip<T: Real>(k: [f64; 4], d: [f64; 5], fraction: f64, angle: f64) -> R
     // The pixel coordinates carry a few ulps of their magnitude, and the residual a few ulps
     // of the displacement (which matters only for displacements of hundreds of pixels).
     let displacement = (target - DVec2::new(ux.to_f64(), uy.to_f64())).length();
-    let ulps = T::EPSILON.to_f64() * (4.0 * target.abs().max_element().max(1.0) + 32.0 * displacement);
+    let ulps =
+        T::EPSILON.to_f64() * (4.0 * target.abs().max_element().max(1.0) + 32.0 * displacement);
     let error = (reprojected - target).length();
     prop_assert!(
         error <= criteria.tolerance_px.to_f64() + ulps,
@@ -40,8 +46,15 @@ fn round_trip<T: Real>(k: [f64; 4], d: [f64; 5], fraction: f64, angle: f64) -> R
     );
     // It is the same point (well-conditioned away from the fold).
     if fraction < 0.9 {
-        let scale = if T::EPSILON.to_f64() > 1e-10 { 1e-2 } else { 1e-6 };
-        prop_assert!(distance::<T>(solved.point, ideal_px) < scale, "{solved:?} vs {ideal_px:?}");
+        let scale = if T::EPSILON.to_f64() > 1e-10 {
+            1e-2
+        } else {
+            1e-6
+        };
+        prop_assert!(
+            distance::<T>(solved.point, ideal_px) < scale,
+            "{solved:?} vs {ideal_px:?}"
+        );
     }
     Ok(())
 }
@@ -146,7 +159,9 @@ fn wide_angle_intrinsics() -> impl Strategy<Value = [f64; 4]> {
 /// pixel displacement is `a + c·b` (the model is affine in each coefficient).
 fn closed_form_interval(cam: &Camera<f64>, coefficient: Coefficient, budget: f64) -> (f64, f64) {
     let at = |v: f64| {
-        let c = cam.with_distortion(coefficient.set(*cam.distortion(), v)).unwrap();
+        let c = cam
+            .with_distortion(coefficient.set(*cam.distortion(), v))
+            .unwrap();
         c.distort_pixel(DVec2::ZERO)
     };
     let a = at(0.0);
@@ -161,6 +176,19 @@ fn closed_form_interval(cam: &Camera<f64>, coefficient: Coefficient, budget: f64
 fn sampling_from_the_principal_point_is_an_error() {
     let size = ImageSize::new(640, 480).unwrap();
     let cam = Camera::from_hfov(60.0, size, 0.0, 0.0).unwrap();
-    let err = cam.sample_distortion(size, &ShiftBudget::at_top_left(10.0), &mut SplitMix64::new(1));
-    assert!(matches!(err, Err(brown_conrady::Error::InvalidArgument { name: "point_of_interest", .. })), "{err:?}");
+    let err = cam.sample_distortion(
+        size,
+        &ShiftBudget::at_top_left(10.0),
+        &mut SplitMix64::new(1),
+    );
+    assert!(
+        matches!(
+            err,
+            Err(brown_conrady::Error::InvalidArgument {
+                name: "point_of_interest",
+                ..
+            })
+        ),
+        "{err:?}"
+    );
 }

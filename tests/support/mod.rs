@@ -8,21 +8,43 @@ use proptest::prelude::*;
 pub fn camera<T: Real>(k: [f64; 4], d: [f64; 5]) -> Camera<T> {
     let c = T::from_f64;
     Camera::new(
-        Intrinsics { fx: c(k[0]), fy: c(k[1]), cx: c(k[2]), cy: c(k[3]) },
-        Distortion { k1: c(d[0]), k2: c(d[1]), k3: c(d[2]), p1: c(d[3]), p2: c(d[4]) },
+        Intrinsics {
+            fx: c(k[0]),
+            fy: c(k[1]),
+            cx: c(k[2]),
+            cy: c(k[3]),
+        },
+        Distortion {
+            k1: c(d[0]),
+            k2: c(d[1]),
+            k3: c(d[2]),
+            p1: c(d[3]),
+            p2: c(d[4]),
+        },
     )
     .expect("test camera is valid")
 }
 
 /// Intrinsics of cameras up to about 4000 px wide: `[fx, fy, cx, cy]`.
 pub fn intrinsics() -> impl Strategy<Value = [f64; 4]> {
-    (200.0..2000.0f64, 0.9..1.1f64, 100.0..2000.0f64, 100.0..1500.0f64)
+    (
+        200.0..2000.0f64,
+        0.9..1.1f64,
+        100.0..2000.0f64,
+        100.0..1500.0f64,
+    )
         .prop_map(|(fx, aspect, cx, cy)| [fx, fx * aspect, cx, cy])
 }
 
 /// Coefficients `[k1, k2, k3, p1, p2]` over the ranges seen in practice (and beyond).
 pub fn coefficients() -> impl Strategy<Value = [f64; 5]> {
-    (-0.6..0.6f64, -0.3..0.3f64, -0.1..0.1f64, -0.01..0.01f64, -0.01..0.01f64)
+    (
+        -0.6..0.6f64,
+        -0.3..0.3f64,
+        -0.1..0.1f64,
+        -0.01..0.01f64,
+        -0.01..0.01f64,
+    )
         .prop_map(|(k1, k2, k3, p1, p2)| [k1, k2, k3, p1, p2])
 }
 

@@ -1,0 +1,141 @@
+//! The boundary: panics caught, pointers checked, the last error remembered per thread.
+
+use std::cell::RefCell;
+use std::ffi::{c_char, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use brown_conrady::Error;
+
+use crate::bc_status;
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+/// Why a call failed: a status and its text.
+pub(crate) struct Failure {
+    pub status: bc_status,
+    pub message: String,
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure {
+            status: e.into(),
+            message: e.to_string(),
+        }
+    }
+}
+
+impl Failure {
+    pub fn null(name: &str) -> Self {
+        Failure {
+            status: bc_status::BC_NULL_POINTER,
+            message: format!("`{name}` is NULL"),
+        }
+    }
+
+    pub fn invalid(message: String) -> Self {
+        Failure {
+            status: bc_status::BC_INVALID_ARGUMENT,
+            message,
+        }
+    }
+}
+
+/// Runs the body of an exported function: its failure or panic becomes the status, and its
+/// message the thread's last error.
+pub(crate) fn boundary(body: impl FnOnce() -> Result<(), Failure>) -> bc_status {
+    let (status, message) = match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(())) => return bc_status::BC_OK,
+        Ok(Err(f)) => (f.status, f.message),
+        Err(_) => (
+            bc_status::BC_PANIC,
+            "internal panic (a bug in brown-conrady)".to_owned(),
+        ),
+    };
+    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    LAST_ERROR.with(|last| *last.borrow_mut() = text);
+    status
+}
+
+/// A pointer to an input value, checked for NULL and alignment.
+macro_rules! input {
+    ($ptr:ident) => {{
+        $crate::guard::check_pointer($ptr, stringify!($ptr))?;
+        // SAFETY: non-null and aligned (checked above); the caller passes a valid object.
+        unsafe { *$ptr }
+    }};
+}
+
+/// A pointer to an output value, checked for NULL and alignment.
+macro_rules! output {
+    ($ptr:ident) => {{
+        $crate::guard::check_pointer($ptr as *const _, stringify!($ptr))?;
+        // SAFETY: non-null and aligned (checked above); the caller passes writable memory.
+        unsafe { &mut *$ptr }
+    }};
+}
+
+pub(crate) use {input, output};
+
+/// Fails for a NULL or misaligned pointer.
+pub(crate) fn check_pointer<T>(ptr: *const T, name: &str) -> Result<(), Failure> {
+    if ptr.is_null() {
+        Err(Failure::null(name))
+    } else if (ptr as usize) % align_of::<T>() != 0 {
+        Err(Failure::invalid(format!(
+            "`{name}` is not aligned for its type"
+        )))
+    } else {
+        Ok(())
+    }
+}
+
+/// The text of the last failed call on this thread ("" when none failed yet). The pointer
+/// stays valid until the next failing call on the same thread; never NULL.
+#[no_mangle]
+pub extern "C" fn bc_last_error_message() -> *const c_char {
+    LAST_ERROR.with(|last| last.borrow().as_ptr())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_becomes_bc_panic_and_a_message() {
+        let status = boundary(|| panic!("deliberate"));
+        assert_eq!(status, bc_status::BC_PANIC);
+        // SAFETY: the function returns a valid NUL-terminated string.
+        let text = unsafe { std::ffi::CStr::from_ptr(bc_last_error_message()) };
+        assert!(text.to_str().unwrap().contains("panic"));
+    }
+
+    #[test]
+    fn errors_map_one_to_one_onto_statuses() {
+        use brown_conrady::Error;
+        let cases = [
+            (
+                Error::InvalidArgument {
+                    name: "x",
+                    reason: "y",
+                },
+                bc_status::BC_INVALID_ARGUMENT,
+            ),
+            (
+                Error::BufferTooSmall {
+                    needed: 2,
+                    actual: 1,
+                },
+                bc_status::BC_BUFFER_TOO_SMALL,
+            ),
+            (Error::OutOfDomain, bc_status::BC_OUT_OF_DOMAIN),
+            (Error::NotConverged, bc_status::BC_NOT_CONVERGED),
+        ];
+        for (error, status) in cases {
+            assert_eq!(bc_status::from(error), status);
+            assert_eq!(boundary(|| Err(error.into())), status);
+        }
+    }
+}

@@ -1,0 +1,189 @@
+/*
+ * Checks of the C ABI from C itself: every bad input gives its status, outputs stay
+ * untouched on failure, aliasing works. Run by ffi/tests/c_programs.rs, also under
+ * AddressSanitizer/UBSan and valgrind. Prints "N passed, M failed" and exits non-zero on
+ * any failure.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "brown_conrady.h"
+
+static int passed = 0, failed = 0;
+
+#define EXPECT(cond)                                                            \
+    do {                                                                        \
+        if (cond) {                                                             \
+            ++passed;                                                           \
+        } else {                                                                \
+            ++failed;                                                           \
+            fprintf(stderr, "%s:%d: expected %s\n", __FILE__, __LINE__, #cond); \
+        }                                                                       \
+    } while (0)
+
+#define EXPECT_STATUS(call, status) EXPECT((call) == (status))
+
+static bc_camera barrel(void) {
+    bc_camera cam = {.fx = 500, .fy = 500, .cx = 320, .cy = 240, .k1 = -0.4};
+    return cam;
+}
+
+static void camera_construction(void) {
+    bc_camera cam, untouched = {.fx = 123};
+    EXPECT_STATUS(bc_camera_from_hfov(60.0, 640, 480, 319.5, 239.5, &cam), BC_OK);
+    EXPECT(fabs(cam.fx - 320.0 / tan(M_PI / 6.0)) < 1e-9 && cam.fx == cam.fy && cam.k1 == 0.0);
+    double hfov;
+    EXPECT_STATUS(bc_camera_hfov(&cam, 640, &hfov), BC_OK);
+    EXPECT(fabs(hfov - 60.0) < 1e-9);
+
+    bc_camera out = untouched;
+    EXPECT_STATUS(bc_camera_from_hfov(0.0, 640, 480, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(180.0, 640, 480, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(-10.0, 640, 480, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(NAN, 640, 480, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(60.0, 0, 480, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(60.0, 640, 0, 0, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_hfov(60.0, 640, 480, INFINITY, 0, &out), BC_INVALID_ARGUMENT);
+    EXPECT(memcmp(&out, &untouched, sizeof out) == 0);
+    EXPECT_STATUS(bc_camera_from_hfov(60.0, 640, 480, 0, 0, NULL), BC_NULL_POINTER);
+    EXPECT(strstr(bc_last_error_message(), "out") != NULL);
+
+    bc_camera bad = barrel();
+    bad.fx = 0.0;
+    EXPECT_STATUS(bc_camera_validate(&bad), BC_INVALID_ARGUMENT);
+    EXPECT(strstr(bc_last_error_message(), "fx") != NULL);
+    bad.fx = -5.0;
+    EXPECT_STATUS(bc_camera_validate(&bad), BC_INVALID_ARGUMENT);
+    bad = barrel();
+    bad.k2 = NAN;
+    EXPECT_STATUS(bc_camera_validate(&bad), BC_INVALID_ARGUMENT);
+    EXPECT(strstr(bc_last_error_message(), "k2") != NULL);
+    bad = barrel();
+    bad.p1 = -INFINITY;
+    EXPECT_STATUS(bc_camera_validate(&bad), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_validate(NULL), BC_NULL_POINTER);
+    bc_camera good = barrel();
+    EXPECT_STATUS(bc_camera_validate(&good), BC_OK);
+    EXPECT(strcmp(bc_status_string(BC_OUT_OF_DOMAIN), bc_status_string(BC_NOT_CONVERGED)) != 0);
+    EXPECT(strcmp(bc_status_string((bc_status)999), "unknown status") == 0);
+}
+
+static void points(void) {
+    bc_camera cam = barrel();
+    double in[] = {100.0, 50.0, 320.0, 240.0, 600.0, 400.0};
+    double mid[6], out[6];
+    EXPECT_STATUS(bc_distort_points(&cam, in, mid, 3), BC_OK);
+    EXPECT_STATUS(bc_undistort_points(&cam, mid, out, 3), BC_OK);
+    for (int i = 0; i < 6; ++i) EXPECT(fabs(out[i] - in[i]) < 1e-9);
+
+    /* In place. */
+    double same[6];
+    memcpy(same, in, sizeof same);
+    EXPECT_STATUS(bc_distort_points(&cam, same, same, 3), BC_OK);
+    EXPECT(memcmp(same, mid, sizeof same) == 0);
+    EXPECT_STATUS(bc_undistort_points(&cam, same, same, 3), BC_OK);
+    for (int i = 0; i < 6; ++i) EXPECT(fabs(same[i] - in[i]) < 1e-9);
+
+    /* Partial overlap is refused. */
+    double overlap[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    EXPECT_STATUS(bc_distort_points(&cam, overlap, overlap + 2, 3), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_undistort_points(&cam, overlap + 2, overlap, 3), BC_INVALID_ARGUMENT);
+
+    /* n = 0 is a no-op, NULL point buffers allowed then; a NULL camera is not. */
+    EXPECT_STATUS(bc_distort_points(&cam, NULL, NULL, 0), BC_OK);
+    EXPECT_STATUS(bc_undistort_points(&cam, NULL, NULL, 0), BC_OK);
+    EXPECT_STATUS(bc_distort_points(NULL, in, out, 3), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_distort_points(&cam, NULL, out, 3), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_undistort_points(&cam, in, NULL, 3), BC_NULL_POINTER);
+
+    /* Misaligned buffers are refused, not read. */
+    unsigned char raw[64] __attribute__((aligned(16)));
+    EXPECT_STATUS(bc_distort_points(&cam, (const double *)(raw + 1), out, 1), BC_INVALID_ARGUMENT);
+
+    /* A point beyond the fold: NaN there, the others still written. */
+    double far[] = {100.0, 50.0, 5000.0, 240.0, NAN, 1.0};
+    double res[6] = {0};
+    EXPECT_STATUS(bc_undistort_points(&cam, mid, res, 1), BC_OK);
+    EXPECT_STATUS(bc_undistort_points(&cam, far, res, 2), BC_OUT_OF_DOMAIN);
+    EXPECT(!isnan(res[0]) && !isnan(res[1]) && isnan(res[2]) && isnan(res[3]));
+    EXPECT_STATUS(bc_undistort_points(&cam, far, res, 3), BC_INVALID_ARGUMENT);
+    EXPECT(isnan(res[4]) && isnan(res[5]));
+    EXPECT_STATUS(bc_distort_points(&cam, far, res, 3), BC_INVALID_ARGUMENT);
+
+    /* Bad camera in the point functions. */
+    bc_camera bad = barrel();
+    bad.fy = 0.0;
+    EXPECT_STATUS(bc_distort_points(&bad, in, out, 3), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_undistort_points(&bad, in, out, 3), BC_INVALID_ARGUMENT);
+
+    /* f32 twins. */
+    float in32[] = {100.0f, 50.0f, 320.0f, 240.0f, 600.0f, 400.0f};
+    float mid32[6], out32[6];
+    EXPECT_STATUS(bc_distort_points_f32(&cam, in32, mid32, 3), BC_OK);
+    EXPECT_STATUS(bc_undistort_points_f32(&cam, mid32, out32, 3), BC_OK);
+    for (int i = 0; i < 6; ++i) EXPECT(fabsf(out32[i] - in32[i]) < 2e-3f);
+    for (int i = 0; i < 6; ++i) EXPECT(fabs(mid32[i] - mid[i]) < 1e-3);
+    EXPECT_STATUS(bc_undistort_points_f32(&cam, mid32, mid32, 3), BC_OK);
+    for (int i = 0; i < 6; ++i) EXPECT(mid32[i] == out32[i]);
+}
+
+static void domain_and_ranges(void) {
+    bc_camera cam = barrel();
+    double r_max = 0.0;
+    EXPECT_STATUS(bc_fold_radius(&cam, &r_max), BC_OK);
+    EXPECT(fabs(r_max - sqrt(1.0 / 1.2)) < 1e-12);
+    bc_camera pinhole = {.fx = 500, .fy = 500, .cx = 320, .cy = 240};
+    EXPECT_STATUS(bc_fold_radius(&pinhole, &r_max), BC_OK);
+    EXPECT(isinf(r_max) && r_max > 0);
+    EXPECT_STATUS(bc_fold_radius(&cam, NULL), BC_NULL_POINTER);
+
+    bool valid = false, inside = true;
+    EXPECT_STATUS(bc_is_valid_pixel(&cam, 320.0, 240.0, &valid), BC_OK);
+    EXPECT(valid);
+    EXPECT_STATUS(bc_is_valid_pixel(&cam, 320.0 + 500.0, 240.0, &valid), BC_OK);
+    EXPECT(!valid);
+    EXPECT_STATUS(bc_image_in_domain(&cam, 640, 480, &inside), BC_OK);
+    EXPECT(!inside); /* k1 = -0.4 folds before the corners of a 640x480 image at f = 500 */
+    EXPECT_STATUS(bc_image_in_domain(&pinhole, 640, 480, &inside), BC_OK);
+    EXPECT(inside);
+    EXPECT_STATUS(bc_image_in_domain(&pinhole, 0, 480, &inside), BC_INVALID_ARGUMENT);
+
+    double lo = 7.0, hi = 7.0;
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 640, 480, BC_K1, 20.0, &lo, &hi), BC_OK);
+    EXPECT(lo < 0.0 && hi > 0.0);
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 640, 480, (bc_coefficient)17, 20.0, &lo, &hi),
+                  BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 640, 480, BC_P2, -1.0, &lo, &hi), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 640, 480, BC_P2, NAN, &lo, &hi), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 0, 480, BC_P2, 1.0, &lo, &hi), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_coefficient_interval(&pinhole, 640, 480, BC_P2, 1.0, NULL, &hi), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_coefficient_interval(&cam, 640, 480, BC_K2, 1.0, &lo, &hi), BC_INVALID_ARGUMENT);
+
+    bc_camera a = pinhole, b = pinhole;
+    EXPECT_STATUS(bc_sample_distortion(&a, 640, 480, 15.0, 99), BC_OK);
+    EXPECT_STATUS(bc_sample_distortion(&b, 640, 480, 15.0, 99), BC_OK);
+    EXPECT(memcmp(&a, &b, sizeof a) == 0);
+    EXPECT(a.fx == pinhole.fx && a.cx == pinhole.cx && a.k1 != 0.0);
+    bc_camera c = pinhole;
+    EXPECT_STATUS(bc_sample_distortion(&c, 640, 480, 15.0, 100), BC_OK);
+    EXPECT(memcmp(&a, &c, sizeof a) != 0);
+    bc_camera centre = {.fx = 500, .fy = 500, .cx = 0, .cy = 0};
+    EXPECT_STATUS(bc_sample_distortion(&centre, 640, 480, 15.0, 1), BC_INVALID_ARGUMENT);
+    EXPECT(centre.k1 == 0.0);
+    EXPECT_STATUS(bc_sample_distortion(NULL, 640, 480, 15.0, 1), BC_NULL_POINTER);
+
+    double scale = 0.0;
+    EXPECT_STATUS(bc_focal_scale_without_black_pixels(&a, 640, 480, &scale), BC_OK);
+    EXPECT(scale > 0.5 && scale < 1.5);
+    EXPECT_STATUS(bc_focal_scale_without_black_pixels(&cam, 640, 480, &scale), BC_OUT_OF_DOMAIN);
+}
+
+int main(void) {
+    camera_construction();
+    points();
+    domain_and_ranges();
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}

@@ -1,0 +1,223 @@
+//! The C and C++ programs of the repository, compiled with the system compilers against
+//! the library this test build produced, and run: plain, under AddressSanitizer and
+//! UndefinedBehaviorSanitizer, and under valgrind.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository root.
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("repo root")
+        .to_path_buf()
+}
+
+/// The profile directory holding this test and the library (`target/debug`).
+fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>")
+        .to_path_buf()
+}
+
+/// A scratch directory for one test's binaries.
+fn scratch(name: &str) -> PathBuf {
+    let dir = profile_dir().join("c-programs").join(name);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn static_library() -> PathBuf {
+    let lib = profile_dir().join("libbrown_conrady_ffi.a");
+    assert!(
+        lib.exists(),
+        "{} is missing: cargo should build it with the test",
+        lib.display()
+    );
+    lib
+}
+
+/// Compiles `source` into `out`, failing the test with the compiler's output.
+fn compile(compiler: &str, source: &str, flags: &[&str], out: &Path) {
+    let status = Command::new(compiler)
+        .args(flags)
+        .arg("-I")
+        .arg(repo().join("include"))
+        .arg(repo().join(source))
+        .arg(static_library())
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(out)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {compiler}: {e}"));
+    assert!(
+        status.status.success(),
+        "{compiler} {source} failed:\n{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+}
+
+/// Runs a program (optionally under a wrapper such as valgrind) and returns its stdout.
+fn run(wrapper: &[&str], exe: &Path) -> String {
+    let mut command = match wrapper.split_first() {
+        Some((tool, args)) => {
+            let mut c = Command::new(tool);
+            c.args(args).arg(exe);
+            c
+        }
+        None => Command::new(exe),
+    };
+    let out = command
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", exe.display()));
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{} failed ({}):\n{stdout}\n{}",
+        exe.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+const C_FLAGS: &[&str] = &[
+    "-std=c11",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-g",
+    "-D_DEFAULT_SOURCE",
+];
+const CXX_FLAGS: &[&str] = &[
+    "-std=c++17",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-g",
+];
+const SANITIZERS: &[&str] = &[
+    "-fsanitize=address,undefined",
+    "-fno-sanitize-recover=all",
+    "-fno-omit-frame-pointer",
+];
+
+fn with(base: &[&'static str], extra: &[&'static str]) -> Vec<&'static str> {
+    base.iter().chain(extra).copied().collect()
+}
+
+#[test]
+fn c_abi_checks_pass_under_address_and_undefined_sanitizers() {
+    let exe = scratch("asan").join("abi_checks");
+    compile(
+        "cc",
+        "ffi/tests/c/abi_checks.c",
+        &with(C_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let out = run(&[], &exe);
+    assert!(out.contains(" passed, 0 failed"), "{out}");
+}
+
+#[test]
+fn c_abi_checks_pass_under_valgrind() {
+    if Command::new("valgrind").arg("--version").output().is_err() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "valgrind is required in CI"
+        );
+        eprintln!("valgrind not installed: skipped");
+        return;
+    }
+    let exe = scratch("valgrind").join("abi_checks");
+    compile("cc", "ffi/tests/c/abi_checks.c", C_FLAGS, &exe);
+    let out = run(
+        &[
+            "valgrind",
+            "--quiet",
+            "--error-exitcode=99",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite",
+        ],
+        &exe,
+    );
+    assert!(out.contains(" passed, 0 failed"), "{out}");
+}
+
+#[test]
+fn c_quickstart_example_runs() {
+    let exe = scratch("c-example").join("quickstart");
+    compile(
+        "cc",
+        "examples/c/quickstart.c",
+        &with(C_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let out = run(&[], &exe);
+    assert!(
+        out.contains("fold radius") && out.contains("round-trip error"),
+        "{out}"
+    );
+}
+
+#[test]
+fn cpp_quickstart_example_runs() {
+    let exe = scratch("cpp-example").join("quickstart");
+    compile(
+        "c++",
+        "examples/cpp/quickstart.cpp",
+        &with(CXX_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let out = run(&[], &exe);
+    assert!(out.contains("a point beyond the fold is refused"), "{out}");
+}
+
+#[test]
+fn pkg_config_file_links_a_program_in_two_lines() {
+    let dir = scratch("pkg-config");
+    let template = std::fs::read_to_string(repo().join("ffi/brown-conrady.pc.in")).expect("pc.in");
+    let pc = template
+        .replace("@LIBDIR@", &profile_dir().display().to_string())
+        .replace(
+            "@INCLUDEDIR@",
+            &repo().join("include").display().to_string(),
+        )
+        .replace("@VERSION@", env!("CARGO_PKG_VERSION"));
+    std::fs::write(dir.join("brown-conrady.pc"), pc).expect("write .pc");
+    let flags = Command::new("pkg-config")
+        .args(["--cflags", "--libs", "brown-conrady"])
+        .env("PKG_CONFIG_PATH", &dir)
+        .output()
+        .expect("pkg-config runs");
+    assert!(
+        flags.status.success(),
+        "{}",
+        String::from_utf8_lossy(&flags.stderr)
+    );
+    let flags = String::from_utf8(flags.stdout).expect("UTF-8 flags");
+    let exe = dir.join("quickstart");
+    let status = Command::new("cc")
+        .arg(repo().join("examples/c/quickstart.c"))
+        .args(flags.split_whitespace())
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .expect("cc runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let out = Command::new(&exe)
+        .env("LD_LIBRARY_PATH", profile_dir())
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -1,0 +1,102 @@
+// brown-conrady for C++17: the C ABI of brown_conrady.h with exceptions and value types.
+//
+// Every failing status becomes a bc::error carrying the status and the library's message.
+// Handles (the estimator, later) are owned by move-only RAII classes; cameras are values.
+#ifndef BROWN_CONRADY_HPP
+#define BROWN_CONRADY_HPP
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "brown_conrady.h"
+
+namespace bc {
+
+/// A failed call: its status and the library's description.
+class error : public std::runtime_error {
+public:
+    error(bc_status status, const std::string& what) : std::runtime_error(what), status_(status) {}
+    bc_status status() const noexcept { return status_; }
+
+private:
+    bc_status status_;
+};
+
+/// Throws bc::error unless `status` is BC_OK.
+inline void check(bc_status status) {
+    if (status != BC_OK) {
+        throw error(status, std::string(bc_status_string(status)) + ": " + bc_last_error_message());
+    }
+}
+
+using point = std::array<double, 2>;
+
+/// Which coefficient, in C++ spelling.
+enum class coefficient { k1 = BC_K1, k2 = BC_K2, k3 = BC_K3, p1 = BC_P1, p2 = BC_P2 };
+
+/// A validated camera (intrinsics and the five coefficients).
+class camera {
+public:
+    /// Validates `c`; throws bc::error on NaN, infinity or a focal length not above zero.
+    explicit camera(const bc_camera& c) : c_(c) { check(bc_camera_validate(&c_)); }
+
+    /// A distortion-free camera from its horizontal field of view.
+    static camera from_hfov(double hfov_deg, std::uint32_t width, std::uint32_t height, double cx, double cy) {
+        bc_camera c{};
+        check(bc_camera_from_hfov(hfov_deg, width, height, cx, cy, &c));
+        return camera(c);
+    }
+
+    const bc_camera& raw() const noexcept { return c_; }
+
+    /// This camera with the five coefficients drawn by the paper's procedure.
+    camera sampled(std::uint32_t width, std::uint32_t height, double max_shift_px, std::uint64_t seed) const {
+        bc_camera c = c_;
+        check(bc_sample_distortion(&c, width, height, max_shift_px, seed));
+        return camera(c);
+    }
+
+    /// Normalized fold radius (infinity when unbounded).
+    double fold_radius() const {
+        double r = 0;
+        check(bc_fold_radius(&c_, &r));
+        return r;
+    }
+
+    /// The adaptive range [lo, hi] of one coefficient for a budget at pixel (0, 0).
+    std::array<double, 2> interval(coefficient which, std::uint32_t width, std::uint32_t height,
+                                   double max_shift_px) const {
+        std::array<double, 2> r{};
+        check(bc_coefficient_interval(&c_, width, height, static_cast<bc_coefficient>(which), max_shift_px,
+                                      &r[0], &r[1]));
+        return r;
+    }
+
+    /// Ideal pixels to distorted pixels.
+    std::vector<point> distort(const std::vector<point>& ideal) const {
+        std::vector<point> out(ideal.size());
+        check(bc_distort_points(&c_, flat(ideal), flat(out), ideal.size()));
+        return out;
+    }
+
+    /// Distorted pixels to ideal pixels; throws bc::error if any point cannot be inverted.
+    std::vector<point> undistort(const std::vector<point>& distorted) const {
+        std::vector<point> out(distorted.size());
+        check(bc_undistort_points(&c_, flat(distorted), flat(out), distorted.size()));
+        return out;
+    }
+
+private:
+    static const double* flat(const std::vector<point>& v) { return v.empty() ? nullptr : v.front().data(); }
+    static double* flat(std::vector<point>& v) { return v.empty() ? nullptr : v.front().data(); }
+
+    bc_camera c_;
+};
+
+}  // namespace bc
+
+#endif  // BROWN_CONRADY_HPP
