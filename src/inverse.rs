@@ -339,8 +339,10 @@ impl<T: Real> Camera<T> {
             }
         }
         let residual_px = res_sq.sqrt();
-        let converged =
-            res_sq <= tol_sq || (stalled && residual_px <= self.rounding_floor_px(x, y, tx, ty));
+        let at_floor = stalled
+            && residual_px.is_finite()
+            && residual_px <= self.rounding_floor_px(x, y, tx, ty);
+        let converged = res_sq <= tol_sq || at_floor;
         if !converged && self.near_fold(x, y, &l) {
             return Err(Error::OutOfDomain);
         }

@@ -9,7 +9,12 @@ use brown_conrady::{
 };
 
 fn intrinsics() -> Intrinsics<f64> {
-    Intrinsics { fx: 500.0, fy: 500.0, cx: 320.0, cy: 240.0 }
+    Intrinsics {
+        fx: 500.0,
+        fy: 500.0,
+        cx: 320.0,
+        cy: 240.0,
+    }
 }
 
 fn invalid_name(result: Result<impl core::fmt::Debug, Error>) -> &'static str {
@@ -23,26 +28,88 @@ fn invalid_name(result: Result<impl core::fmt::Debug, Error>) -> &'static str {
 fn cameras_refuse_non_finite_and_non_positive_values() {
     let d = Distortion::NONE;
     for (name, k) in [
-        ("fx", Intrinsics { fx: 0.0, ..intrinsics() }),
-        ("fx", Intrinsics { fx: -1.0, ..intrinsics() }),
-        ("fx", Intrinsics { fx: f64::NAN, ..intrinsics() }),
-        ("fy", Intrinsics { fy: f64::INFINITY, ..intrinsics() }),
-        ("fy", Intrinsics { fy: -0.0, ..intrinsics() }),
-        ("cx", Intrinsics { cx: f64::NAN, ..intrinsics() }),
-        ("cy", Intrinsics { cy: f64::NEG_INFINITY, ..intrinsics() }),
+        (
+            "fx",
+            Intrinsics {
+                fx: 0.0,
+                ..intrinsics()
+            },
+        ),
+        (
+            "fx",
+            Intrinsics {
+                fx: -1.0,
+                ..intrinsics()
+            },
+        ),
+        (
+            "fx",
+            Intrinsics {
+                fx: f64::NAN,
+                ..intrinsics()
+            },
+        ),
+        (
+            "fy",
+            Intrinsics {
+                fy: f64::INFINITY,
+                ..intrinsics()
+            },
+        ),
+        (
+            "fy",
+            Intrinsics {
+                fy: -0.0,
+                ..intrinsics()
+            },
+        ),
+        (
+            "cx",
+            Intrinsics {
+                cx: f64::NAN,
+                ..intrinsics()
+            },
+        ),
+        (
+            "cy",
+            Intrinsics {
+                cy: f64::NEG_INFINITY,
+                ..intrinsics()
+            },
+        ),
     ] {
         assert_eq!(invalid_name(Camera::new(k, d)), name);
     }
     for (name, d) in [
         ("k1", Distortion { k1: f64::NAN, ..d }),
-        ("k2", Distortion { k2: f64::INFINITY, ..d }),
+        (
+            "k2",
+            Distortion {
+                k2: f64::INFINITY,
+                ..d
+            },
+        ),
         ("k3", Distortion { k3: f64::NAN, ..d }),
         ("p1", Distortion { p1: f64::NAN, ..d }),
-        ("p2", Distortion { p2: f64::NEG_INFINITY, ..d }),
+        (
+            "p2",
+            Distortion {
+                p2: f64::NEG_INFINITY,
+                ..d
+            },
+        ),
     ] {
         assert_eq!(invalid_name(Camera::new(intrinsics(), d)), name);
     }
-    let message = Camera::new(Intrinsics { fx: 0.0, ..intrinsics() }, d).unwrap_err().to_string();
+    let message = Camera::new(
+        Intrinsics {
+            fx: 0.0,
+            ..intrinsics()
+        },
+        d,
+    )
+    .unwrap_err()
+    .to_string();
     assert_eq!(message, "invalid argument `fx`: must be greater than zero");
 }
 
@@ -52,39 +119,98 @@ fn sizes_and_fields_of_view_are_checked() {
     assert_eq!(invalid_name(ImageSize::new(10, 0)), "height");
     let size = ImageSize::new(640, 480).unwrap();
     for hfov in [0.0, -5.0, 180.0, 200.0, f64::NAN, f64::INFINITY] {
-        assert_eq!(invalid_name(Camera::from_hfov(hfov, size, 320.0, 240.0)), "hfov_deg", "{hfov}");
+        assert_eq!(
+            invalid_name(Camera::from_hfov(hfov, size, 320.0, 240.0)),
+            "hfov_deg",
+            "{hfov}"
+        );
     }
-    let zero = ImageSize { width: 0, height: 480 };
-    assert_eq!(invalid_name(Camera::from_hfov(60.0, zero, 320.0, 240.0)), "width");
-    assert_eq!(invalid_name(Camera::from_hfov(60.0, size, f64::NAN, 240.0)), "cx");
+    let zero = ImageSize {
+        width: 0,
+        height: 480,
+    };
+    assert_eq!(
+        invalid_name(Camera::from_hfov(60.0, zero, 320.0, 240.0)),
+        "width"
+    );
+    assert_eq!(
+        invalid_name(Camera::from_hfov(60.0, size, f64::NAN, 240.0)),
+        "cx"
+    );
     // f32 too.
-    assert_eq!(invalid_name(Camera::<f32>::from_hfov(180.0, size, 320.0, 240.0)), "hfov_deg");
+    assert_eq!(
+        invalid_name(Camera::<f32>::from_hfov(180.0, size, 320.0, 240.0)),
+        "hfov_deg"
+    );
     // A camera that does not fit f32 is refused on conversion.
-    let huge = Camera::new(Intrinsics { fx: 1e300, ..intrinsics() }, Distortion::NONE).unwrap();
+    let huge = Camera::new(
+        Intrinsics {
+            fx: 1e300,
+            ..intrinsics()
+        },
+        Distortion::NONE,
+    )
+    .unwrap();
     assert_eq!(invalid_name(huge.convert::<f32>()), "fx");
 }
 
 #[test]
 fn point_batches_check_lengths_and_finiteness() {
-    let cam = Camera::new(intrinsics(), Distortion { k1: -0.1, ..Distortion::NONE }).unwrap();
+    let cam = Camera::new(
+        intrinsics(),
+        Distortion {
+            k1: -0.1,
+            ..Distortion::NONE
+        },
+    )
+    .unwrap();
     let input = [DVec2::new(1.0, 2.0); 5];
     let mut short = [DVec2::ZERO; 4];
-    assert_eq!(cam.distort_pixels(&input, &mut short), Err(Error::BufferTooSmall { needed: 5, actual: 4 }));
+    assert_eq!(
+        cam.distort_pixels(&input, &mut short),
+        Err(Error::BufferTooSmall {
+            needed: 5,
+            actual: 4
+        })
+    );
     let mut empty: [DVec2; 0] = [];
     assert_eq!(cam.distort_pixels(&[], &mut empty), Ok(()));
-    assert_eq!(cam.undistort_pixels(&[], &mut empty, &Criteria::default()).unwrap().status(), Ok(()));
+    assert_eq!(
+        cam.undistort_pixels(&[], &mut empty, &Criteria::default())
+            .unwrap()
+            .status(),
+        Ok(())
+    );
 
-    for bad in [DVec2::new(f64::NAN, 1.0), DVec2::new(1.0, f64::INFINITY), DVec2::new(1e200, 1e200)] {
+    for bad in [
+        DVec2::new(f64::NAN, 1.0),
+        DVec2::new(1.0, f64::INFINITY),
+        DVec2::new(1e200, 1e200),
+    ] {
         let mut out = [DVec2::ZERO; 3];
         let points = [DVec2::new(1.0, 2.0), bad, DVec2::new(3.0, 4.0)];
-        assert_eq!(invalid_name(cam.distort_pixels(&points, &mut out)), "points", "{bad}");
-        assert_eq!(out[0], cam.distort_pixel(points[0]), "the good points are still written");
+        assert_eq!(
+            invalid_name(cam.distort_pixels(&points, &mut out)),
+            "points",
+            "{bad}"
+        );
+        assert_eq!(
+            out[0],
+            cam.distort_pixel(points[0]),
+            "the good points are still written"
+        );
         assert_eq!(out[2], cam.distort_pixel(points[2]));
     }
     let mut in_place = [Vec2::new(f32::NAN, 0.0)];
     let cam32 = cam.convert::<f32>().unwrap();
-    assert_eq!(invalid_name(cam32.distort_pixels_in_place(&mut in_place)), "points");
-    assert_eq!(invalid_name(cam.undistort_pixel(DVec2::new(f64::NAN, 0.0), &Criteria::default())), "point");
+    assert_eq!(
+        invalid_name(cam32.distort_pixels_in_place(&mut in_place)),
+        "points"
+    );
+    assert_eq!(
+        invalid_name(cam.undistort_pixel(DVec2::new(f64::NAN, 0.0), &Criteria::default())),
+        "point"
+    );
 }
 
 #[test]
@@ -94,25 +220,56 @@ fn ranges_check_their_budget_and_point_of_interest() {
     let criteria = BisectionCriteria::default();
     for budget in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let b = ShiftBudget::at_top_left(budget);
-        assert_eq!(invalid_name(cam.coefficient_interval(Coefficient::K1, &b, &criteria)), "max_shift_px");
+        assert_eq!(
+            invalid_name(cam.coefficient_interval(Coefficient::K1, &b, &criteria)),
+            "max_shift_px"
+        );
     }
-    let b = ShiftBudget { max_shift_px: 5.0, point_of_interest: DVec2::new(f64::NAN, 0.0) };
-    assert_eq!(invalid_name(cam.coefficient_interval(Coefficient::K1, &b, &criteria)), "point_of_interest");
+    let b = ShiftBudget {
+        max_shift_px: 5.0,
+        point_of_interest: DVec2::new(f64::NAN, 0.0),
+    };
+    assert_eq!(
+        invalid_name(cam.coefficient_interval(Coefficient::K1, &b, &criteria)),
+        "point_of_interest"
+    );
     // A point already moved beyond the budget has no interval.
-    let bent = cam.with_distortion(Distortion { k1: 0.5, ..Distortion::NONE }).unwrap();
+    let bent = cam
+        .with_distortion(Distortion {
+            k1: 0.5,
+            ..Distortion::NONE
+        })
+        .unwrap();
     let b = ShiftBudget::at_top_left(1.0);
-    assert_eq!(invalid_name(bent.coefficient_interval(Coefficient::K2, &b, &criteria)), "max_shift_px");
+    assert_eq!(
+        invalid_name(bent.coefficient_interval(Coefficient::K2, &b, &criteria)),
+        "max_shift_px"
+    );
     // At the principal point no coefficient moves anything: the interval is unbounded.
-    let centre = ShiftBudget { max_shift_px: 1.0, point_of_interest: DVec2::new(319.5, 239.5) };
-    let range = cam.coefficient_interval(Coefficient::K1, &centre, &criteria).unwrap();
+    let centre = ShiftBudget {
+        max_shift_px: 1.0,
+        point_of_interest: DVec2::new(319.5, 239.5),
+    };
+    let range = cam
+        .coefficient_interval(Coefficient::K1, &centre, &criteria)
+        .unwrap();
     assert!(!range.is_bounded() && range.lo == f64::NEG_INFINITY && range.hi == f64::INFINITY);
     // The focal scale needs the principal point inside the image and an invertible image.
     let off = Camera::from_hfov(70.0, size, -3.0, 239.5).unwrap();
-    assert_eq!(invalid_name(off.focal_scale_without_black_pixels(size)), "cx");
+    assert_eq!(
+        invalid_name(off.focal_scale_without_black_pixels(size)),
+        "cx"
+    );
     let folded = support::camera::<f64>([500.0, 500.0, 320.0, 240.0], [-0.4, 0.0, 0.0, 0.0, 0.0]);
-    assert_eq!(folded.focal_scale_without_black_pixels(size), Err(Error::OutOfDomain));
+    assert_eq!(
+        folded.focal_scale_without_black_pixels(size),
+        Err(Error::OutOfDomain)
+    );
     assert!(!folded.image_in_domain(size));
-    assert!(!cam.image_in_domain(ImageSize { width: 0, height: 1 }));
+    assert!(!cam.image_in_domain(ImageSize {
+        width: 0,
+        height: 1
+    }));
 }
 
 #[test]
@@ -120,7 +277,13 @@ fn focal_scale_keeps_every_sample_inside_the_source() {
     let size = ImageSize::new(320, 240).unwrap();
     let pinhole = Camera::from_hfov(80.0, size, 159.5, 119.5).unwrap();
     for (k1, expect_below_one) in [(-0.2, true), (0.15, false)] {
-        let cam = pinhole.with_distortion(Distortion { k1, k2: 0.02, ..Distortion::NONE }).unwrap();
+        let cam = pinhole
+            .with_distortion(Distortion {
+                k1,
+                k2: 0.02,
+                ..Distortion::NONE
+            })
+            .unwrap();
         let s = cam.focal_scale_without_black_pixels(size).unwrap();
         assert_eq!(s < 1.0, expect_below_one, "k1 {k1}: scale {s}");
         // Every pixel of the distorted image samples the scaled pinhole image inside it, and
@@ -130,7 +293,8 @@ fn focal_scale_keeps_every_sample_inside_the_source() {
             let x = cam.to_normalized(cam.undistort_pixel(p, &Criteria::default()).unwrap().point);
             DVec2::new(scale * k.fx * x.x + k.cx, scale * k.fy * x.y + k.cy)
         };
-        let inside = |q: DVec2| q.x >= -1e-9 && q.y >= -1e-9 && q.x <= 319.0 + 1e-9 && q.y <= 239.0 + 1e-9;
+        let inside =
+            |q: DVec2| q.x >= -1e-9 && q.y >= -1e-9 && q.x <= 319.0 + 1e-9 && q.y <= 239.0 + 1e-9;
         let mut all_inside = true;
         let mut any_outside_when_larger = false;
         for v in 0..240 {

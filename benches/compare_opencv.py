@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""This crate's point throughput beside OpenCV's, on the same machine in the same run.
+
+Runs `cargo bench --bench points` (criterion; 1M points over a 1920x1080 image, one
+thread), then times OpenCV on the same camera and the very same points (the SplitMix64
+stream of benches/points.rs, re-implemented here), and prints the ratios.
+
+    pip install opencv-python-headless numpy
+    python3 benches/compare_opencv.py            # add --skip-cargo to reuse the last run
+"""
+import json
+import math
+import pathlib
+import subprocess
+import sys
+import time
+
+import cv2
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+POINTS = 1_000_000
+W, H = 1920, 1080
+# The camera of benches/points.rs: 90 degree H-FOV, barrel with some tangential distortion.
+F = (W / 2) / math.tan(math.radians(45.0))
+CX, CY = 959.5, 539.5
+K1, K2, K3, P1, P2 = -0.28, 0.09, -0.012, 0.0007, -0.0004
+K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], dtype=np.float64)
+D = np.array([K1, K2, P1, P2, K3], dtype=np.float64)
+MASK = (1 << 64) - 1
+
+
+def splitmix64(seed, count):
+    """The generator of src/sampler.rs, vectorized: uniform [0, 1) with 53 bits."""
+    state = (np.arange(1, count + 1, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15)) + np.uint64(seed)
+    z = state
+    with np.errstate(over="ignore"):
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(11)).astype(np.float64) * (1.0 / (1 << 53))
+
+
+def bench_pixels():
+    u = splitmix64(1, 2 * POINTS)
+    return np.stack([u[0::2] * (W - 1), u[1::2] * (H - 1)], axis=1)
+
+
+def best_of(fn, repeats=5):
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def distort(ideal):
+    x = (ideal[:, 0] - CX) / F
+    y = (ideal[:, 1] - CY) / F
+    obj = np.stack([x, y, np.ones_like(x)], axis=1).reshape(-1, 1, 3)
+    out, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, D)
+    return out.reshape(-1, 2)
+
+
+def criterion_seconds(group, name):
+    path = ROOT / "target" / "criterion" / group / name / "new" / "estimates.json"
+    return json.loads(path.read_text())["mean"]["point_estimate"] * 1e-9
+
+
+def main():
+    if "--skip-cargo" not in sys.argv:
+        subprocess.run(["cargo", "bench", "--bench", "points"], cwd=ROOT, check=True)
+    cv2.setNumThreads(1)
+    ideal = bench_pixels()
+    obj_x = (ideal[:, 0] - CX) / F
+    obj_y = (ideal[:, 1] - CY) / F
+    obj = np.stack([obj_x, obj_y, np.ones_like(obj_x)], axis=1).reshape(-1, 1, 3)
+    distorted = distort(ideal).reshape(-1, 1, 2)
+
+    t_project = best_of(lambda: cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, D), 3)
+    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, D, None, K, (W, H), cv2.CV_32FC1))
+    exact = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+    t_inv_exact = best_of(lambda: cv2.undistortPoints(distorted, K, D, None, None, K, exact), 3)
+    t_inv_default = best_of(lambda: cv2.undistortPoints(distorted, K, D, None, K), 3)
+    default_err = np.linalg.norm(cv2.undistortPoints(distorted, K, D, None, K).reshape(-1, 2) - ideal, axis=1)
+    exact_err = np.linalg.norm(cv2.undistortPoints(distorted, K, D, None, None, K, exact).reshape(-1, 2) - ideal, axis=1)
+
+    rate = lambda seconds, n=POINTS: n / seconds / 1e6
+    ours = {
+        (g, p): rate(criterion_seconds(g, p)) for g in ("forward", "inverse") for p in ("f64", "f32")
+    }
+    map_rate = rate(t_map, W * H)
+    rows = [
+        ("forward f64", ours["forward", "f64"], "projectPoints", rate(t_project)),
+        ("forward f64", ours["forward", "f64"], "initUndistortRectifyMap (per pixel)", map_rate),
+        ("forward f32", ours["forward", "f32"], "initUndistortRectifyMap (per pixel)", map_rate),
+        ("inverse f64, 1e-12 px", ours["inverse", "f64"], "undistortPoints, eps 1e-12", rate(t_inv_exact)),
+        ("inverse f64, 1e-12 px", ours["inverse", "f64"], "undistortPoints, 5 steps (default)", rate(t_inv_default)),
+        ("inverse f32, 1e-4 px", ours["inverse", "f32"], "undistortPoints, 5 steps (default)", rate(t_inv_default)),
+    ]
+    print(f"\nOpenCV {cv2.__version__}, one thread; 1M points over {W}x{H}; M points/s")
+    print(f"{'this crate':24} {'M/s':>8}   {'OpenCV':38} {'M/s':>8}  {'ratio':>7}")
+    for ours_name, ours_rate, cv_name, cv_rate in rows:
+        print(f"{ours_name:24} {ours_rate:8.1f}   {cv_name:38} {cv_rate:8.2f}  {ours_rate / cv_rate:6.1f}x")
+    print(f"\nOpenCV undistortPoints default error vs truth: p50 {np.percentile(default_err, 50):.2e} px, "
+          f"p99 {np.percentile(default_err, 99):.2e} px, max {default_err.max():.2e} px")
+    print(f"OpenCV undistortPoints eps 1e-12 error: p99 {np.percentile(exact_err, 99):.2e} px, max {exact_err.max():.2e} px")
+
+
+if __name__ == "__main__":
+    main()
