@@ -39,6 +39,8 @@ impl<T: Real> Default for Criteria<T> {
 const DEFAULT_MAX_ITERATIONS: u32 = 100;
 /// How many times a Newton step is halved before the solve counts as stalled.
 const MAX_STEP_HALVINGS: u32 = 60;
+/// Fixed-point steps of the first guess; see `warm_start`.
+const WARM_START_STEPS: u32 = 2;
 /// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
 /// unfinished points go to the damped solver.
 const LOCKSTEP_ITERATIONS: u32 = 8;
@@ -178,7 +180,9 @@ impl<T: Real> Camera<T> {
     ///
     /// Chunks of points first take plain Newton steps in lockstep (vectorized); a point
     /// whose result is not a converged point of the valid domain is then solved again, alone,
-    /// by the damped solver of [`Camera::undistort_pixel`], so the answers are the same.
+    /// by the damped solver of [`Camera::undistort_pixel`]. Both start from the same guess
+    /// and take the same full Newton steps where no damping is needed, so their answers
+    /// agree.
     ///
     /// # Errors
     /// [`Error::BufferTooSmall`] when `output` is shorter than `input`. Per-point failures
@@ -229,39 +233,52 @@ impl<T: Real> Camera<T> {
         for i in 0..LANES {
             (tx[i], ty[i]) = self.normalized_xy(chunk.x[i], chunk.y[i]);
         }
-        let (mut x, mut y) = (tx, ty);
+        let mut x = [T::ZERO; LANES];
+        let mut y = [T::ZERO; LANES];
+        for i in 0..LANES {
+            (x[i], y[i]) = self.warm_start(tx[i], ty[i]);
+        }
+        let mut rx = [T::ZERO; LANES];
+        let mut ry = [T::ZERO; LANES];
         let mut res_sq = [T::ZERO; LANES];
-        let mut valid = [false; LANES];
         let mut steps = [0u32; LANES];
         let max_steps = criteria.max_iterations.min(LOCKSTEP_ITERATIONS);
         let mut round = 0;
         loop {
-            let may_step = round < max_steps;
+            // Residuals first: when every lane meets the tolerance, no Jacobian is needed.
             let mut all_done = true;
             for i in 0..LANES {
-                let l = d.local(x[i], y[i]);
-                let rx = (x[i] - tx[i]) + l.dx;
-                let ry = (y[i] - ty[i]) + l.dy;
-                res_sq[i] = fx * rx * (fx * rx) + fy * ry * (fy * ry);
-                let det = l.determinant();
-                valid[i] = x[i] * x[i] + y[i] * y[i] < self.fold_radius_squared() && det > T::ZERO;
-                let done = res_sq[i] <= tol_sq;
-                let inv = T::ONE / det;
-                let sx = (l.j11 * rx - l.j01 * ry) * inv;
-                let sy = (l.j00 * ry - l.j01 * rx) * inv;
-                let active = !done & may_step;
-                x[i] = if active { x[i] - sx } else { x[i] };
-                y[i] = if active { y[i] - sy } else { y[i] };
-                steps[i] += u32::from(active);
-                all_done &= done;
+                let (dx, dy) = d.displacement_xy(x[i], y[i]);
+                rx[i] = (x[i] - tx[i]) + dx;
+                ry[i] = (y[i] - ty[i]) + dy;
+                res_sq[i] = fx * rx[i] * (fx * rx[i]) + fy * ry[i] * (fy * ry[i]);
+                all_done &= res_sq[i] <= tol_sq;
             }
-            if all_done || !may_step {
+            if all_done || round == max_steps {
                 break;
+            }
+            // Newton steps J⁻¹·r (J is symmetric), taken only where the tolerance is unmet.
+            let mut sx = [T::ZERO; LANES];
+            let mut sy = [T::ZERO; LANES];
+            for i in 0..LANES {
+                (sx[i], sy[i]) = newton_step(d.jacobian_xy(x[i], y[i]), rx[i], ry[i]);
+            }
+            for i in 0..LANES {
+                let active = res_sq[i] > tol_sq;
+                x[i] = if active { x[i] - sx[i] } else { x[i] };
+                y[i] = if active { y[i] - sy[i] } else { y[i] };
+                steps[i] += u32::from(active);
             }
             round += 1;
         }
+        let mut valid = [false; LANES];
+        for i in 0..LANES {
+            let (j00, j01, j11) = d.jacobian_xy(x[i], y[i]);
+            let inside = x[i] * x[i] + y[i] * y[i] < self.fold_radius_squared();
+            valid[i] = inside & (j00 * j11 - j01 * j01 > T::ZERO) & (res_sq[i] <= tol_sq);
+        }
         for i in 0..chunk.len {
-            if valid[i] && res_sq[i] <= tol_sq {
+            if valid[i] {
                 (chunk.x[i], chunk.y[i]) = self.pixel_xy(x[i], y[i]);
                 if res_sq[i] > report.max_residual_px {
                     report.max_residual_px = res_sq[i];
@@ -297,10 +314,16 @@ impl<T: Real> Camera<T> {
             (rx * rx + ry * ry, (x - tx) + l.dx, (y - ty) + l.dy)
         };
 
-        // Start at the target itself, pulled towards the centre until inside the domain
-        // (the centre always is: the Jacobian there is the identity).
-        let (mut x, mut y) = (tx, ty);
+        // Start at the warm start, or at the target if that is better, pulled towards the
+        // centre until inside the domain (the centre always is: its Jacobian is the identity).
+        let (mut x, mut y) = self.warm_start(tx, ty);
         let mut l = d.local(x, y);
+        if !(self.local_is_valid(x, y, &l)
+            && residual(x, y, &l).0 < residual(tx, ty, &d.local(tx, ty)).0)
+        {
+            (x, y) = (tx, ty);
+            l = d.local(x, y);
+        }
         while !self.local_is_valid(x, y, &l) {
             x *= T::HALF;
             y *= T::HALF;
@@ -312,9 +335,7 @@ impl<T: Real> Camera<T> {
         let mut stalled = false;
         while res_sq > tol_sq && iterations < criteria.max_iterations {
             iterations += 1;
-            let det = l.determinant();
-            let sx = (l.j11 * rx - l.j01 * ry) / det;
-            let sy = (l.j00 * ry - l.j01 * rx) / det;
+            let (sx, sy) = newton_step((l.j00, l.j01, l.j11), rx, ry);
             let mut t = T::ONE;
             let mut accepted = false;
             for _ in 0..MAX_STEP_HALVINGS {
@@ -354,6 +375,20 @@ impl<T: Real> Camera<T> {
         })
     }
 
+    /// The first guess of both solvers: [`WARM_START_STEPS`] fixed-point steps
+    /// `x ← t − δ(x)` from the target `t`. Each costs a third of a Newton step and shrinks the
+    /// error by `|J − I|`, so two of them save a Newton step over most of an image.
+    #[inline(always)]
+    fn warm_start(&self, tx: T, ty: T) -> (T, T) {
+        let d = self.distortion();
+        let (mut x, mut y) = (tx, ty);
+        for _ in 0..WARM_START_STEPS {
+            let (dx, dy) = d.displacement_xy(x, y);
+            (x, y) = (tx - dx, ty - dy);
+        }
+        (x, y)
+    }
+
     /// The residual's rounding error at `(x, y)`: a few ulps of the largest terms summed in
     /// it, in pixels. A solve that stalls there has found the answer to the precision of
     /// `T`; only displacements of hundreds of pixels or more reach 1e-12 px this way in f64.
@@ -390,4 +425,12 @@ impl<T: Real> Camera<T> {
         let margin = T::from_f64(NEAR_FOLD);
         x * x + y * y > (T::ONE - margin) * self.fold_radius_squared() || l.determinant() < margin
     }
+}
+
+/// The Newton step `J⁻¹·r` for the symmetric Jacobian `(j00, j01, j11)`; shared by both
+/// solvers so that their full steps are the same to the bit.
+#[inline(always)]
+fn newton_step<T: Real>((j00, j01, j11): (T, T, T), rx: T, ry: T) -> (T, T) {
+    let inv = T::ONE / (j00 * j11 - j01 * j01);
+    ((j11 * rx - j01 * ry) * inv, (j00 * ry - j01 * rx) * inv)
 }

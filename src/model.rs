@@ -62,27 +62,37 @@ impl<T: Real> Distortion<T> {
         (dx, dy)
     }
 
-    /// Displacement and Jacobian at one normalized point.
+    /// The Jacobian's three distinct entries `(∂x_d/∂x, ∂x_d/∂y = ∂y_d/∂x, ∂y_d/∂y)`.
     #[inline(always)]
-    pub(crate) fn local(&self, x: T, y: T) -> Local<T> {
+    pub(crate) fn jacobian_xy(&self, x: T, y: T) -> (T, T, T) {
         let x2 = x * x;
         let y2 = y * y;
         let xy = x * y;
         let r2 = x2 + y2;
-        let radial_excess = r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-        let radial = T::ONE + radial_excess;
+        let radial = T::ONE + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
         // d(radial)/d(r²), doubled: ∂radial/∂x = 2x·slope.
-        let slope2 = T::TWO * (self.k1 + r2 * (T::TWO * self.k2 + T::from_f64(3.0) * r2 * self.k3));
-        let two_xy = xy + xy;
+        let three = T::from_f64(3.0);
+        let slope2 = T::TWO * (self.k1 + r2 * (T::TWO * self.k2 + three * r2 * self.k3));
         let two_p1 = self.p1 + self.p1;
         let two_p2 = self.p2 + self.p2;
-        let three = T::from_f64(3.0);
+        (
+            radial + x2 * slope2 + two_p1 * y + three * two_p2 * x,
+            xy * slope2 + two_p1 * x + two_p2 * y,
+            radial + y2 * slope2 + three * two_p1 * y + two_p2 * x,
+        )
+    }
+
+    /// Displacement and Jacobian at one normalized point.
+    #[inline(always)]
+    pub(crate) fn local(&self, x: T, y: T) -> Local<T> {
+        let (dx, dy) = self.displacement_xy(x, y);
+        let (j00, j01, j11) = self.jacobian_xy(x, y);
         Local {
-            dx: x * radial_excess + self.p1 * two_xy + self.p2 * (r2 + x2 + x2),
-            dy: y * radial_excess + self.p1 * (r2 + y2 + y2) + self.p2 * two_xy,
-            j00: radial + x2 * slope2 + two_p1 * y + three * two_p2 * x,
-            j01: xy * slope2 + two_p1 * x + two_p2 * y,
-            j11: radial + y2 * slope2 + three * two_p1 * y + two_p2 * x,
+            dx,
+            dy,
+            j00,
+            j01,
+            j11,
         }
     }
 

@@ -77,6 +77,33 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(500))]
 
     #[test]
+    fn batch_inverse_agrees_with_the_pointwise_solver(k in intrinsics(), d in coefficients(), seed in any::<u64>()) {
+        let cam = camera::<f64>(k, d);
+        let mut rng = SplitMix64::new(seed);
+        // Distorted images of points inside the domain, and some raw pixels that may not be.
+        let points: Vec<DVec2> = (0..37)
+            .map(|i| {
+                let p = point_within(&cam, rng.next_f64() * 0.99, rng.next_f64() * 6.3, R_CAP);
+                if i % 3 == 0 { cam.to_pixel(p) } else { cam.distort_pixel(cam.to_pixel(p)) }
+            })
+            .collect();
+        let mut out = vec![DVec2::ZERO; points.len()];
+        let criteria = Criteria::default();
+        let report = cam.undistort_pixels(&points, &mut out, &criteria).unwrap();
+        let mut failed = 0;
+        for (p, q) in points.iter().zip(&out) {
+            match cam.undistort_pixel(*p, &criteria) {
+                Ok(s) if s.converged => prop_assert!((s.point - *q).length() <= 1e-9, "{p}: {s:?} vs {q}"),
+                _ => {
+                    failed += 1;
+                    prop_assert!(q.x.is_nan() && q.y.is_nan(), "{p} failed alone but gave {q}");
+                }
+            }
+        }
+        prop_assert_eq!(failed, report.invalid + report.out_of_domain + report.not_converged);
+    }
+
+    #[test]
     fn jacobian_matches_central_differences(d in coefficients(), x in -1.5..1.5f64, y in -1.5..1.5f64) {
         let cam = camera::<f64>([1000.0, 1000.0, 0.0, 0.0], d);
         let p = DVec2::new(x, y);
