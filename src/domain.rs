@@ -78,7 +78,8 @@ fn polish_cubic_root<T: Real>(a: T, b: T, c: T, mut t: T) -> T {
         }
         let next = t - value / slope;
         let next_value = ((next + a) * next + b) * next + c;
-        if !(next_value.abs() < value.abs()) {
+        // Stop unless strictly better (a NaN is not).
+        if next_value.abs() >= value.abs() || !next_value.is_finite() {
             break;
         }
         t = next;

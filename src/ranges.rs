@@ -145,7 +145,8 @@ impl<T: Real> Camera<T> {
             let d = coefficient.set(*self.distortion(), value);
             self.normalized_length_px(d.displacement(poi))
         };
-        if !(shift(current) <= budget.max_shift_px) {
+        let current_shift = shift(current);
+        if current_shift > budget.max_shift_px || !current_shift.is_finite() {
             return Err(Error::invalid(
                 "max_shift_px",
                 "is smaller than the point of interest's current displacement",

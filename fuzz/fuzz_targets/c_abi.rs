@@ -13,7 +13,15 @@ fuzz_target!(|data: &[u8]| {
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
         .collect();
     let mut cam = bc_camera {
-        fx: v[0], fy: v[1], cx: v[2], cy: v[3], k1: v[4], k2: v[5], k3: v[6], p1: v[7], p2: v[8],
+        fx: v[0],
+        fy: v[1],
+        cx: v[2],
+        cy: v[3],
+        k1: v[4],
+        k2: v[5],
+        k3: v[6],
+        p1: v[7],
+        p2: v[8],
     };
     let mut points: Vec<f64> = v[9..].to_vec();
     points.truncate(points.len() & !1);
@@ -30,15 +38,48 @@ fuzz_target!(|data: &[u8]| {
     let mut out32 = vec![0.0f32; singles.len()];
     // SAFETY: every pointer refers to a live local of the stated length.
     unsafe {
-        not_panic(bc_distort_points(&cam, points.as_ptr(), out.as_mut_ptr(), n));
-        not_panic(bc_undistort_points(&cam, points.as_ptr(), out.as_mut_ptr(), n));
+        not_panic(bc_distort_points(
+            &cam,
+            points.as_ptr(),
+            out.as_mut_ptr(),
+            n,
+        ));
+        not_panic(bc_undistort_points(
+            &cam,
+            points.as_ptr(),
+            out.as_mut_ptr(),
+            n,
+        ));
         not_panic(bc_undistort_points(&cam, out.as_ptr(), out.as_mut_ptr(), n));
-        not_panic(bc_distort_points_f32(&cam, singles.as_ptr(), out32.as_mut_ptr(), n));
-        not_panic(bc_undistort_points_f32(&cam, singles.as_ptr(), out32.as_mut_ptr(), n));
-        not_panic(bc_coefficient_interval(&cam, w, h, which, v[9], &mut lo, &mut hi));
+        not_panic(bc_distort_points_f32(
+            &cam,
+            singles.as_ptr(),
+            out32.as_mut_ptr(),
+            n,
+        ));
+        not_panic(bc_undistort_points_f32(
+            &cam,
+            singles.as_ptr(),
+            out32.as_mut_ptr(),
+            n,
+        ));
+        not_panic(bc_coefficient_interval(
+            &cam, w, h, which, v[9], &mut lo, &mut hi,
+        ));
         not_panic(bc_image_in_domain(&cam, w % 97, h % 97, &mut flag));
-        not_panic(bc_focal_scale_without_black_pixels(&cam, w % 97, h % 97, &mut scale));
+        not_panic(bc_focal_scale_without_black_pixels(
+            &cam,
+            w % 97,
+            h % 97,
+            &mut scale,
+        ));
         not_panic(bc_camera_from_hfov(v[0], w, h, v[2], v[3], &mut cam));
-        not_panic(bc_sample_distortion(&mut cam, w % 97, h % 97, v[9], u64::from(data[3])));
+        not_panic(bc_sample_distortion(
+            &mut cam,
+            w % 97,
+            h % 97,
+            v[9],
+            u64::from(data[3]),
+        ));
     }
 });

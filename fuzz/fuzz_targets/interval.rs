@@ -17,18 +17,39 @@ fuzz_target!(|data: &[u8]| {
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
         .collect();
     let Ok(camera) = Camera::new(
-        Intrinsics { fx: v[0], fy: v[1], cx: v[2], cy: v[3] },
-        Distortion { k1: v[4], k2: v[5], k3: v[6], p1: v[7], p2: v[8] },
+        Intrinsics {
+            fx: v[0],
+            fy: v[1],
+            cx: v[2],
+            cy: v[3],
+        },
+        Distortion {
+            k1: v[4],
+            k2: v[5],
+            k3: v[6],
+            p1: v[7],
+            p2: v[8],
+        },
     ) else {
         return;
     };
-    let budget = ShiftBudget { max_shift_px: v[9], point_of_interest: DVec2::new(v[10], v[11]) };
+    let budget = ShiftBudget {
+        max_shift_px: v[9],
+        point_of_interest: DVec2::new(v[10], v[11]),
+    };
     if let Ok(range) = camera.coefficient_interval(which, &budget, &BisectionCriteria::default()) {
         for end in [range.lo, range.hi] {
             if end.is_finite() {
                 let d = which.set(*camera.distortion(), end);
-                let shifted = camera.with_distortion(d).unwrap().displacement_px(budget.point_of_interest);
-                assert!(shifted <= budget.max_shift_px, "end {end} moves {shifted} > {}", budget.max_shift_px);
+                let shifted = camera
+                    .with_distortion(d)
+                    .unwrap()
+                    .displacement_px(budget.point_of_interest);
+                assert!(
+                    shifted <= budget.max_shift_px,
+                    "end {end} moves {shifted} > {}",
+                    budget.max_shift_px
+                );
             }
         }
     }

@@ -15,7 +15,9 @@ fn numbers<const N: usize>(data: &[u8]) -> Option<[f64; N]> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Some([fx, fy, cx, cy, k1, k2, k3, p1, p2, u, v]) = numbers::<11>(data) else { return };
+    let Some([fx, fy, cx, cy, k1, k2, k3, p1, p2, u, v]) = numbers::<11>(data) else {
+        return;
+    };
     let Ok(camera) = Camera::new(
         Intrinsics { fx, fy, cx, cy },
         Distortion { k1, k2, k3, p1, p2 },
@@ -27,7 +29,10 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(solution) = camera.undistort_pixel(target, &criteria) {
         if solution.converged {
             let n = camera.to_normalized(solution.point);
-            assert!(camera.is_valid_normalized(n), "converged outside the domain: {solution:?}");
+            assert!(
+                camera.is_valid_normalized(n),
+                "converged outside the domain: {solution:?}"
+            );
             assert!(solution.residual_px.is_finite());
         }
     }

@@ -16,8 +16,17 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 #[no_mangle]
 pub unsafe extern "C" fn firmware_undistort(xy: *mut f32, n: usize) -> i32 {
     let camera = match Camera::<f32>::new(
-        Intrinsics { fx: 800.0, fy: 800.0, cx: 640.0, cy: 360.0 },
-        Distortion { k1: -0.12, k2: 0.02, ..Distortion::NONE },
+        Intrinsics {
+            fx: 800.0,
+            fy: 800.0,
+            cx: 640.0,
+            cy: 360.0,
+        },
+        Distortion {
+            k1: -0.12,
+            k2: 0.02,
+            ..Distortion::NONE
+        },
     ) {
         Ok(c) => c,
         Err(_) => return -1,
