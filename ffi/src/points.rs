@@ -55,9 +55,27 @@ unsafe fn points<'a, T: Real>(
     Ok(Points::Separate(input, output))
 }
 
-fn camera_as<T: Real>(cam: *const bc_camera) -> Result<Camera<T>, Failure> {
-    let camera = input!(cam).to_camera()?;
-    Ok(camera.convert::<T>()?)
+/// The body of every point batch: a validated camera in precision `T`, `n = 0` as a no-op,
+/// then `apply` on the viewed points.
+///
+/// # Safety
+/// As the exported functions.
+unsafe fn batch<T: Real>(
+    cam: *const bc_camera,
+    xy_in: *const T,
+    xy_out: *mut T,
+    n: usize,
+    apply: impl FnOnce(&Camera<T>, Points<'_, T::Vec2>) -> Result<(), Failure>,
+) -> bc_status {
+    boundary(|| {
+        let camera = input!(cam).to_camera()?.convert::<T>()?;
+        if n == 0 {
+            return Ok(());
+        }
+        // SAFETY: forwarded from the caller's contract.
+        let points = unsafe { points::<T>(xy_in, xy_out, n)? };
+        apply(&camera, points)
+    })
 }
 
 /// Shared body of `bc_distort_points` and its f32 twin.
@@ -70,18 +88,13 @@ unsafe fn distort<T: Real>(
     xy_out: *mut T,
     n: usize,
 ) -> bc_status {
-    boundary(|| {
-        let camera = camera_as::<T>(cam)?;
-        if n == 0 {
-            return Ok(());
-        }
-        // SAFETY: forwarded from the caller's contract.
-        match unsafe { points::<T>(xy_in, xy_out, n)? } {
-            Points::InPlace(all) => camera.distort_pixels_in_place(all)?,
-            Points::Separate(input, output) => camera.distort_pixels(input, output)?,
-        }
-        Ok(())
-    })
+    // SAFETY: forwarded from the caller's contract.
+    unsafe {
+        batch(cam, xy_in, xy_out, n, |camera, points| match points {
+            Points::InPlace(all) => Ok(camera.distort_pixels_in_place(all)?),
+            Points::Separate(input, output) => Ok(camera.distort_pixels(input, output)?),
+        })
+    }
 }
 
 /// Shared body of `bc_undistort_points` and its f32 twin.
@@ -94,19 +107,19 @@ unsafe fn undistort<T: Real>(
     xy_out: *mut T,
     n: usize,
 ) -> bc_status {
-    boundary(|| {
-        let camera = camera_as::<T>(cam)?;
-        if n == 0 {
-            return Ok(());
-        }
-        let criteria = Criteria::default();
-        // SAFETY: forwarded from the caller's contract.
-        let report = match unsafe { points::<T>(xy_in, xy_out, n)? } {
-            Points::InPlace(all) => camera.undistort_pixels_in_place(all, &criteria),
-            Points::Separate(input, output) => camera.undistort_pixels(input, output, &criteria)?,
-        };
-        Ok(report.status()?)
-    })
+    let criteria = Criteria::default();
+    // SAFETY: forwarded from the caller's contract.
+    unsafe {
+        batch(cam, xy_in, xy_out, n, |camera, points| {
+            let report = match points {
+                Points::InPlace(all) => camera.undistort_pixels_in_place(all, &criteria),
+                Points::Separate(input, output) => {
+                    camera.undistort_pixels(input, output, &criteria)?
+                }
+            };
+            Ok(report.status()?)
+        })
+    }
 }
 
 /// Distorts `n` ideal (undistorted) pixels into distorted pixels. `xy_in` and `xy_out` hold
