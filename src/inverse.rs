@@ -39,6 +39,8 @@ impl<T: Real> Default for Criteria<T> {
 const DEFAULT_MAX_ITERATIONS: u32 = 100;
 /// How many times a Newton step is halved before the solve counts as stalled.
 const MAX_STEP_HALVINGS: u32 = 60;
+/// Halvings that bring any finite start to the centre of the domain.
+const MAX_PULLS_TO_CENTRE: u32 = 2200;
 /// Fixed-point steps of the first guess; see `warm_start`.
 const WARM_START_STEPS: u32 = 2;
 /// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
@@ -324,7 +326,14 @@ impl<T: Real> Camera<T> {
             (x, y) = (tx, ty);
             l = d.local(x, y);
         }
+        let mut pulls = 0;
         while !self.local_is_valid(x, y, &l) {
+            // Bounded: from the largest float to the centre takes about 2100 halvings; the
+            // centre is valid for every camera (`Camera::new` guarantees r_max > 0).
+            pulls += 1;
+            if pulls > MAX_PULLS_TO_CENTRE {
+                return Err(Error::OutOfDomain);
+            }
             x *= T::HALF;
             y *= T::HALF;
             l = d.local(x, y);

@@ -87,6 +87,8 @@ pub trait Real:
     fn atan(self) -> Self;
     /// Neither NaN nor infinite.
     fn is_finite(self) -> bool;
+    /// Not a number.
+    fn is_nan(self) -> bool;
     /// Builds a point.
     fn vec2(x: Self, y: Self) -> Self::Vec2;
     /// Splits a point into its coordinates.
@@ -151,6 +153,10 @@ macro_rules! impl_real {
             #[inline(always)]
             fn is_finite(self) -> bool {
                 $t::is_finite(self)
+            }
+            #[inline(always)]
+            fn is_nan(self) -> bool {
+                $t::is_nan(self)
             }
             #[inline(always)]
             fn vec2(x: Self, y: Self) -> Self::Vec2 {
