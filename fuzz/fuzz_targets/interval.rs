@@ -39,12 +39,10 @@ fuzz_target!(|data: &[u8]| {
     };
     if let Ok(range) = camera.coefficient_interval(which, &budget, &BisectionCriteria::default()) {
         for end in [range.lo, range.hi] {
-            if end.is_finite() {
-                let d = which.set(*camera.distortion(), end);
-                let shifted = camera
-                    .with_distortion(d)
-                    .unwrap()
-                    .displacement_px(budget.point_of_interest);
+            // An end so large that its camera cannot be evaluated is refused by Camera::new.
+            let d = which.set(*camera.distortion(), end);
+            if let (true, Ok(moved)) = (end.is_finite(), camera.with_distortion(d)) {
+                let shifted = moved.displacement_px(budget.point_of_interest);
                 assert!(
                     shifted <= budget.max_shift_px,
                     "end {end} moves {shifted} > {}",

@@ -26,16 +26,18 @@ fuzz_target!(|data: &[u8]| {
     };
     let target = DVec2::new(u, v);
     let criteria = Criteria::default();
-    if let Ok(solution) = camera.undistort_pixel(target, &criteria) {
+    // In normalized coordinates (pixels can lose the point to rounding when cx ≫ fx·x).
+    let normalized = camera.to_normalized(target);
+    if let Ok(solution) = camera.undistort_normalized(normalized, &criteria) {
         if solution.converged {
-            let n = camera.to_normalized(solution.point);
             assert!(
-                camera.is_valid_normalized(n),
+                camera.is_valid_normalized(solution.point),
                 "converged outside the domain: {solution:?}"
             );
             assert!(solution.residual_px.is_finite());
         }
     }
+    let _ = camera.undistort_pixel(target, &criteria);
     let mut batch = [target; 3];
     let _ = camera.undistort_pixels_in_place(&mut batch, &criteria);
 });
