@@ -110,7 +110,10 @@ impl<T: Real> Camera<T> {
         let fold_radius = distortion.fold_radius();
         if fold_radius.is_nan() || fold_radius <= T::ZERO {
             // Only coefficients near the float range's end (beyond ~1e300) get here.
-            return Err(Error::invalid("distortion", "coefficients too large to evaluate"));
+            return Err(Error::invalid(
+                "distortion",
+                "coefficients too large to evaluate",
+            ));
         }
         Ok(Camera {
             intrinsics,

@@ -312,18 +312,51 @@ fn focal_scale_keeps_every_sample_inside_the_source() {
 fn absurd_coefficients_are_refused_or_handled_without_hanging() {
     // Found by the `inverse` fuzz target: coefficients near the end of the float range made
     // the fold radius NaN and the solver's start loop spin forever.
-    let huge = Distortion { k1: 6.5e286, k2: 6.5e286, k3: 6.5e286, p1: 6.5e286, p2: 6.5e286 };
-    let k = Intrinsics { fx: 6.5e286, fy: 6.5e286, cx: 6.5e286, cy: 6.5e286 };
+    let huge = Distortion {
+        k1: 6.5e286,
+        k2: 6.5e286,
+        k3: 6.5e286,
+        p1: 6.5e286,
+        p2: 6.5e286,
+    };
+    let k = Intrinsics {
+        fx: 6.5e286,
+        fy: 6.5e286,
+        cx: 6.5e286,
+        cy: 6.5e286,
+    };
     match Camera::<f64>::new(k, huge) {
-        Err(e) => assert!(matches!(e, Error::InvalidArgument { name: "distortion", .. }), "{e}"),
+        Err(e) => assert!(
+            matches!(
+                e,
+                Error::InvalidArgument {
+                    name: "distortion",
+                    ..
+                }
+            ),
+            "{e}"
+        ),
         Ok(cam) => {
             let s = cam.undistort_pixel(DVec2::new(6.5e286, 5e-324), &Criteria::default());
-            assert!(!matches!(s, Ok(u) if u.converged && !u.residual_px.is_finite()), "{s:?}");
+            assert!(
+                !matches!(s, Ok(u) if u.converged && !u.residual_px.is_finite()),
+                "{s:?}"
+            );
         }
     }
     // Large but evaluable coefficients give a camera whose far points fail cleanly: the
     // residual overflows, and the solve says it did not converge.
-    let big = Camera::new(intrinsics(), Distortion { k1: 1e150, ..Distortion::NONE }).unwrap();
+    let big = Camera::new(
+        intrinsics(),
+        Distortion {
+            k1: 1e150,
+            ..Distortion::NONE
+        },
+    )
+    .unwrap();
     let far = big.undistort_pixel(DVec2::new(1e300, 1e300), &Criteria::default());
-    assert!(matches!(far, Ok(u) if !u.converged) || far == Err(Error::OutOfDomain), "{far:?}");
+    assert!(
+        matches!(far, Ok(u) if !u.converged) || far == Err(Error::OutOfDomain),
+        "{far:?}"
+    );
 }

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 /// The repository root.
 fn repo() -> PathBuf {
@@ -29,13 +30,39 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// The directory with the C libraries (`.a` and `.so`) built from this source tree.
+///
+/// `cargo test` builds the crate only as an rlib for its tests, so the C libraries are built
+/// here, once per test binary, by a nested `cargo build` into a target directory of its own
+/// (the outer cargo holds the lock on the usual one while tests run).
+fn library_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let target = profile_dir().join("c-abi-library");
+        let out = Command::new(env!("CARGO"))
+            .args([
+                "build",
+                "--quiet",
+                "-p",
+                "brown-conrady-ffi",
+                "--target-dir",
+            ])
+            .arg(&target)
+            .current_dir(repo())
+            .output()
+            .expect("cargo runs");
+        assert!(
+            out.status.success(),
+            "building the C library failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        target.join("debug")
+    })
+}
+
 fn static_library() -> PathBuf {
-    let lib = profile_dir().join("libbrown_conrady_ffi.a");
-    assert!(
-        lib.exists(),
-        "{} is missing: cargo should build it with the test",
-        lib.display()
-    );
+    let lib = library_dir().join("libbrown_conrady_ffi.a");
+    assert!(lib.exists(), "{} is missing after the build", lib.display());
     lib
 }
 
@@ -180,7 +207,7 @@ fn pkg_config_file_links_a_program_in_two_lines() {
     let dir = scratch("pkg-config");
     let template = std::fs::read_to_string(repo().join("ffi/brown-conrady.pc.in")).expect("pc.in");
     let pc = template
-        .replace("@LIBDIR@", &profile_dir().display().to_string())
+        .replace("@LIBDIR@", &library_dir().display().to_string())
         .replace(
             "@INCLUDEDIR@",
             &repo().join("include").display().to_string(),
@@ -212,7 +239,7 @@ fn pkg_config_file_links_a_program_in_two_lines() {
         String::from_utf8_lossy(&status.stderr)
     );
     let out = Command::new(&exe)
-        .env("LD_LIBRARY_PATH", profile_dir())
+        .env("LD_LIBRARY_PATH", library_dir())
         .output()
         .expect("runs");
     assert!(
