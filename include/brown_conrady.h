@@ -105,8 +105,16 @@ enum bc_status bc_camera_validate(const struct bc_camera *cam);
 // `cam` points to a `bc_camera`; `r_max` to a writable double.
 enum bc_status bc_fold_radius(const struct bc_camera *cam, double *r_max);
 
-// Whether the ideal pixel `(u, v)` lies in the valid domain (inside the fold radius, with a
-// positive Jacobian determinant).
+// The radius, normalized, of the disk around the principal point on which the model is
+// provably one-to-one (the valid domain): the fold radius when `p1 = p2 = 0`, slightly
+// inside it otherwise; `INFINITY` when unbounded.
+//
+// # Safety
+// `cam` points to a `bc_camera`; `r_valid` to a writable double.
+enum bc_status bc_valid_radius(const struct bc_camera *cam, double *r_valid);
+
+// Whether the ideal pixel `(u, v)` lies in the valid domain (inside [`bc_valid_radius`],
+// with a positive Jacobian determinant).
 //
 // # Safety
 // `cam` points to a `bc_camera`; `valid` to a writable bool.

@@ -85,8 +85,8 @@ impl ImageSize {
 pub struct Camera<T: Real = f64> {
     intrinsics: Intrinsics<T>,
     distortion: Distortion<T>,
-    /// Square of [`Distortion::fold_radius`], cached.
-    fold_radius_sq: T,
+    /// Square of [`Distortion::valid_radius`], cached.
+    valid_radius_sq: T,
     /// `1 / fx` and `1 / fy`, cached: pixel → normalized is a multiplication, as in OpenCV.
     inv_focal: (T, T),
 }
@@ -107,9 +107,9 @@ impl<T: Real> Camera<T> {
         ensure_finite("k3", distortion.k3)?;
         ensure_finite("p1", distortion.p1)?;
         ensure_finite("p2", distortion.p2)?;
-        let fold_radius = distortion.fold_radius();
-        if fold_radius.is_nan() || fold_radius <= T::ZERO {
-            // Only coefficients near the float range's end (beyond ~1e300) get here.
+        let valid_radius = distortion.valid_radius();
+        if valid_radius.is_nan() {
+            // Only coefficients beyond ~1e300 get here.
             return Err(Error::invalid(
                 "distortion",
                 "coefficients too large to evaluate",
@@ -118,7 +118,7 @@ impl<T: Real> Camera<T> {
         Ok(Camera {
             intrinsics,
             distortion,
-            fold_radius_sq: fold_radius * fold_radius,
+            valid_radius_sq: valid_radius * valid_radius,
             inv_focal: (T::ONE / intrinsics.fx, T::ONE / intrinsics.fy),
         })
     }
@@ -171,10 +171,11 @@ impl<T: Real> Camera<T> {
         &self.distortion
     }
 
-    /// Square of the valid-domain radius in normalized coordinates (infinite when unbounded).
+    /// Square of [`Distortion::valid_radius`], in normalized coordinates (infinite when
+    /// unbounded).
     #[must_use]
-    pub fn fold_radius_squared(&self) -> T {
-        self.fold_radius_sq
+    pub fn valid_radius_squared(&self) -> T {
+        self.valid_radius_sq
     }
 
     /// Horizontal field of view in degrees for an image `width` pixels wide:

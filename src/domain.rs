@@ -3,8 +3,16 @@
 //! The radial part `r ↦ r·(1 + k1·r² + k2·r⁴ + k3·r⁶)` is increasing, hence invertible, up to
 //! the first radius where its derivative `1 + 3k1·s + 5k2·s² + 7k3·s³` (with `s = r²`)
 //! vanishes: the fold radius of Leotta, Russell and Matrai, "On the Maximum Radius of
-//! Polynomial Lens Distortion" (WACV 2022). A point is valid when it lies inside that radius
-//! and the full Jacobian, tangential terms included, has a positive determinant there.
+//! Polynomial Lens Distortion" (WACV 2022).
+//!
+//! Tangential terms can fold the model earlier, and a positive Jacobian determinant at a
+//! point does not rule out a second preimage elsewhere (the property tests found one). The
+//! valid domain is therefore the disk of [`Distortion::valid_radius`], on which the model is
+//! provably one-to-one: its Jacobian is symmetric, with radial part `R·I + 2R'·v·vᵀ`
+//! (eigenvalues `R(r²)` and `f'(r)`) and tangential part of spectral norm at most
+//! `6r·(|p1| + |p2|)`. Where both radial eigenvalues exceed that bound, the Jacobian is
+//! positive definite (Weyl), so on the disk the model is the gradient of a strictly convex
+//! function, hence injective. Without tangential terms the disk is exactly the fold radius.
 
 use heapless::Vec;
 
@@ -14,24 +22,61 @@ impl<T: Real> Distortion<T> {
     /// The fold radius `r_max` in normalized coordinates: `√s` for the smallest positive root
     /// `s` of `1 + 3k1·s + 5k2·s² + 7k3·s³`, or infinity when there is none.
     ///
-    /// See also [`Camera::is_valid_normalized`] for the per-point test.
+    /// See also [`Distortion::valid_radius`], which also accounts for the tangential terms.
     #[must_use]
     pub fn fold_radius(&self) -> T {
-        // With t = 1/s the polynomial becomes the monic cubic t³ + 3k1·t² + 5k2·t + 7k3,
-        // whose largest positive root gives the smallest positive s. Monic: no division by
-        // a vanishing k3, and k3 = 0 (or k2 = k3 = 0) needs no special case.
-        let c2 = T::from_f64(3.0) * self.k1;
-        let c1 = T::from_f64(5.0) * self.k2;
-        let c0 = T::from_f64(7.0) * self.k3;
-        let largest = monic_cubic_real_roots(c2, c1, c0)
-            .into_iter()
-            .filter(|&t| t > T::ZERO)
-            .fold(T::ZERO, |a, t| if t > a { t } else { a });
-        if largest > T::ZERO {
-            T::ONE / largest.sqrt()
-        } else {
-            T::INFINITY
+        let [three, five, seven] = [3.0, 5.0, 7.0].map(T::from_f64);
+        smallest_positive_root(T::ONE, three * self.k1, five * self.k2, seven * self.k3).sqrt()
+    }
+
+    /// The radius of the disk, centred on the principal point, on which the model is
+    /// one-to-one with a positive definite Jacobian (see the module documentation): the first
+    /// `r` where `min(R(r²), f'(r)) = 6r·(|p1| + |p2|)`, with `r` bounded by
+    /// `(a + r²/a) / 2` (tight at `a`, the fold radius or 1) so that both conditions stay
+    /// cubics in `r²`. Equal to [`Distortion::fold_radius`] when `p1 = p2 = 0`, slightly
+    /// inside it otherwise, infinite when unbounded, and zero (no valid point) only for
+    /// tangential coefficients of the order of 0.1 and more.
+    #[must_use]
+    pub fn valid_radius(&self) -> T {
+        let [three, five, seven] = [3.0, 5.0, 7.0].map(T::from_f64);
+        let fold = self.fold_radius();
+        let half_c = three * (self.p1.abs() + self.p2.abs());
+        if half_c == T::ZERO {
+            return fold;
         }
+        let a = if fold.is_finite() { fold } else { T::ONE };
+        let constant = T::ONE - half_c * a;
+        if !(constant > T::ZERO) {
+            return T::ZERO;
+        }
+        let slope = half_c / a;
+        // The radial eigenvalue f'(r) = 1 + 3k1·s + 5k2·s² + 7k3·s³ and the other, R(s).
+        let radial = smallest_positive_root(
+            constant,
+            three * self.k1 - slope,
+            five * self.k2,
+            seven * self.k3,
+        );
+        let other = smallest_positive_root(constant, self.k1 - slope, self.k2, self.k3);
+        let s = if radial < other { radial } else { other };
+        s.sqrt()
+    }
+}
+
+/// The smallest positive root of `d0 + d1·s + d2·s² + d3·s³` for `d0 > 0`, or infinity.
+///
+/// With `t = 1/s` the polynomial becomes the monic cubic `t³ + (d1/d0)·t² + (d2/d0)·t +
+/// d3/d0`, whose largest positive root gives the smallest positive `s`: no division by a
+/// vanishing `d3`, and `d3 = 0` (or `d2 = d3 = 0`) needs no special case.
+fn smallest_positive_root<T: Real>(d0: T, d1: T, d2: T, d3: T) -> T {
+    let largest = monic_cubic_real_roots(d1 / d0, d2 / d0, d3 / d0)
+        .into_iter()
+        .filter(|&t| t > T::ZERO)
+        .fold(T::ZERO, |a, t| if t > a { t } else { a });
+    if largest > T::ZERO {
+        T::ONE / largest
+    } else {
+        T::INFINITY
     }
 }
 
@@ -88,8 +133,9 @@ fn polish_cubic_root<T: Real>(a: T, b: T, c: T, mut t: T) -> T {
 }
 
 impl<T: Real> Camera<T> {
-    /// Whether a normalized ideal point lies in the valid domain: inside the fold radius,
-    /// with a positive Jacobian determinant (which covers the tangential terms).
+    /// Whether a normalized ideal point lies in the valid domain: inside
+    /// [`Distortion::valid_radius`] (which accounts for the tangential terms), with a
+    /// positive Jacobian determinant.
     #[must_use]
     #[inline(always)]
     pub fn is_valid_normalized(&self, point: T::Vec2) -> bool {
@@ -105,7 +151,7 @@ impl<T: Real> Camera<T> {
 
     #[inline(always)]
     pub(crate) fn is_valid_xy(&self, x: T, y: T) -> bool {
-        x * x + y * y < self.fold_radius_squared()
+        x * x + y * y < self.valid_radius_squared()
             && self.distortion().local(x, y).determinant() > T::ZERO
     }
 

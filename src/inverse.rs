@@ -41,8 +41,6 @@ const DEFAULT_MAX_ITERATIONS: u32 = 100;
 const MAX_STEP_HALVINGS: u32 = 60;
 /// Halvings that bring any finite start to the centre of the domain.
 const MAX_PULLS_TO_CENTRE: u32 = 2200;
-/// Fixed-point steps of the first guess; see `warm_start`.
-const WARM_START_STEPS: u32 = 2;
 /// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
 /// unfinished points go to the damped solver.
 const LOCKSTEP_ITERATIONS: u32 = 8;
@@ -182,9 +180,8 @@ impl<T: Real> Camera<T> {
     ///
     /// Chunks of points first take plain Newton steps in lockstep (vectorized); a point
     /// whose result is not a converged point of the valid domain is then solved again, alone,
-    /// by the damped solver of [`Camera::undistort_pixel`]. Both start from the same guess
-    /// and take the same full Newton steps where no damping is needed, so their answers
-    /// agree.
+    /// by the damped solver of [`Camera::undistort_pixel`]. Both start at the target and
+    /// take the same full Newton steps where no damping is needed, so their answers agree.
     ///
     /// # Errors
     /// [`Error::BufferTooSmall`] when `output` is shorter than `input`. Per-point failures
@@ -235,48 +232,35 @@ impl<T: Real> Camera<T> {
         for i in 0..LANES {
             (tx[i], ty[i]) = self.normalized_xy(chunk.x[i], chunk.y[i]);
         }
-        let mut x = [T::ZERO; LANES];
-        let mut y = [T::ZERO; LANES];
-        for i in 0..LANES {
-            (x[i], y[i]) = self.warm_start(tx[i], ty[i]);
-        }
-        let mut rx = [T::ZERO; LANES];
-        let mut ry = [T::ZERO; LANES];
+        let (mut x, mut y) = (tx, ty);
         let mut res_sq = [T::ZERO; LANES];
         let mut steps = [0u32; LANES];
         let max_steps = criteria.max_iterations.min(LOCKSTEP_ITERATIONS);
         let mut round = 0;
         loop {
-            // Residuals first: when every lane meets the tolerance, no Jacobian is needed.
-            let mut all_done = true;
+            let may_step = round < max_steps;
+            // One straight-line pass per round: residual, and the Newton step where the
+            // tolerance is unmet (selects, no branches, so that it vectorizes).
             for i in 0..LANES {
-                let (dx, dy) = d.displacement_xy(x[i], y[i]);
-                rx[i] = (x[i] - tx[i]) + dx;
-                ry[i] = (y[i] - ty[i]) + dy;
-                res_sq[i] = fx * rx[i] * (fx * rx[i]) + fy * ry[i] * (fy * ry[i]);
-                all_done &= res_sq[i] <= tol_sq;
-            }
-            if all_done || round == max_steps {
-                break;
-            }
-            // Newton steps J⁻¹·r (J is symmetric), taken only where the tolerance is unmet.
-            let mut sx = [T::ZERO; LANES];
-            let mut sy = [T::ZERO; LANES];
-            for i in 0..LANES {
-                (sx[i], sy[i]) = newton_step(d.jacobian_xy(x[i], y[i]), rx[i], ry[i]);
-            }
-            for i in 0..LANES {
-                let active = res_sq[i] > tol_sq;
-                x[i] = if active { x[i] - sx[i] } else { x[i] };
-                y[i] = if active { y[i] - sy[i] } else { y[i] };
+                let l = d.local(x[i], y[i]);
+                let rx = (x[i] - tx[i]) + l.dx;
+                let ry = (y[i] - ty[i]) + l.dy;
+                res_sq[i] = fx * rx * (fx * rx) + fy * ry * (fy * ry);
+                let (sx, sy) = newton_step((l.j00, l.j01, l.j11), rx, ry);
+                let active = may_step & (res_sq[i] > tol_sq);
+                x[i] = if active { x[i] - sx } else { x[i] };
+                y[i] = if active { y[i] - sy } else { y[i] };
                 steps[i] += u32::from(active);
+            }
+            if !may_step || res_sq.iter().all(|&r| r <= tol_sq) {
+                break;
             }
             round += 1;
         }
         let mut valid = [false; LANES];
         for i in 0..LANES {
             let (j00, j01, j11) = d.jacobian_xy(x[i], y[i]);
-            let inside = x[i] * x[i] + y[i] * y[i] < self.fold_radius_squared();
+            let inside = x[i] * x[i] + y[i] * y[i] < self.valid_radius_squared();
             valid[i] = inside & (j00 * j11 - j01 * j01 > T::ZERO) & (res_sq[i] <= tol_sq);
         }
         for i in 0..chunk.len {
@@ -316,20 +300,14 @@ impl<T: Real> Camera<T> {
             (rx * rx + ry * ry, (x - tx) + l.dx, (y - ty) + l.dy)
         };
 
-        // Start at the warm start, or at the target if that is better, pulled towards the
-        // centre until inside the domain (the centre always is: its Jacobian is the identity).
-        let (mut x, mut y) = self.warm_start(tx, ty);
+        // Start at the target itself, pulled towards the centre until inside the domain
+        // (the centre always is: its Jacobian is the identity).
+        let (mut x, mut y) = (tx, ty);
         let mut l = d.local(x, y);
-        if !(self.local_is_valid(x, y, &l)
-            && residual(x, y, &l).0 < residual(tx, ty, &d.local(tx, ty)).0)
-        {
-            (x, y) = (tx, ty);
-            l = d.local(x, y);
-        }
         let mut pulls = 0;
         while !self.local_is_valid(x, y, &l) {
             // Bounded: from the largest float to the centre takes about 2100 halvings; the
-            // centre is valid for every camera (`Camera::new` guarantees r_max > 0).
+            // centre is valid unless the valid radius is zero (absurd tangential terms).
             pulls += 1;
             if pulls > MAX_PULLS_TO_CENTRE {
                 return Err(Error::OutOfDomain);
@@ -384,20 +362,6 @@ impl<T: Real> Camera<T> {
         })
     }
 
-    /// The first guess of both solvers: [`WARM_START_STEPS`] fixed-point steps
-    /// `x ← t − δ(x)` from the target `t`. Each costs a third of a Newton step and shrinks the
-    /// error by `|J − I|`, so two of them save a Newton step over most of an image.
-    #[inline(always)]
-    fn warm_start(&self, tx: T, ty: T) -> (T, T) {
-        let d = self.distortion();
-        let (mut x, mut y) = (tx, ty);
-        for _ in 0..WARM_START_STEPS {
-            let (dx, dy) = d.displacement_xy(x, y);
-            (x, y) = (tx - dx, ty - dy);
-        }
-        (x, y)
-    }
-
     /// The residual's rounding error at `(x, y)`: a few ulps of the largest terms summed in
     /// it, in pixels. A solve that stalls there has found the answer to the precision of
     /// `T`; only displacements of hundreds of pixels or more reach 1e-12 px this way in f64.
@@ -414,7 +378,7 @@ impl<T: Real> Camera<T> {
 
     #[inline(always)]
     fn local_is_valid(&self, x: T, y: T, l: &Local<T>) -> bool {
-        x * x + y * y < self.fold_radius_squared() && l.determinant() > T::ZERO
+        x * x + y * y < self.valid_radius_squared() && l.determinant() > T::ZERO
     }
 
     /// Without tangential terms the valid image is exactly the disk the fold circle maps to:
@@ -422,7 +386,7 @@ impl<T: Real> Camera<T> {
     #[inline(always)]
     fn radially_out_of_reach(&self, tx: T, ty: T) -> bool {
         let d = self.distortion();
-        let s = self.fold_radius_squared();
+        let s = self.valid_radius_squared();
         if d.p1 != T::ZERO || d.p2 != T::ZERO || !s.is_finite() {
             return false;
         }
@@ -432,7 +396,7 @@ impl<T: Real> Camera<T> {
 
     fn near_fold(&self, x: T, y: T, l: &Local<T>) -> bool {
         let margin = T::from_f64(NEAR_FOLD);
-        x * x + y * y > (T::ONE - margin) * self.fold_radius_squared() || l.determinant() < margin
+        x * x + y * y > (T::ONE - margin) * self.valid_radius_squared() || l.determinant() < margin
     }
 }
 

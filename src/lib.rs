@@ -9,7 +9,8 @@
 //!   [`Camera::distort_pixel`]);
 //! - the inverse by damped Newton, reporting how it ended ([`Camera::undistort_pixel`]);
 //! - the valid (invertible) domain ([`Distortion::fold_radius`],
-//!   [`Camera::is_valid_normalized`], [`Camera::image_in_domain`]);
+//!   [`Distortion::valid_radius`], [`Camera::is_valid_normalized`],
+//!   [`Camera::image_in_domain`]);
 //! - the paper's adaptive coefficient ranges and sampler
 //!   ([`Camera::coefficient_interval`], [`Camera::sample_distortion`]).
 //!

@@ -110,3 +110,43 @@ fn from_hfov_and_back() {
         assert_eq!(*cam.distortion(), Distortion::NONE);
     }
 }
+
+#[test]
+fn a_second_preimage_beyond_a_tangential_fold_is_not_valid() {
+    // Found by the round-trip law: the radial slope nearly vanishes at r ≈ 1.1 (but has no
+    // root, so the fold radius is infinite) and the tangential terms fold the model there.
+    // The ideal point at r = 1.15 has a positive Jacobian determinant yet shares its image
+    // with a point at r ≈ 0.98; only the inner one is in the valid domain.
+    let cam = support::camera::<f64>(
+        [200.0, 180.0, 100.0, 100.0],
+        [
+            -0.2759558443943134,
+            -0.12593303645465137,
+            0.07574885057746886,
+            -0.0018565122885377463,
+            -0.0024099680159134222,
+        ],
+    );
+    assert!(cam.distortion().fold_radius().is_infinite());
+    let r = 1.1463760028554895;
+    let outer = DVec2::new(
+        r * 0.675116555732744f64.cos(),
+        r * 0.675116555732744f64.sin(),
+    );
+    assert!(cam.distortion().jacobian(outer).determinant() > 0.0);
+    assert!(
+        !cam.is_valid_normalized(outer),
+        "beyond the valid radius {}",
+        cam.distortion().valid_radius()
+    );
+    let target = cam.distort_normalized(outer);
+    let s = cam
+        .undistort_normalized(target, &Criteria::default())
+        .unwrap();
+    assert!(s.converged && cam.is_valid_normalized(s.point), "{s:?}");
+    assert!(
+        (s.point - outer).length() > 0.05,
+        "the inverse is the inner preimage: {s:?}"
+    );
+    assert!((cam.distort_normalized(s.point) - target).length() < 1e-14);
+}

@@ -139,6 +139,22 @@ proptest! {
     }
 
     #[test]
+    fn the_jacobian_is_positive_definite_on_the_valid_disk(d in coefficients(), f in 0.0..1.0f64, a in 0.0..6.3f64) {
+        let cam = camera::<f64>([1000.0, 1000.0, 0.0, 0.0], d);
+        let dist = cam.distortion();
+        let (valid, fold) = (dist.valid_radius(), dist.fold_radius());
+        prop_assert!(valid <= fold, "valid radius {valid} beyond the fold {fold}");
+        let p = point_within(&cam, f, a, 10.0);
+        let j = dist.jacobian(p);
+        // Symmetric, and both eigenvalues positive: trace and determinant.
+        prop_assert!((j.x_axis.y - j.y_axis.x).abs() <= 1e-12 * (1.0 + j.x_axis.y.abs()));
+        prop_assert!(j.determinant() > 0.0 && j.x_axis.x + j.y_axis.y > 0.0, "{j} at {p}");
+        // Without tangential terms the disk is the fold radius itself.
+        let radial = camera::<f64>([1000.0, 1000.0, 0.0, 0.0], [d[0], d[1], d[2], 0.0, 0.0]);
+        prop_assert_eq!(radial.distortion().valid_radius(), radial.distortion().fold_radius());
+    }
+
+    #[test]
     fn intervals_are_tight_and_safe(k in wide_angle_intrinsics(), d in coefficients(), which in 0..5usize, extra in 0.5..200.0f64, u in 0.0..1.0f64) {
         let cam = camera::<f64>(k, d);
         let budget = cam.displacement_px(DVec2::ZERO) + extra;

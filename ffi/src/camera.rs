@@ -78,8 +78,24 @@ pub unsafe extern "C" fn bc_fold_radius(cam: *const bc_camera, r_max: *mut f64) 
     })
 }
 
-/// Whether the ideal pixel `(u, v)` lies in the valid domain (inside the fold radius, with a
-/// positive Jacobian determinant).
+/// The radius, normalized, of the disk around the principal point on which the model is
+/// provably one-to-one (the valid domain): the fold radius when `p1 = p2 = 0`, slightly
+/// inside it otherwise; `INFINITY` when unbounded.
+///
+/// # Safety
+/// `cam` points to a `bc_camera`; `r_valid` to a writable double.
+#[no_mangle]
+pub unsafe extern "C" fn bc_valid_radius(cam: *const bc_camera, r_valid: *mut f64) -> bc_status {
+    boundary(|| {
+        let camera = input!(cam).to_camera()?;
+        let out = output!(r_valid);
+        *out = camera.distortion().valid_radius();
+        Ok(())
+    })
+}
+
+/// Whether the ideal pixel `(u, v)` lies in the valid domain (inside [`bc_valid_radius`],
+/// with a positive Jacobian determinant).
 ///
 /// # Safety
 /// `cam` points to a `bc_camera`; `valid` to a writable bool.

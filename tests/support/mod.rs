@@ -48,9 +48,10 @@ pub fn coefficients() -> impl Strategy<Value = [f64; 5]> {
         .prop_map(|(k1, k2, k3, p1, p2)| [k1, k2, k3, p1, p2])
 }
 
-/// A normalized point at `fraction` of the way from the centre to `min(r_max, r_cap)`.
+/// A normalized point at `fraction` of the way from the centre to the edge of the valid
+/// domain (or to `r_cap`, if nearer).
 pub fn point_within<T: Real>(camera: &Camera<T>, fraction: f64, angle: f64, r_cap: f64) -> T::Vec2 {
-    let r = camera.distortion().fold_radius().to_f64().min(r_cap) * fraction;
+    let r = camera.distortion().valid_radius().to_f64().min(r_cap) * fraction;
     T::vec2(T::from_f64(r * angle.cos()), T::from_f64(r * angle.sin()))
 }
 

@@ -138,6 +138,13 @@ static void domain_and_ranges(void) {
     EXPECT_STATUS(bc_fold_radius(&pinhole, &r_max), BC_OK);
     EXPECT(isinf(r_max) && r_max > 0);
     EXPECT_STATUS(bc_fold_radius(&cam, NULL), BC_NULL_POINTER);
+    double r_valid = 0.0;
+    EXPECT_STATUS(bc_valid_radius(&cam, &r_valid), BC_OK);
+    EXPECT(r_valid == sqrt(1.0 / 1.2) || fabs(r_valid - sqrt(1.0 / 1.2)) < 1e-12); /* no tangential terms */
+    bc_camera tangential = cam;
+    tangential.p1 = 0.002;
+    EXPECT_STATUS(bc_valid_radius(&tangential, &r_valid), BC_OK);
+    EXPECT(r_valid > 0.0 && r_valid < sqrt(1.0 / 1.2));
 
     bool valid = false, inside = true;
     EXPECT_STATUS(bc_is_valid_pixel(&cam, 320.0, 240.0, &valid), BC_OK);
