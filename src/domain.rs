@@ -46,7 +46,7 @@ impl<T: Real> Distortion<T> {
         }
         let a = if fold.is_finite() { fold } else { T::ONE };
         let constant = T::ONE - half_c * a;
-        if !(constant > T::ZERO) {
+        if constant.is_nan() || constant <= T::ZERO {
             return T::ZERO;
         }
         let slope = half_c / a;
