@@ -21,12 +21,19 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POINTS = 1_000_000
 W, H = 1920, 1080
-# The camera of benches/points.rs: 90 degree H-FOV, barrel with some tangential distortion.
+# The camera of benches/points.rs: 90 degree H-FOV, and its two lenses (k1, k2, k3, p1, p2).
 F = (W / 2) / math.tan(math.radians(45.0))
 CX, CY = 959.5, 539.5
-K1, K2, K3, P1, P2 = -0.28, 0.09, -0.012, 0.0007, -0.0004
+LENSES = {
+    "strong": (-0.28, 0.09, -0.012, 0.0007, -0.0004),
+    "moderate": (-0.08, 0.012, 0.0, 0.0003, -0.0002),
+}
 K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], dtype=np.float64)
-D = np.array([K1, K2, P1, P2, K3], dtype=np.float64)
+
+
+def opencv_coefficients(lens):
+    k1, k2, k3, p1, p2 = LENSES[lens]
+    return np.array([k1, k2, p1, p2, k3], dtype=np.float64)
 MASK = (1 << 64) - 1
 
 
@@ -55,11 +62,11 @@ def best_of(fn, repeats=5):
     return best
 
 
-def distort(ideal):
+def distort(ideal, d):
     x = (ideal[:, 0] - CX) / F
     y = (ideal[:, 1] - CY) / F
     obj = np.stack([x, y, np.ones_like(x)], axis=1).reshape(-1, 1, 3)
-    out, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, D)
+    out, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, d)
     return out.reshape(-1, 2)
 
 
@@ -76,36 +83,41 @@ def main():
     obj_x = (ideal[:, 0] - CX) / F
     obj_y = (ideal[:, 1] - CY) / F
     obj = np.stack([obj_x, obj_y, np.ones_like(obj_x)], axis=1).reshape(-1, 1, 3)
-    distorted = distort(ideal).reshape(-1, 1, 2)
-
-    t_project = best_of(lambda: cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, D), 3)
-    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, D, None, K, (W, H), cv2.CV_32FC1))
-    exact = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
-    t_inv_exact = best_of(lambda: cv2.undistortPoints(distorted, K, D, None, None, K, exact), 3)
-    t_inv_default = best_of(lambda: cv2.undistortPoints(distorted, K, D, None, K), 3)
-    default_err = np.linalg.norm(cv2.undistortPoints(distorted, K, D, None, K).reshape(-1, 2) - ideal, axis=1)
-    exact_err = np.linalg.norm(cv2.undistortPoints(distorted, K, D, None, None, K, exact).reshape(-1, 2) - ideal, axis=1)
+    strong = opencv_coefficients("strong")
+    t_project = best_of(lambda: cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, strong), 3)
+    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, strong, None, K, (W, H), cv2.CV_32FC1))
 
     rate = lambda seconds, n=POINTS: n / seconds / 1e6
-    ours = {
-        (g, p): rate(criterion_seconds(g, p)) for g in ("forward", "inverse") for p in ("f64", "f32")
-    }
     map_rate = rate(t_map, W * H)
     rows = [
-        ("forward f64", ours["forward", "f64"], "projectPoints", rate(t_project)),
-        ("forward f64", ours["forward", "f64"], "initUndistortRectifyMap (per pixel)", map_rate),
-        ("forward f32", ours["forward", "f32"], "initUndistortRectifyMap (per pixel)", map_rate),
-        ("inverse f64, 1e-12 px", ours["inverse", "f64"], "undistortPoints, eps 1e-12", rate(t_inv_exact)),
-        ("inverse f64, 1e-12 px", ours["inverse", "f64"], "undistortPoints, 5 steps (default)", rate(t_inv_default)),
-        ("inverse f32, 1e-4 px", ours["inverse", "f32"], "undistortPoints, 5 steps (default)", rate(t_inv_default)),
+        ("forward f64", rate(criterion_seconds("forward", "f64")), "projectPoints", rate(t_project)),
+        ("forward f64", rate(criterion_seconds("forward", "f64")), "initUndistortRectifyMap (per pixel)", map_rate),
+        ("forward f32", rate(criterion_seconds("forward", "f32")), "initUndistortRectifyMap (per pixel)", map_rate),
     ]
+    errors = []
+    exact = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+    for lens in LENSES:
+        d = opencv_coefficients(lens)
+        distorted = distort(ideal, d).reshape(-1, 1, 2)
+        t_exact = best_of(lambda: cv2.undistortPoints(distorted, K, d, None, None, K, exact), 3)
+        t_default = best_of(lambda: cv2.undistortPoints(distorted, K, d, None, K), 3)
+        ours64 = rate(criterion_seconds("inverse", f"f64-{lens}"))
+        ours32 = rate(criterion_seconds("inverse", f"f32-{lens}"))
+        rows += [
+            (f"inverse f64 {lens}, 1e-12 px", ours64, "undistortPoints, eps 1e-12", rate(t_exact)),
+            (f"inverse f64 {lens}, 1e-12 px", ours64, "undistortPoints, 5 steps (default)", rate(t_default)),
+            (f"inverse f32 {lens}, 1e-4 px", ours32, "undistortPoints, 5 steps (default)", rate(t_default)),
+        ]
+        default_err = np.linalg.norm(cv2.undistortPoints(distorted, K, d, None, K).reshape(-1, 2) - ideal, axis=1)
+        errors.append((lens, default_err))
+
     print(f"\nOpenCV {cv2.__version__}, one thread; 1M points over {W}x{H}; M points/s")
-    print(f"{'this crate':24} {'M/s':>8}   {'OpenCV':38} {'M/s':>8}  {'ratio':>7}")
+    print(f"{'this crate':30} {'M/s':>8}   {'OpenCV':38} {'M/s':>8}  {'ratio':>7}")
     for ours_name, ours_rate, cv_name, cv_rate in rows:
-        print(f"{ours_name:24} {ours_rate:8.1f}   {cv_name:38} {cv_rate:8.2f}  {ours_rate / cv_rate:6.1f}x")
-    print(f"\nOpenCV undistortPoints default error vs truth: p50 {np.percentile(default_err, 50):.2e} px, "
-          f"p99 {np.percentile(default_err, 99):.2e} px, max {default_err.max():.2e} px")
-    print(f"OpenCV undistortPoints eps 1e-12 error: p99 {np.percentile(exact_err, 99):.2e} px, max {exact_err.max():.2e} px")
+        print(f"{ours_name:30} {ours_rate:8.1f}   {cv_name:38} {cv_rate:8.2f}  {ours_rate / cv_rate:6.1f}x")
+    for lens, err in errors:
+        print(f"OpenCV undistortPoints default error vs truth, {lens} lens: p50 {np.percentile(err, 50):.2e} px, "
+              f"p99 {np.percentile(err, 99):.2e} px, max {err.max():.2e} px")
 
 
 if __name__ == "__main__":

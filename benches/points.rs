@@ -11,20 +11,22 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 /// Points per batch.
 const POINTS: usize = 1_000_000;
 
-/// The benchmark camera: 1920×1080, 90° H-FOV, barrel with some tangential distortion.
-/// `benches/compare_opencv.py` uses the same numbers.
-fn camera<T: Real>() -> Camera<T> {
+/// The benchmark lenses on a 1920×1080, 90° H-FOV camera: `strong` barrel distortion
+/// (corners displaced by about 200 px) and a `moderate` one (about 60 px), both with some
+/// tangential distortion. `benches/compare_opencv.py` uses the same numbers.
+const LENSES: [(&str, [f64; 5]); 2] = [
+    ("strong", [-0.28, 0.09, -0.012, 0.0007, -0.0004]),
+    ("moderate", [-0.08, 0.012, 0.0, 0.0003, -0.0002]),
+];
+
+fn camera<T: Real>(lens: [f64; 5]) -> Camera<T> {
     let size = ImageSize::new(1920, 1080).expect("size");
     let c = T::from_f64;
     let pinhole = Camera::from_hfov(c(90.0), size, c(959.5), c(539.5)).expect("camera");
-    let d = Distortion {
-        k1: c(-0.28),
-        k2: c(0.09),
-        k3: c(-0.012),
-        p1: c(0.0007),
-        p2: c(-0.0004),
-    };
-    pinhole.with_distortion(d).expect("camera")
+    let [k1, k2, k3, p1, p2] = lens.map(c);
+    pinhole
+        .with_distortion(Distortion { k1, k2, k3, p1, p2 })
+        .expect("camera")
 }
 
 /// Uniformly spread pixel positions over the image, seeded.
@@ -41,7 +43,7 @@ fn pixels<T: Real>() -> Vec<T::Vec2> {
 }
 
 fn forward<T: Real>(c: &mut Criterion, name: &str) {
-    let cam = camera::<T>();
+    let cam = camera::<T>(LENSES[0].1);
     let input = pixels::<T>();
     let mut output = input.clone();
     let mut group = c.benchmark_group("forward");
@@ -56,21 +58,23 @@ fn forward<T: Real>(c: &mut Criterion, name: &str) {
 }
 
 fn inverse<T: Real>(c: &mut Criterion, name: &str) {
-    let cam = camera::<T>();
-    // Distorted images of ideal pixels: every target lies in the valid domain.
-    let mut distorted = pixels::<T>();
-    cam.distort_pixels_in_place(&mut distorted).expect("finite");
-    let mut output = distorted.clone();
-    let criteria = Criteria::default();
     let mut group = c.benchmark_group("inverse");
     group.throughput(Throughput::Elements(POINTS as u64));
-    group.bench_function(name, |b| {
-        b.iter(|| {
-            let report =
-                cam.undistort_pixels(black_box(&distorted), black_box(&mut output), &criteria);
-            assert_eq!(report.expect("sizes").status(), Ok(()));
-        })
-    });
+    for (lens, coefficients) in LENSES {
+        let cam = camera::<T>(coefficients);
+        // Distorted images of ideal pixels: every target lies in the valid domain.
+        let mut distorted = pixels::<T>();
+        cam.distort_pixels_in_place(&mut distorted).expect("finite");
+        let mut output = distorted.clone();
+        let criteria = Criteria::default();
+        group.bench_function(format!("{name}-{lens}"), |b| {
+            b.iter(|| {
+                let report =
+                    cam.undistort_pixels(black_box(&distorted), black_box(&mut output), &criteria);
+                assert_eq!(report.expect("sizes").status(), Ok(()));
+            })
+        });
+    }
     group.finish();
 }
 
