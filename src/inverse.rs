@@ -114,6 +114,17 @@ impl<T: Real> BatchReport<T> {
         }
     }
 
+    /// Adds another report's counts (its residual already final, in pixels).
+    pub(crate) fn merge(&mut self, other: &BatchReport<T>) {
+        self.invalid += other.invalid;
+        self.out_of_domain += other.out_of_domain;
+        self.not_converged += other.not_converged;
+        if other.max_residual_px > self.max_residual_px {
+            self.max_residual_px = other.max_residual_px;
+        }
+        self.max_iterations = self.max_iterations.max(other.max_iterations);
+    }
+
     /// Counts one solve and returns the point to write: the answer, or NaN on failure.
     /// `max_residual_px` holds the squared residual until the batch ends.
     fn record(&mut self, outcome: &Result<Undistortion<T>, Error>) -> T::Vec2 {

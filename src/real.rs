@@ -89,6 +89,11 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// Not a number.
     fn is_nan(self) -> bool;
+    /// Rounds to the nearest integer, ties to even (as `cvRound`), in the default rounding
+    /// mode and without `std`.
+    fn round_ties_even(self) -> Self;
+    /// Largest integer not above `self`.
+    fn floor(self) -> Self;
     /// Builds a point.
     fn vec2(x: Self, y: Self) -> Self::Vec2;
     /// Splits a point into its coordinates.
@@ -157,6 +162,25 @@ macro_rules! impl_real {
             #[inline(always)]
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
+            }
+            #[inline(always)]
+            fn round_ties_even(self) -> Self {
+                // Adding and removing 1.5·2^(mantissa bits) rounds to an integer, ties to even.
+                const MAGIC: $t = 1.5 * (1u64 << ($t::MANTISSA_DIGITS - 1)) as $t;
+                if math::$t::abs(self) < MAGIC / 3.0 {
+                    (self + MAGIC) - MAGIC
+                } else {
+                    self // already an integer, or NaN / infinite
+                }
+            }
+            #[inline(always)]
+            fn floor(self) -> Self {
+                let r = Real::round_ties_even(self);
+                if r > self {
+                    r - 1.0
+                } else {
+                    r
+                }
             }
             #[inline(always)]
             fn vec2(x: Self, y: Self) -> Self::Vec2 {

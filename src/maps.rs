@@ -1,0 +1,288 @@
+//! Dense undistortion and distortion maps, written into caller-provided slices.
+//!
+//! A map holds, for each pixel of an output image (row-major, `width · height` entries per
+//! axis), the position in the input image to sample, in pixels (centres at integers): what
+//! OpenCV's `initUndistortRectifyMap` makes and `remap` consumes. Two directions:
+//!
+//! - [`Camera::undistort_map`]: for each pixel of the undistorted output (seen by an
+//!   [`OutputCamera`]), where to sample this camera's distorted image. The forward model
+//!   only, so every output pixel gets a position.
+//! - [`Camera::distort_map`]: for each pixel of this camera's distorted image, where to sample
+//!   a pinhole image; used to synthesize distorted images. Needs the inverse, so pixels that
+//!   cannot be undistorted get NaN.
+//!
+//! The fixed-point forms of OpenCV (`CV_16SC2` + `CV_16UC1`) are in [`Camera::undistort_map_fixed`].
+
+use crate::error::{ensure_capacity, ensure_finite, ensure_positive};
+use crate::{BatchReport, Camera, Criteria, Error, ImageSize, Intrinsics, Real};
+
+/// The pinhole camera of a map's undistorted side: intrinsics and a rectifying rotation
+/// (OpenCV's `newCameraMatrix` and `R`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputCamera<T: Real = f64> {
+    /// Intrinsics of the undistorted image.
+    pub intrinsics: Intrinsics<T>,
+    /// Rotation from the distorted camera's frame to the output's, row-major (`R` of
+    /// `cv::stereoRectify`); the identity for plain undistortion.
+    pub rotation: [[T; 3]; 3],
+}
+
+impl<T: Real> OutputCamera<T> {
+    /// The identity rotation.
+    pub const IDENTITY: [[T; 3]; 3] = [
+        [T::ONE, T::ZERO, T::ZERO],
+        [T::ZERO, T::ONE, T::ZERO],
+        [T::ZERO, T::ZERO, T::ONE],
+    ];
+
+    /// An output with these intrinsics and no rotation.
+    #[must_use]
+    pub fn new(intrinsics: Intrinsics<T>) -> Self {
+        OutputCamera {
+            intrinsics,
+            rotation: Self::IDENTITY,
+        }
+    }
+
+    /// The same intrinsics as `camera` (as `cv::undistort` does by default).
+    #[must_use]
+    pub fn same_as(camera: &Camera<T>) -> Self {
+        Self::new(*camera.intrinsics())
+    }
+
+    /// `(K·R)⁻¹`, row-major: output pixel (homogeneous) → ray in the distorted camera.
+    fn pixel_to_ray(&self) -> Result<[[T; 3]; 3], Error> {
+        let k = &self.intrinsics;
+        ensure_positive("new_fx", k.fx)?;
+        ensure_positive("new_fy", k.fy)?;
+        ensure_finite("new_cx", k.cx)?;
+        ensure_finite("new_cy", k.cy)?;
+        for &v in self.rotation.iter().flatten() {
+            ensure_finite("rotation", v)?;
+        }
+        // K⁻¹ = [[1/fx, 0, -cx/fx], [0, 1/fy, -cy/fy], [0, 0, 1]]; (K·R)⁻¹ = Rᵀ·K⁻¹ for a
+        // rotation, but R is inverted in general so that any invertible matrix works.
+        let k_inv = [
+            [T::ONE / k.fx, T::ZERO, -k.cx / k.fx],
+            [T::ZERO, T::ONE / k.fy, -k.cy / k.fy],
+            [T::ZERO, T::ZERO, T::ONE],
+        ];
+        let r_inv =
+            invert3(&self.rotation).ok_or(Error::invalid("rotation", "must be invertible"))?;
+        Ok(multiply3(&r_inv, &k_inv))
+    }
+
+    /// `K·R`, row-major: ray in the distorted camera → output pixel (homogeneous).
+    fn ray_to_pixel(&self) -> Result<[[T; 3]; 3], Error> {
+        let inverse = self.pixel_to_ray()?;
+        invert3(&inverse).ok_or(Error::invalid("rotation", "must be invertible"))
+    }
+}
+
+fn multiply3<T: Real>(a: &[[T; 3]; 3], b: &[[T; 3]; 3]) -> [[T; 3]; 3] {
+    let mut m = [[T::ZERO; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    m
+}
+
+fn invert3<T: Real>(m: &[[T; 3]; 3]) -> Option<[[T; 3]; 3]> {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]
+    };
+    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+    if det == T::ZERO || !det.is_finite() {
+        return None;
+    }
+    let mut inv = [[T::ZERO; 3]; 3];
+    for (i, row) in inv.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = c(j, i) / det; // adjugate: transposed cofactors
+        }
+    }
+    Some(inv)
+}
+
+/// Checks a map pair against a size and returns the entry count.
+fn map_len(size: ImageSize, map_x: usize, map_y: usize) -> Result<usize, Error> {
+    size.validate()?;
+    let n = size.pixel_count();
+    ensure_capacity(n, map_x)?;
+    ensure_capacity(n, map_y)?;
+    Ok(n)
+}
+
+impl<T: Real> Camera<T> {
+    /// Where each pixel of the undistorted `size` image seen by `output` samples this
+    /// camera's distorted image: OpenCV's `initUndistortRectifyMap(K, D, R, newK, size,
+    /// CV_32FC1)`, computed in `T` and stored as `f32`. The forward model only: every pixel
+    /// gets a finite position (which may lie outside the source image).
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a zero size or a bad output camera (non-finite, focal
+    /// lengths not above zero, singular rotation); [`Error::BufferTooSmall`] when a map holds
+    /// fewer than `width · height` entries.
+    pub fn undistort_map(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        map_x: &mut [f32],
+        map_y: &mut [f32],
+    ) -> Result<(), Error> {
+        map_len(size, map_x.len(), map_y.len())?;
+        let mut write = |i: usize, u: T, v: T| {
+            map_x[i] = u.to_f64() as f32;
+            map_y[i] = v.to_f64() as f32;
+        };
+        self.for_each_undistorted_source(output, size, &mut write)
+    }
+
+    /// [`Camera::undistort_map`] in OpenCV's fixed-point form, the `CV_16SC2` + `CV_16UC1`
+    /// pair that `cv::remap` takes: with `iu = round(u·32)` and `iv = round(v·32)` (ties to
+    /// even, as `cvRound`), `xy[2i..2i+2] = (iu >> 5, iv >> 5)` saturated to `i16`, and
+    /// `frac[i] = (iv & 31)·32 + (iu & 31)`. `xy` holds `2·width·height` values.
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map`].
+    pub fn undistort_map_fixed(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        xy: &mut [i16],
+        frac: &mut [u16],
+    ) -> Result<(), Error> {
+        let n = map_len(size, xy.len() / 2, frac.len())?;
+        ensure_capacity(2 * n, xy.len())?;
+        let clamp = |v: i32| v.clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
+        let mut write = |i: usize, u: T, v: T| {
+            let (iu, iv, f) = fixed_point(u, v);
+            (xy[2 * i], xy[2 * i + 1], frac[i]) =
+                (clamp(iu >> FIXED_BITS), clamp(iv >> FIXED_BITS), f);
+        };
+        self.for_each_undistorted_source(output, size, &mut write)
+    }
+
+    /// The 32-bit twin of [`Camera::undistort_map_fixed`], for images wider or taller than
+    /// 32767 px (where OpenCV's 16-bit map overflows; OpenCV issues 7544, 26860): the same
+    /// layout with `i32` coordinates.
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map`].
+    pub fn undistort_map_fixed32(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        xy: &mut [i32],
+        frac: &mut [u16],
+    ) -> Result<(), Error> {
+        let n = map_len(size, xy.len() / 2, frac.len())?;
+        ensure_capacity(2 * n, xy.len())?;
+        let mut write = |i: usize, u: T, v: T| {
+            let (iu, iv, f) = fixed_point(u, v);
+            (xy[2 * i], xy[2 * i + 1], frac[i]) = (iu >> FIXED_BITS, iv >> FIXED_BITS, f);
+        };
+        self.for_each_undistorted_source(output, size, &mut write)
+    }
+
+    /// Calls `write(index, u, v)` with the source position of every output pixel, row-major.
+    fn for_each_undistorted_source(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        write: &mut impl FnMut(usize, T, T),
+    ) -> Result<(), Error> {
+        let m = output.pixel_to_ray()?;
+        let d = self.distortion();
+        let width = size.width as usize;
+        for row in 0..size.height {
+            let v = T::from_f64(f64::from(row));
+            // The ray of pixel (0, row), and its step per pixel along the row.
+            let base = [
+                m[0][1] * v + m[0][2],
+                m[1][1] * v + m[1][2],
+                m[2][1] * v + m[2][2],
+            ];
+            for col in 0..width {
+                let u = T::from_f64(col as f64);
+                let w = T::ONE / (base[2] + m[2][0] * u);
+                let x = (base[0] + m[0][0] * u) * w;
+                let y = (base[1] + m[1][0] * u) * w;
+                let (dx, dy) = d.displacement_xy(x, y);
+                let (su, sv) = self.pixel_xy(x + dx, y + dy);
+                write(row as usize * width + col, su, sv);
+            }
+        }
+        Ok(())
+    }
+
+    /// Where each pixel of this camera's distorted `size` image samples a pinhole image seen
+    /// by `source`: the inverse model, then `source`'s projection. Used to render distorted
+    /// images from pinhole ones. Pixels that cannot be undistorted get NaN (remap gives them
+    /// the border value) and are counted in the report.
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map`].
+    pub fn distort_map(
+        &self,
+        source: &OutputCamera<T>,
+        size: ImageSize,
+        map_x: &mut [f32],
+        map_y: &mut [f32],
+    ) -> Result<BatchReport<T>, Error> {
+        /// Pixels undistorted at a time, in a stack buffer.
+        const BLOCK: usize = 64;
+        map_len(size, map_x.len(), map_y.len())?;
+        let project = source.ray_to_pixel()?;
+        let criteria = Criteria::default();
+        let mut report = BatchReport::default();
+        let width = size.width as usize;
+        let mut block = [T::vec2(T::ZERO, T::ZERO); BLOCK];
+        for row in 0..size.height as usize {
+            for start in (0..width).step_by(BLOCK) {
+                let len = BLOCK.min(width - start);
+                let points = &mut block[..len];
+                for (k, p) in points.iter_mut().enumerate() {
+                    *p = T::vec2(T::from_f64((start + k) as f64), T::from_f64(row as f64));
+                }
+                let part = self.undistort_pixels_in_place(points, &criteria);
+                report.merge(&part);
+                for (k, p) in points.iter().enumerate() {
+                    let (x, y) = T::xy(self.to_normalized(*p));
+                    let r = &project;
+                    let w = T::ONE / (r[2][0] * x + r[2][1] * y + r[2][2]);
+                    let u = (r[0][0] * x + r[0][1] * y + r[0][2]) * w;
+                    let v = (r[1][0] * x + r[1][1] * y + r[1][2]) * w;
+                    let i = row * width + start + k;
+                    map_x[i] = u.to_f64() as f32;
+                    map_y[i] = v.to_f64() as f32;
+                }
+            }
+        }
+        Ok(report)
+    }
+}
+
+/// Fractional bits of OpenCV's fixed-point maps (`INTER_BITS`).
+pub const FIXED_BITS: u32 = 5;
+
+/// `(round(u·32), round(v·32), frac)` of OpenCV's fixed-point maps, saturated to `i32`.
+fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
+    let scale = T::from_f64(f64::from(1u32 << FIXED_BITS));
+    let to_int = |t: T| {
+        let r = (t * scale).round_ties_even().to_f64();
+        if r.is_nan() {
+            i32::MIN
+        } else {
+            r.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+        }
+    };
+    let (iu, iv) = (to_int(u), to_int(v));
+    let mask = (1 << FIXED_BITS) - 1;
+    let frac = ((iv & mask) << FIXED_BITS) + (iu & mask);
+    (iu, iv, frac as u16)
+}
