@@ -74,6 +74,7 @@ mod maps;
 mod model;
 mod ranges;
 mod real;
+mod remap;
 mod sampler;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
@@ -82,6 +83,7 @@ pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
+pub use remap::{remap, Border, ImageMut, ImageRef, Interpolation, Sample};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 
 /// glam, re-exported so that callers use the same point types.

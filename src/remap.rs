@@ -1,0 +1,285 @@
+//! Remapping images through a map: `dst(u, v) = src(map_x(u, v), map_y(u, v))`, with bilinear
+//! or nearest-neighbour sampling, on plain slices with strides (no_std, no allocation).
+
+use crate::error::{ensure_capacity, Error};
+use crate::Real;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for u8 {}
+    impl Sealed for u16 {}
+    impl Sealed for f32 {}
+}
+
+/// A channel value remap can interpolate: `u8`, `u16` or `f32`.
+pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug {
+    /// The value as `f32`.
+    fn to_f32(self) -> f32;
+    /// The nearest value to `v` (rounded half up and saturated for integers).
+    fn from_f32(v: f32) -> Self;
+}
+
+impl Sample for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self)
+    }
+    #[inline(always)]
+    fn from_f32(v: f32) -> Self {
+        (v + 0.5) as u8 // `as` saturates, and maps NaN to 0
+    }
+}
+
+impl Sample for u16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self)
+    }
+    #[inline(always)]
+    fn from_f32(v: f32) -> Self {
+        (v + 0.5) as u16
+    }
+}
+
+impl Sample for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn from_f32(v: f32) -> Self {
+        v
+    }
+}
+
+/// A read-only image: rows of `width · channels` interleaved samples, `stride` samples apart.
+#[derive(Clone, Copy, Debug)]
+pub struct ImageRef<'a, S> {
+    /// The samples; at least `(height - 1) · stride + width · channels` of them.
+    pub data: &'a [S],
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Samples from one row to the next (at least `width · channels`).
+    pub stride: usize,
+    /// Channels per pixel: 1, 3 or 4.
+    pub channels: u32,
+}
+
+/// A writable image, laid out as [`ImageRef`].
+#[derive(Debug)]
+pub struct ImageMut<'a, S> {
+    /// The samples; at least `(height - 1) · stride + width · channels` of them.
+    pub data: &'a mut [S],
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Samples from one row to the next (at least `width · channels`).
+    pub stride: usize,
+    /// Channels per pixel: 1, 3 or 4.
+    pub channels: u32,
+}
+
+/// How a position between pixel centres is sampled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// The nearest pixel.
+    Nearest,
+    /// Bilinear interpolation of the four nearest pixels.
+    Bilinear,
+}
+
+/// What lies outside the source image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Border<S> {
+    /// This value in every channel (OpenCV's `BORDER_CONSTANT`).
+    Constant(S),
+    /// The nearest edge pixel (`BORDER_REPLICATE`).
+    Replicate,
+}
+
+/// Checks an image's layout; returns the samples per row it uses.
+fn check_layout(
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    len: usize,
+) -> Result<usize, Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::invalid(
+            "image",
+            "width and height must be greater than zero",
+        ));
+    }
+    if !matches!(channels, 1 | 3 | 4) {
+        return Err(Error::invalid("channels", "must be 1, 3 or 4"));
+    }
+    let row = width as usize * channels as usize;
+    if stride < row {
+        return Err(Error::invalid(
+            "stride",
+            "must be at least width · channels",
+        ));
+    }
+    let needed = (height as usize - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(row))
+        .ok_or(Error::invalid("stride", "image does not fit in memory"))?;
+    ensure_capacity(needed, len)?;
+    Ok(row)
+}
+
+/// Remaps `src` into `dst` through a float map (`dst.width · dst.height` entries per axis,
+/// source pixel positions, centres at integers). A NaN or infinite map entry gives the
+/// border value (black under [`Border::Replicate`]).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for zero sizes, channels other than 1, 3 or 4, channel counts
+/// that differ, or a stride smaller than a row; [`Error::BufferTooSmall`] for short image
+/// data or maps.
+pub fn remap<S: Sample>(
+    src: &ImageRef<'_, S>,
+    map_x: &[f32],
+    map_y: &[f32],
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    check_layout(
+        src.width,
+        src.height,
+        src.stride,
+        src.channels,
+        src.data.len(),
+    )?;
+    let row = check_layout(
+        dst.width,
+        dst.height,
+        dst.stride,
+        dst.channels,
+        dst.data.len(),
+    )?;
+    if src.channels != dst.channels {
+        return Err(Error::invalid(
+            "channels",
+            "source and destination must have the same channels",
+        ));
+    }
+    let n = dst.width as usize * dst.height as usize;
+    ensure_capacity(n, map_x.len())?;
+    ensure_capacity(n, map_y.len())?;
+    let sampler = Sampler::new(src, border);
+    let channels = dst.channels as usize;
+    let width = dst.width as usize;
+    for (v, out_row) in dst
+        .data
+        .chunks_mut(dst.stride)
+        .take(dst.height as usize)
+        .enumerate()
+    {
+        let maps = map_x[v * width..(v + 1) * width]
+            .iter()
+            .zip(&map_y[v * width..(v + 1) * width]);
+        for (out, (&x, &y)) in out_row[..row].chunks_exact_mut(channels).zip(maps) {
+            match interpolation {
+                Interpolation::Bilinear => sampler.bilinear(x, y, out),
+                Interpolation::Nearest => sampler.nearest(x, y, out),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads source pixels with the border rule.
+struct Sampler<'a, S> {
+    src: &'a ImageRef<'a, S>,
+    border: Border<S>,
+    channels: usize,
+}
+
+impl<'a, S: Sample> Sampler<'a, S> {
+    fn new(src: &'a ImageRef<'a, S>, border: Border<S>) -> Self {
+        Sampler {
+            src,
+            border,
+            channels: src.channels as usize,
+        }
+    }
+
+    /// The pixel at integer position `(x, y)` (any, inside or not), or `None` for the
+    /// constant border.
+    #[inline(always)]
+    fn pixel(&self, x: i64, y: i64) -> Option<&'a [S]> {
+        let (w, h) = (i64::from(self.src.width), i64::from(self.src.height));
+        let (x, y) = match self.border {
+            _ if (0..w).contains(&x) && (0..h).contains(&y) => (x, y),
+            Border::Replicate => (x.clamp(0, w - 1), y.clamp(0, h - 1)),
+            Border::Constant(_) => return None,
+        };
+        let start = y as usize * self.src.stride + x as usize * self.channels;
+        Some(&self.src.data[start..start + self.channels])
+    }
+
+    fn fill_border(&self, out: &mut [S]) {
+        let value = match self.border {
+            Border::Constant(v) => v,
+            Border::Replicate => S::default(),
+        };
+        out.fill(value);
+    }
+
+    #[inline(always)]
+    fn nearest(&self, x: f32, y: f32, out: &mut [S]) {
+        if !(x.is_finite() && y.is_finite()) {
+            return self.fill_border(out);
+        }
+        // Ties to even, as OpenCV rounds map positions.
+        let (xi, yi) = (
+            Real::round_ties_even(x) as i64,
+            Real::round_ties_even(y) as i64,
+        );
+        match self.pixel(xi, yi) {
+            Some(p) => out.copy_from_slice(p),
+            None => self.fill_border(out),
+        }
+    }
+
+    #[inline(always)]
+    fn bilinear(&self, x: f32, y: f32, out: &mut [S]) {
+        if !(x.is_finite() && y.is_finite()) {
+            return self.fill_border(out);
+        }
+        let (x0, y0) = (Real::floor(x), Real::floor(y));
+        let (ax, ay) = (x - x0, y - y0);
+        let (xi, yi) = (x0 as i64, y0 as i64);
+        let constant = match self.border {
+            Border::Constant(v) => v.to_f32(),
+            Border::Replicate => 0.0,
+        };
+        let corners = [
+            self.pixel(xi, yi),
+            self.pixel(xi + 1, yi),
+            self.pixel(xi, yi + 1),
+            self.pixel(xi + 1, yi + 1),
+        ];
+        if corners.iter().all(Option::is_none) {
+            return self.fill_border(out);
+        }
+        let weights = [
+            (1.0 - ax) * (1.0 - ay),
+            ax * (1.0 - ay),
+            (1.0 - ax) * ay,
+            ax * ay,
+        ];
+        for (c, o) in out.iter_mut().enumerate() {
+            let mut value = 0.0;
+            for (corner, w) in corners.iter().zip(weights) {
+                value += w * corner.map_or(constant, |p| p[c].to_f32());
+            }
+            *o = S::from_f32(value);
+        }
+    }
+}

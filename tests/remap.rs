@@ -1,0 +1,427 @@
+//! Remap: exact bilinear interpolation, borders, bad inputs, and a distort → undistort round
+//! trip of a grid whose lines stay straight.
+
+mod support;
+
+use brown_conrady::{
+    remap, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera,
+    SplitMix64,
+};
+
+/// A photo-like test image: smooth shading, fine texture and noise, `channels` interleaved.
+fn texture(width: u32, height: u32, channels: u32, seed: u64) -> Vec<u8> {
+    let mut rng = SplitMix64::new(seed);
+    let mut data = Vec::with_capacity((width * height * channels) as usize);
+    for v in 0..height {
+        for u in 0..width {
+            for c in 0..channels {
+                let (x, y) = (f64::from(u), f64::from(v));
+                let shade = 90.0 + 60.0 * (x / 37.0 + f64::from(c)).sin() * (y / 23.0).cos();
+                let fine = 40.0 * ((x * 0.9 + y * 1.7).sin() * (x * 0.31 - y * 0.6).cos());
+                let noise = 20.0 * rng.next_f64();
+                data.push((shade + fine + noise).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    data
+}
+
+/// Bilinear interpolation in f64 with a constant border, as the reference.
+fn exact_bilinear(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    ch: usize,
+    x: f64,
+    y: f64,
+    c: usize,
+    border: f64,
+) -> f64 {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (ax, ay) = (x - x0, y - y0);
+    let at = |xi: f64, yi: f64| {
+        if xi < 0.0 || yi < 0.0 || xi >= w as f64 || yi >= h as f64 {
+            border
+        } else {
+            f64::from(src[(yi as usize * w + xi as usize) * ch + c])
+        }
+    };
+    (1.0 - ay) * ((1.0 - ax) * at(x0, y0) + ax * at(x0 + 1.0, y0))
+        + ay * ((1.0 - ax) * at(x0, y0 + 1.0) + ax * at(x0 + 1.0, y0 + 1.0))
+}
+
+#[test]
+fn bilinear_remap_is_within_one_grey_level_of_exact_interpolation() {
+    let (w, h) = (320u32, 240u32);
+    let size = ImageSize::new(w, h).unwrap();
+    let cam = support::camera::<f64>(
+        [250.0, 250.0, 159.5, 119.5],
+        [-0.3, 0.09, -0.01, 0.001, -0.0007],
+    );
+    let n = size.pixel_count();
+    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+    cam.undistort_map(&OutputCamera::same_as(&cam), size, &mut mx, &mut my)
+        .unwrap();
+    for channels in [1u32, 3, 4] {
+        let src_data = texture(w, h, channels, u64::from(channels));
+        let src = ImageRef {
+            data: &src_data,
+            width: w,
+            height: h,
+            stride: (w * channels) as usize,
+            channels,
+        };
+        // A padded destination stride, to exercise strides.
+        let stride = (w * channels) as usize + 7;
+        let mut out = vec![0u8; stride * h as usize];
+        let mut dst = ImageMut {
+            data: &mut out,
+            width: w,
+            height: h,
+            stride,
+            channels,
+        };
+        remap(
+            &src,
+            &mx,
+            &my,
+            &mut dst,
+            Interpolation::Bilinear,
+            Border::Constant(0),
+        )
+        .unwrap();
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            for c in 0..channels as usize {
+                let exact = exact_bilinear(
+                    &src_data,
+                    w as usize,
+                    h as usize,
+                    channels as usize,
+                    f64::from(mx[i]),
+                    f64::from(my[i]),
+                    c,
+                    0.0,
+                );
+                let got = f64::from(
+                    out[(i / w as usize) * stride + (i % w as usize) * channels as usize + c],
+                );
+                worst = worst.max((got - exact).abs());
+            }
+        }
+        assert!(
+            worst <= 1.0,
+            "{channels} channels: worst {worst} grey levels"
+        );
+    }
+}
+
+#[test]
+fn borders_nearest_and_odd_maps() {
+    let src_data: Vec<u16> = (0..12).map(|v| v * 1000).collect(); // 4×3, one channel
+    let src = ImageRef {
+        data: &src_data,
+        width: 4,
+        height: 3,
+        stride: 4,
+        channels: 1,
+    };
+    // Inside, between pixels, far outside, NaN, infinity, just beyond the last pixel.
+    let mx = [1.0f32, 1.5, -100.0, f32::NAN, f32::INFINITY, 3.25];
+    let my = [1.0f32, 0.5, 1.0, 1.0, 1.0, 2.0];
+    let mut out = [7u16; 6];
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: 6,
+        height: 1,
+        stride: 6,
+        channels: 1,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Constant(9),
+    )
+    .unwrap();
+    // (1.5, 0.5) averages 1000, 2000, 5000, 6000; (3.25, 2) mixes 11000 with the border 9.
+    assert_eq!(
+        out,
+        [
+            5000,
+            3500,
+            9,
+            9,
+            9,
+            (0.75f32 * 11000.0 + 0.25 * 9.0 + 0.5) as u16
+        ]
+    );
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: 6,
+        height: 1,
+        stride: 6,
+        channels: 1,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Replicate,
+    )
+    .unwrap();
+    assert_eq!(out, [5000, 3500, 4000, 0, 0, 11000]);
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: 6,
+        height: 1,
+        stride: 6,
+        channels: 1,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Nearest,
+        Border::Constant(9),
+    )
+    .unwrap();
+    assert_eq!(out, [5000, 2000, 9, 9, 9, 11000]); // ties to even: (1.5, 0.5) -> (2, 0)
+                                                   // f32 images interpolate without rounding.
+    let fsrc: Vec<f32> = src_data.iter().map(|&v| f32::from(v) / 1000.0).collect();
+    let fref = ImageRef {
+        data: &fsrc,
+        width: 4,
+        height: 3,
+        stride: 4,
+        channels: 1,
+    };
+    let mut fout = [0f32; 6];
+    let mut fdst = ImageMut {
+        data: &mut fout,
+        width: 6,
+        height: 1,
+        stride: 6,
+        channels: 1,
+    };
+    remap(
+        &fref,
+        &mx,
+        &my,
+        &mut fdst,
+        Interpolation::Bilinear,
+        Border::Constant(0.0),
+    )
+    .unwrap();
+    assert_eq!(fout[1], 3.5);
+}
+
+#[test]
+fn bad_layouts_are_errors() {
+    let data = [0u8; 12];
+    let src = ImageRef {
+        data: &data,
+        width: 4,
+        height: 3,
+        stride: 4,
+        channels: 1,
+    };
+    let maps = [0f32; 12];
+    let mut out = [0u8; 12];
+    let run = |src: &ImageRef<'_, u8>,
+               out: &mut [u8],
+               w: u32,
+               h: u32,
+               stride: usize,
+               ch: u32,
+               maps: &[f32]| {
+        let mut dst = ImageMut {
+            data: out,
+            width: w,
+            height: h,
+            stride,
+            channels: ch,
+        };
+        remap(
+            src,
+            maps,
+            maps,
+            &mut dst,
+            Interpolation::Bilinear,
+            Border::Constant(0),
+        )
+    };
+    assert!(matches!(
+        run(&src, &mut out, 0, 3, 4, 1, &maps),
+        Err(Error::InvalidArgument { name: "image", .. })
+    ));
+    assert!(matches!(
+        run(&src, &mut out, 4, 3, 3, 1, &maps),
+        Err(Error::InvalidArgument { name: "stride", .. })
+    ));
+    assert!(matches!(
+        run(&src, &mut out, 2, 2, 4, 2, &maps),
+        Err(Error::InvalidArgument {
+            name: "channels",
+            ..
+        })
+    ));
+    assert!(matches!(
+        run(&src, &mut out, 2, 2, 6, 3, &maps),
+        Err(Error::InvalidArgument {
+            name: "channels",
+            ..
+        })
+    ));
+    assert_eq!(
+        run(&src, &mut out, 4, 4, 4, 1, &maps),
+        Err(Error::BufferTooSmall {
+            needed: 16,
+            actual: 12
+        })
+    );
+    assert_eq!(
+        run(&src, &mut out, 4, 3, 4, 1, &maps[..11]),
+        Err(Error::BufferTooSmall {
+            needed: 12,
+            actual: 11
+        })
+    );
+    let short = ImageRef {
+        data: &data[..11],
+        ..src
+    };
+    assert_eq!(
+        run(&short, &mut out, 4, 3, 4, 1, &maps),
+        Err(Error::BufferTooSmall {
+            needed: 12,
+            actual: 11
+        })
+    );
+    assert!(run(&src, &mut out, 4, 3, 4, 1, &maps).is_ok());
+}
+
+/// The x positions (intensity centroids) of the dark vertical lines crossing row `v`.
+fn line_centres(img: &[u8], w: usize, v: usize) -> Vec<f64> {
+    let row = &img[v * w..(v + 1) * w];
+    let mut centres = Vec::new();
+    let mut u = 0;
+    while u < w {
+        if row[u] < 128 {
+            let (mut sum, mut weight) = (0.0, 0.0);
+            while u < w && row[u] < 200 {
+                let darkness = 255.0 - f64::from(row[u]);
+                sum += darkness * u as f64;
+                weight += darkness;
+                u += 1;
+            }
+            centres.push(sum / weight);
+        }
+        u += 1;
+    }
+    centres
+}
+
+#[test]
+fn a_grid_distorted_then_undistorted_keeps_straight_lines() {
+    let (w, h) = (480u32, 360u32);
+    let size = ImageSize::new(w, h).unwrap();
+    // A pinhole grid: anti-aliased dark vertical lines every 24 px, 2 px wide.
+    let grid: Vec<u8> = (0..h)
+        .flat_map(|_| (0..w).map(|u| if u % 24 < 2 { 20 } else { 235 }))
+        .collect();
+    let src = ImageRef {
+        data: &grid,
+        width: w,
+        height: h,
+        stride: w as usize,
+        channels: 1,
+    };
+    let cam = support::camera::<f64>(
+        [330.0, 330.0, 239.5, 179.5],
+        [-0.22, 0.05, 0.0, 0.0006, -0.0004],
+    );
+    let same = OutputCamera::same_as(&cam);
+    let n = size.pixel_count();
+    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+    // Render the distorted image of the grid, then undistort it again.
+    assert_eq!(
+        cam.distort_map(&same, size, &mut mx, &mut my)
+            .unwrap()
+            .status(),
+        Ok(())
+    );
+    let mut distorted = vec![0u8; n];
+    let mut dst = ImageMut {
+        data: &mut distorted,
+        width: w,
+        height: h,
+        stride: w as usize,
+        channels: 1,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Replicate,
+    )
+    .unwrap();
+    cam.undistort_map(&same, size, &mut mx, &mut my).unwrap();
+    let dsrc = ImageRef {
+        data: &distorted,
+        width: w,
+        height: h,
+        stride: w as usize,
+        channels: 1,
+    };
+    let mut back = vec![0u8; n];
+    let mut dst = ImageMut {
+        data: &mut back,
+        width: w,
+        height: h,
+        stride: w as usize,
+        channels: 1,
+    };
+    remap(
+        &dsrc,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Replicate,
+    )
+    .unwrap();
+    // The distorted lines bend; the restored ones are straight to 0.5 px (in the rows where
+    // the restored image has content: the corners sample outside the distorted frame).
+    let bend = |img: &[u8]| {
+        let (top, mid) = (
+            line_centres(img, w as usize, 60),
+            line_centres(img, w as usize, 180),
+        );
+        top.iter()
+            .zip(&mid)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        bend(&distorted) > 2.0,
+        "the distortion should bend the lines"
+    );
+    let reference = line_centres(&back, w as usize, 180);
+    assert!(reference.len() >= 15, "{reference:?}");
+    for v in (60..300).step_by(20) {
+        let centres = line_centres(&back, w as usize, v);
+        assert_eq!(centres.len(), reference.len(), "row {v}");
+        for (c, r) in centres.iter().zip(&reference) {
+            assert!((c - r).abs() <= 0.5, "row {v}: line at {c} vs {r}");
+        }
+    }
+    let _ = Camera::<f64>::from_hfov(60.0, size, 0.0, 0.0);
+}
