@@ -27,23 +27,14 @@ fn texture(width: u32, height: u32, channels: u32, seed: u64) -> Vec<u8> {
 }
 
 /// Bilinear interpolation in f64 with a constant border, as the reference.
-fn exact_bilinear(
-    src: &[u8],
-    w: usize,
-    h: usize,
-    ch: usize,
-    x: f64,
-    y: f64,
-    c: usize,
-    border: f64,
-) -> f64 {
+fn exact_bilinear(src: &ImageRef<'_, u8>, x: f64, y: f64, c: usize, border: f64) -> f64 {
     let (x0, y0) = (x.floor(), y.floor());
     let (ax, ay) = (x - x0, y - y0);
     let at = |xi: f64, yi: f64| {
-        if xi < 0.0 || yi < 0.0 || xi >= w as f64 || yi >= h as f64 {
+        if xi < 0.0 || yi < 0.0 || xi >= f64::from(src.width) || yi >= f64::from(src.height) {
             border
         } else {
-            f64::from(src[(yi as usize * w + xi as usize) * ch + c])
+            f64::from(src.data[yi as usize * src.stride + xi as usize * src.channels as usize + c])
         }
     };
     (1.0 - ay) * ((1.0 - ax) * at(x0, y0) + ax * at(x0 + 1.0, y0))
@@ -93,16 +84,7 @@ fn bilinear_remap_is_within_one_grey_level_of_exact_interpolation() {
         let mut worst = 0.0f64;
         for i in 0..n {
             for c in 0..channels as usize {
-                let exact = exact_bilinear(
-                    &src_data,
-                    w as usize,
-                    h as usize,
-                    channels as usize,
-                    f64::from(mx[i]),
-                    f64::from(my[i]),
-                    c,
-                    0.0,
-                );
+                let exact = exact_bilinear(&src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
                 let got = f64::from(
                     out[(i / w as usize) * stride + (i % w as usize) * channels as usize + c],
                 );
