@@ -130,6 +130,40 @@ enum bc_status bc_image_in_domain(const struct bc_camera *cam, uint32_t width, u
 // stays valid until the next failing call on the same thread; never NULL.
 const char *bc_last_error_message(void);
 
+// For each pixel of the undistorted `width × height` output, where to sample the distorted
+// image of `cam`: OpenCV's `initUndistortRectifyMap(K, D, R=None, newK, size, CV_32FC1)`.
+// `new_cam` NULL means the same intrinsics as `cam` (as `cv::undistort`); only its fx, fy,
+// cx, cy are used. `len` is the element count of each map and must be at least
+// `width · height` (else `BC_BUFFER_TOO_SMALL`); the maps are row-major and must not
+// overlap. Nothing is written on failure.
+//
+// # Safety
+// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `map_x` and `map_y` to `len`
+// writable floats each.
+enum bc_status bc_undistort_map_f32(const struct bc_camera *cam, const struct bc_camera *new_cam, uint32_t width, uint32_t height, float *map_x, float *map_y, size_t len);
+
+// [`bc_undistort_map_f32`] in OpenCV's fixed-point layout (`CV_16SC2` + `CV_16UC1`, for
+// `cv::remap`): `xy` holds `2·len` values, the integer parts `(x, y)` of each pixel;
+// `frac[i] = (fy·32 + fx)` with the fractions in 1/32 px. Identical to OpenCV but for rare
+// rounding ties. Coordinates saturate at ±32767.
+//
+// # Safety
+// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `xy` to `2·len` writable
+// int16 and `frac` to `len` writable uint16.
+enum bc_status bc_undistort_map_fixed(const struct bc_camera *cam, const struct bc_camera *new_cam, uint32_t width, uint32_t height, int16_t *xy, uint16_t *frac, size_t len);
+
+// Remaps an 8-bit image with float maps: `dst(u, v) = src(map_x[i], map_y[i])` for
+// `i = v·dst_w + u`, bilinear, constant border 0 (pixels sampled outside `src` are black;
+// NaN map entries too). `channels` is 1, 3 or 4 in both images; strides are in bytes and at
+// least `width · channels`; the maps hold `dst_w · dst_h` elements. `src` and `dst` must
+// not overlap.
+//
+// # Safety
+// `src` points to `(src_h - 1)·src_stride + src_w·channels` readable bytes, `dst` to
+// `(dst_h - 1)·dst_stride + dst_w·channels` writable bytes, the maps to `dst_w · dst_h`
+// floats each.
+enum bc_status bc_remap_u8(const uint8_t *src, uint32_t src_w, uint32_t src_h, size_t src_stride, uint32_t channels, const float *map_x, const float *map_y, uint8_t *dst, uint32_t dst_w, uint32_t dst_h, size_t dst_stride);
+
 // Distorts `n` ideal (undistorted) pixels into distorted pixels. `xy_in` and `xy_out` hold
 // `2·n` values, x and y interleaved; they may be the same buffer (but not partly overlap).
 // `n = 0` does nothing and returns `BC_OK` (the point pointers may then be NULL).

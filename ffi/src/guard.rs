@@ -92,6 +92,60 @@ pub(crate) fn check_pointer<T>(ptr: *const T, name: &str) -> Result<(), Failure>
     }
 }
 
+/// `len` elements at `ptr` as a shared slice, after checking the pointer and the size.
+///
+/// # Safety
+/// A non-null `ptr` must point to `len` readable, initialized elements that nothing writes
+/// while the slice lives.
+pub(crate) unsafe fn slice<'a, T>(
+    ptr: *const T,
+    len: usize,
+    name: &str,
+) -> Result<&'a [T], Failure> {
+    check_pointer(ptr, name)?;
+    checked_bytes::<T>(len, name)?;
+    // SAFETY: non-null and aligned (checked), size within isize (checked); the caller
+    // guarantees the elements.
+    Ok(unsafe { core::slice::from_raw_parts(ptr, len) })
+}
+
+/// `len` elements at `ptr` as a mutable slice, after checking the pointer and the size.
+///
+/// # Safety
+/// A non-null `ptr` must point to `len` writable elements that nothing else accesses while
+/// the slice lives (the callers check that their buffers do not overlap).
+pub(crate) unsafe fn slice_mut<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    name: &str,
+) -> Result<&'a mut [T], Failure> {
+    check_pointer(ptr as *const T, name)?;
+    checked_bytes::<T>(len, name)?;
+    // SAFETY: as for `slice`, with exclusive access guaranteed by the caller.
+    Ok(unsafe { core::slice::from_raw_parts_mut(ptr, len) })
+}
+
+/// The size in bytes of `len` elements, if it fits an `isize`.
+pub(crate) fn checked_bytes<T>(len: usize, name: &str) -> Result<usize, Failure> {
+    len.checked_mul(size_of::<T>())
+        .filter(|&b| b <= isize::MAX as usize)
+        .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
+}
+
+/// Fails when two buffers (address, bytes) overlap. NULL ones are left to the pointer
+/// checks that follow.
+pub(crate) fn ensure_disjoint(
+    a: (usize, usize),
+    b: (usize, usize),
+    names: &str,
+) -> Result<(), Failure> {
+    if a.0 != 0 && b.0 != 0 && a.0 < b.0.saturating_add(b.1) && b.0 < a.0.saturating_add(a.1) {
+        Err(Failure::invalid(format!("{names} overlap")))
+    } else {
+        Ok(())
+    }
+}
+
 /// The text of the last failed call on this thread ("" when none failed yet). The pointer
 /// stays valid until the next failing call on the same thread; never NULL.
 #[no_mangle]

@@ -13,12 +13,14 @@
 
 mod camera;
 mod guard;
+mod maps;
 mod points;
 mod ranges;
 
 use brown_conrady::{Camera, Distortion, Error, Intrinsics};
 
 pub use camera::*;
+pub use maps::*;
 pub use points::*;
 pub use ranges::*;
 

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "brown_conrady.h"
@@ -187,8 +188,62 @@ static void domain_and_ranges(void) {
     EXPECT_STATUS(bc_focal_scale_without_black_pixels(&cam, 640, 480, &scale), BC_OUT_OF_DOMAIN);
 }
 
+static void maps_and_remap(void) {
+    enum { W = 64, H = 48, N = W * H };
+    bc_camera cam = {.fx = 60, .fy = 60, .cx = 31.5, .cy = 23.5, .k1 = -0.2, .p1 = 0.001};
+    static float mx[N], my[N];
+    static int16_t xy[2 * N];
+    static uint16_t frac[N];
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, mx, my, N), BC_OK);
+    /* The principal point maps onto itself; the corners sample inwards (barrel). */
+    EXPECT(fabsf(mx[23 * W + 31] - 31.0f) < 0.6f && mx[0] > 0.0f && my[0] > 0.0f);
+    EXPECT_STATUS(bc_undistort_map_fixed(&cam, NULL, W, H, xy, frac, N), BC_OK);
+    for (int i = 0; i < N; i += 97) {
+        float u = xy[2 * i] + (frac[i] & 31) / 32.0f, v = xy[2 * i + 1] + (frac[i] >> 5) / 32.0f;
+        EXPECT(fabsf(u - mx[i]) <= 1.0f / 64.0f + 1e-4f && fabsf(v - my[i]) <= 1.0f / 64.0f + 1e-4f);
+    }
+    /* A new camera: only its intrinsics count (NaN coefficients there are ignored). */
+    bc_camera wider = {.fx = 40, .fy = 40, .cx = 31.5, .cy = 23.5, .k1 = NAN};
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, &wider, W, H, mx, my, N), BC_OK);
+    /* Bad calls write nothing. */
+    float keep = mx[0];
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, mx, my, N - 1), BC_BUFFER_TOO_SMALL);
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, 0, H, mx, my, N), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, mx, mx, N), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, NULL, my, N), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_undistort_map_f32(NULL, NULL, W, H, mx, my, N), BC_NULL_POINTER);
+    bc_camera bad_new = wider;
+    bad_new.fx = -1;
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, &bad_new, W, H, mx, my, N), BC_INVALID_ARGUMENT);
+    EXPECT(mx[0] == keep);
+    EXPECT_STATUS(bc_undistort_map_fixed(&cam, NULL, W, H, xy, frac, N - 1), BC_BUFFER_TOO_SMALL);
+    EXPECT_STATUS(bc_undistort_map_fixed(&cam, NULL, W, H, xy, NULL, N), BC_NULL_POINTER);
+
+    /* Remap an RGB gradient through the map. */
+    static uint8_t src[H][W * 3], dst[H][W * 3 + 5];
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W * 3; ++u) src[v][u] = (uint8_t)(u + 2 * v);
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, mx, my, N), BC_OK);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_OK);
+    int centre = 23 * W + 31;
+    int want = (int)(3 * mx[centre] + 2 * my[centre] + 0.5f);
+    EXPECT(abs(dst[23][31 * 3] - want) <= 1);
+    /* Maps pointing outside give black; NaN too. */
+    float out_x[4] = {-50.0f, 1e9f, NAN, 2.0f}, out_y[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+    uint8_t small[12];
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, out_x, out_y, small, 4, 1, 12), BC_OK);
+    EXPECT(small[0] == 0 && small[3] == 0 && small[6] == 0 && small[9] == src[1][6]);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3 - 1, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 2, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], 0, H, W * 3, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, my, (uint8_t *)&src[0][0], W, H, W * 3), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap_u8(NULL, W, H, W * 3, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, NULL, &dst[0][0], W, H, W * 3 + 5), BC_NULL_POINTER);
+}
+
 int main(void) {
     camera_construction();
+    maps_and_remap();
     points();
     domain_and_ranges();
     printf("%d passed, %d failed\n", passed, failed);
