@@ -71,6 +71,7 @@ mod domain;
 mod error;
 mod inverse;
 mod maps;
+mod mesh;
 mod model;
 mod ranges;
 mod real;
@@ -81,9 +82,10 @@ pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
 pub use error::Error;
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
+pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
-pub use remap::{remap, Border, ImageMut, ImageRef, Interpolation, Sample};
+pub use remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 
 /// glam, re-exported so that callers use the same point types.

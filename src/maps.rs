@@ -51,7 +51,7 @@ impl<T: Real> OutputCamera<T> {
     }
 
     /// `(K·R)⁻¹`, row-major: output pixel (homogeneous) → ray in the distorted camera.
-    fn pixel_to_ray(&self) -> Result<[[T; 3]; 3], Error> {
+    pub(crate) fn pixel_to_ray(&self) -> Result<[[T; 3]; 3], Error> {
         let k = &self.intrinsics;
         ensure_positive("new_fx", k.fx)?;
         ensure_positive("new_fy", k.fy)?;
@@ -196,28 +196,26 @@ impl<T: Real> Camera<T> {
         size: ImageSize,
         write: &mut impl FnMut(usize, T, T),
     ) -> Result<(), Error> {
-        let m = output.pixel_to_ray()?;
-        let d = self.distortion();
+        let ray = output.pixel_to_ray()?;
         let width = size.width as usize;
-        for row in 0..size.height {
-            let v = T::from_f64(f64::from(row));
-            // The ray of pixel (0, row), and its step per pixel along the row.
-            let base = [
-                m[0][1] * v + m[0][2],
-                m[1][1] * v + m[1][2],
-                m[2][1] * v + m[2][2],
-            ];
+        for row in 0..size.height as usize {
+            let v = T::from_f64(row as f64);
             for col in 0..width {
-                let u = T::from_f64(col as f64);
-                let w = T::ONE / (base[2] + m[2][0] * u);
-                let x = (base[0] + m[0][0] * u) * w;
-                let y = (base[1] + m[1][0] * u) * w;
-                let (dx, dy) = d.displacement_xy(x, y);
-                let (su, sv) = self.pixel_xy(x + dx, y + dy);
-                write(row as usize * width + col, su, sv);
+                let (su, sv) = self.source_of(&ray, T::from_f64(col as f64), v);
+                write(row * width + col, su, sv);
             }
         }
         Ok(())
+    }
+
+    /// The source position of output pixel `(u, v)`, given `ray = (K·R)⁻¹` of the output.
+    #[inline(always)]
+    pub(crate) fn source_of(&self, ray: &[[T; 3]; 3], u: T, v: T) -> (T, T) {
+        let w = T::ONE / (ray[2][0] * u + ray[2][1] * v + ray[2][2]);
+        let x = (ray[0][0] * u + ray[0][1] * v + ray[0][2]) * w;
+        let y = (ray[1][0] * u + ray[1][1] * v + ray[1][2]) * w;
+        let (dx, dy) = self.distortion().displacement_xy(x, y);
+        self.pixel_xy(x + dx, y + dy)
     }
 
     /// Where each pixel of this camera's distorted `size` image samples a pinhole image seen

@@ -148,6 +148,51 @@ pub fn remap<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
+    let n = dst.width as usize * dst.height as usize;
+    ensure_capacity(n, map_x.len())?;
+    ensure_capacity(n, map_y.len())?;
+    let width = dst.width as usize;
+    remap_with(src, dst, interpolation, border, |u, v| {
+        (map_x[v * width + u], map_y[v * width + u])
+    })
+}
+
+/// Remaps through OpenCV's fixed-point map pair (see [`crate::Camera::undistort_map_fixed`]):
+/// the position of pixel `i` is `xy[2i] + (frac[i] & 31) / 32`, `xy[2i+1] + (frac[i] >> 5) / 32`.
+///
+/// # Errors
+/// As [`remap`]; `xy` must hold `2 · dst.width · dst.height` values and `frac` half that.
+pub fn remap_fixed<S: Sample>(
+    src: &ImageRef<'_, S>,
+    xy: &[i16],
+    frac: &[u16],
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    let n = dst.width as usize * dst.height as usize;
+    ensure_capacity(2 * n, xy.len())?;
+    ensure_capacity(n, frac.len())?;
+    let width = dst.width as usize;
+    const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
+    remap_with(src, dst, interpolation, border, |u, v| {
+        let i = v * width + u;
+        let f = frac[i] & 1023;
+        (
+            f32::from(xy[2 * i]) + f32::from(f & 31) * SCALE,
+            f32::from(xy[2 * i + 1]) + f32::from(f >> 5) * SCALE,
+        )
+    })
+}
+
+/// The remap loop: `position(u, v)` gives the source position of destination pixel `(u, v)`.
+pub(crate) fn remap_with<S: Sample>(
+    src: &ImageRef<'_, S>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    position: impl Fn(usize, usize) -> (f32, f32),
+) -> Result<(), Error> {
     check_layout(
         src.width,
         src.height,
@@ -168,22 +213,16 @@ pub fn remap<S: Sample>(
             "source and destination must have the same channels",
         ));
     }
-    let n = dst.width as usize * dst.height as usize;
-    ensure_capacity(n, map_x.len())?;
-    ensure_capacity(n, map_y.len())?;
     let sampler = Sampler::new(src, border);
     let channels = dst.channels as usize;
-    let width = dst.width as usize;
     for (v, out_row) in dst
         .data
         .chunks_mut(dst.stride)
         .take(dst.height as usize)
         .enumerate()
     {
-        let maps = map_x[v * width..(v + 1) * width]
-            .iter()
-            .zip(&map_y[v * width..(v + 1) * width]);
-        for (out, (&x, &y)) in out_row[..row].chunks_exact_mut(channels).zip(maps) {
+        for (u, out) in out_row[..row].chunks_exact_mut(channels).enumerate() {
+            let (x, y) = position(u, v);
             match interpolation {
                 Interpolation::Bilinear => sampler.bilinear(x, y, out),
                 Interpolation::Nearest => sampler.nearest(x, y, out),

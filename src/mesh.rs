@@ -1,0 +1,361 @@
+//! Sparse mesh tables, as ISP warp blocks and firmware consume them.
+//!
+//! A mesh samples the undistortion map (see [`Camera::undistort_map`]) at the vertices of a
+//! grid of step `2^m` output pixels: vertex `(i, j)` holds the source position of output pixel
+//! `(i·2^m, j·2^m)`, for `i` in `0..=⌈width / 2^m⌉` and `j` in `0..=⌈height / 2^m⌉` (one
+//! vertex beyond the last pixel, so every pixel has four vertices around it). Between
+//! vertices the hardware, and [`remap_mesh`], interpolates bilinearly.
+//!
+//! Three encodings, each with its size known before filling ([`MeshGrid::of`] is `const`):
+//!
+//! | format | element | a vertex | a row |
+//! |---|---|---|---|
+//! | [`MeshFormat::F32`] | `f32` | absolute `x, y` (2 elements) | `2·cols` elements |
+//! | [`MeshFormat::TiLdc`] | `i16` | offset from its output pixel, S16Q3 (1/8 px): `x, y` | padded to 16 bytes: `8·⌈cols/4⌉` elements |
+//! | [`MeshFormat::Dw100`] | `u32` | absolute UQ12.4 (1/16 px): `x` in bits 0-15, `y` in 16-31 | `cols` elements; always `m = 4` |
+//!
+//! Elements are stored in the target's byte order (little-endian on every supported ISP).
+//! Values beyond an encoding's range saturate.
+
+use crate::error::{ensure_capacity, Error};
+use crate::remap::{remap_with, Border, ImageMut, ImageRef, Interpolation, Sample};
+use crate::{Camera, ImageSize, OutputCamera, Real};
+
+/// The vertex grid of a mesh: `cols × rows` vertices, `2^step_log2` pixels apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshGrid {
+    /// `m`: vertices are `2^m` output pixels apart.
+    pub step_log2: u32,
+    /// Vertices per row: `⌈width / 2^m⌉ + 1`.
+    pub cols: u32,
+    /// Vertex rows: `⌈height / 2^m⌉ + 1`.
+    pub rows: u32,
+}
+
+/// Largest supported `m` (vertices 1024 px apart).
+pub const MAX_STEP_LOG2: u32 = 10;
+
+/// The DW100's block size is `2^4 = 16` pixels.
+pub const DW100_STEP_LOG2: u32 = 4;
+
+impl MeshGrid {
+    /// The grid for a `width × height` output and a step of `2^step_log2`, as a `const fn` so
+    /// that firmware can size static tables:
+    ///
+    /// ```
+    /// use brown_conrady::{MeshFormat, MeshGrid};
+    /// const GRID: MeshGrid = MeshGrid::of(1920, 1080, 4);
+    /// static mut TABLE: [u32; GRID.table_len(MeshFormat::Dw100)] = [0; GRID.table_len(MeshFormat::Dw100)];
+    /// assert_eq!(GRID.vertices(), 121 * 69);
+    /// ```
+    ///
+    /// Run-time code should use [`MeshGrid::new`], which checks its arguments.
+    #[must_use]
+    pub const fn of(width: u32, height: u32, step_log2: u32) -> MeshGrid {
+        let step = 1u32 << (step_log2 % 32);
+        MeshGrid {
+            step_log2,
+            cols: width.div_ceil(step) + 1,
+            rows: height.div_ceil(step) + 1,
+        }
+    }
+
+    /// [`MeshGrid::of`], checked.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a zero size or `step_log2 > MAX_STEP_LOG2`.
+    pub fn new(size: ImageSize, step_log2: u32) -> Result<MeshGrid, Error> {
+        size.validate()?;
+        if step_log2 > MAX_STEP_LOG2 {
+            return Err(Error::invalid("step_log2", "must be at most 10"));
+        }
+        Ok(MeshGrid::of(size.width, size.height, step_log2))
+    }
+
+    /// Vertex count, `cols · rows`.
+    #[must_use]
+    pub const fn vertices(&self) -> usize {
+        self.cols as usize * self.rows as usize
+    }
+
+    /// Elements of one table row in `format`.
+    #[must_use]
+    pub const fn row_len(&self, format: MeshFormat) -> usize {
+        match format {
+            MeshFormat::F32 => 2 * self.cols as usize,
+            // 4 bytes a vertex, rows padded to 16 bytes = 8 i16.
+            MeshFormat::TiLdc => (self.cols as usize).div_ceil(4) * 8,
+            MeshFormat::Dw100 => self.cols as usize,
+        }
+    }
+
+    /// Elements of the whole table in `format`.
+    #[must_use]
+    pub const fn table_len(&self, format: MeshFormat) -> usize {
+        self.row_len(format) * self.rows as usize
+    }
+
+    fn step(&self) -> f64 {
+        f64::from(1u32 << self.step_log2)
+    }
+}
+
+/// A mesh table's encoding; see the module documentation for the layouts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshFormat {
+    /// `f32` absolute positions.
+    F32,
+    /// TI LDC: `i16` S16Q3 offsets, rows padded to 16 bytes.
+    TiLdc,
+    /// NXP i.MX8MP DW100: `u32` UQ12.4 absolute positions, 16×16 blocks.
+    Dw100,
+}
+
+/// A filled mesh table and its grid, ready to sample.
+#[derive(Clone, Copy, Debug)]
+pub enum Mesh<'a> {
+    /// See [`MeshFormat::F32`].
+    F32(MeshGrid, &'a [f32]),
+    /// See [`MeshFormat::TiLdc`].
+    TiLdc(MeshGrid, &'a [i16]),
+    /// See [`MeshFormat::Dw100`].
+    Dw100(MeshGrid, &'a [u32]),
+}
+
+impl Mesh<'_> {
+    /// The grid.
+    #[must_use]
+    pub fn grid(&self) -> MeshGrid {
+        match *self {
+            Mesh::F32(g, _) | Mesh::TiLdc(g, _) | Mesh::Dw100(g, _) => g,
+        }
+    }
+
+    /// Checks the table length against the grid.
+    fn validate(&self) -> Result<(), Error> {
+        let (format, len) = match self {
+            Mesh::F32(_, t) => (MeshFormat::F32, t.len()),
+            Mesh::TiLdc(_, t) => (MeshFormat::TiLdc, t.len()),
+            Mesh::Dw100(g, t) => {
+                if g.step_log2 != DW100_STEP_LOG2 {
+                    return Err(Error::invalid(
+                        "mesh",
+                        "a DW100 mesh has 16-pixel blocks (m = 4)",
+                    ));
+                }
+                (MeshFormat::Dw100, t.len())
+            }
+        };
+        if self.grid().step_log2 > MAX_STEP_LOG2 {
+            return Err(Error::invalid("step_log2", "must be at most 10"));
+        }
+        ensure_capacity(self.grid().table_len(format), len)
+    }
+
+    /// The source position stored at vertex `(col, row)`, decoded to pixels.
+    #[inline(always)]
+    fn vertex(&self, col: usize, row: usize) -> (f32, f32) {
+        match *self {
+            Mesh::F32(g, t) => {
+                let i = row * g.row_len(MeshFormat::F32) + 2 * col;
+                (t[i], t[i + 1])
+            }
+            Mesh::TiLdc(g, t) => {
+                let i = row * g.row_len(MeshFormat::TiLdc) + 2 * col;
+                let step = (1u32 << g.step_log2) as f32;
+                (
+                    col as f32 * step + f32::from(t[i]) / 8.0,
+                    row as f32 * step + f32::from(t[i + 1]) / 8.0,
+                )
+            }
+            Mesh::Dw100(g, t) => {
+                let e = t[row * g.row_len(MeshFormat::Dw100) + col];
+                ((e & 0xFFFF) as f32 / 16.0, (e >> 16) as f32 / 16.0)
+            }
+        }
+    }
+
+    /// The source position of output pixel `(u, v)`, interpolated bilinearly between the four
+    /// vertices around it (as the hardware does).
+    #[inline(always)]
+    fn source(&self, u: usize, v: usize) -> (f32, f32) {
+        let m = self.grid().step_log2;
+        let (col, row) = (u >> m, v >> m);
+        let mask = (1usize << m) - 1;
+        let scale = 1.0 / (1u32 << m) as f32;
+        let (fu, fv) = ((u & mask) as f32 * scale, (v & mask) as f32 * scale);
+        let (a, b) = (self.vertex(col, row), self.vertex(col + 1, row));
+        let (c, d) = (self.vertex(col, row + 1), self.vertex(col + 1, row + 1));
+        let lerp = |p: f32, q: f32, t: f32| p + (q - p) * t;
+        let top = (lerp(a.0, b.0, fu), lerp(a.1, b.1, fu));
+        let bottom = (lerp(c.0, d.0, fu), lerp(c.1, d.1, fu));
+        (lerp(top.0, bottom.0, fv), lerp(top.1, bottom.1, fv))
+    }
+}
+
+impl<T: Real> Camera<T> {
+    /// Calls `write(col, row, u, v)` with the exact source position of every vertex.
+    fn for_each_vertex(
+        &self,
+        output: &OutputCamera<T>,
+        grid: MeshGrid,
+        mut write: impl FnMut(usize, usize, f64, f64),
+    ) -> Result<(), Error> {
+        let ray = output.pixel_to_ray()?;
+        let step = grid.step();
+        for row in 0..grid.rows as usize {
+            for col in 0..grid.cols as usize {
+                let (u, v) = self.source_of(
+                    &ray,
+                    T::from_f64(col as f64 * step),
+                    T::from_f64(row as f64 * step),
+                );
+                write(col, row, u.to_f64(), v.to_f64());
+            }
+        }
+        Ok(())
+    }
+
+    /// Fills an `f32` mesh (see the module documentation) for an undistorted output of `size`
+    /// seen by `output`, with vertices `2^step_log2` pixels apart. `table` must hold
+    /// `MeshGrid::new(size, step_log2)?.table_len(MeshFormat::F32)` elements.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a bad size, step or output camera;
+    /// [`Error::BufferTooSmall`] for a short table (nothing is written then).
+    pub fn mesh_f32(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        step_log2: u32,
+        table: &mut [f32],
+    ) -> Result<MeshGrid, Error> {
+        let grid = MeshGrid::new(size, step_log2)?;
+        ensure_capacity(grid.table_len(MeshFormat::F32), table.len())?;
+        let row_len = grid.row_len(MeshFormat::F32);
+        self.for_each_vertex(output, grid, |c, r, u, v| {
+            table[r * row_len + 2 * c] = u as f32;
+            table[r * row_len + 2 * c + 1] = v as f32;
+        })?;
+        Ok(grid)
+    }
+
+    /// Fills a TI LDC mesh (S16Q3 offsets from the output pixel, rows padded to 16 bytes
+    /// with zeros); as [`Camera::mesh_f32`] otherwise.
+    ///
+    /// # Errors
+    /// As [`Camera::mesh_f32`].
+    pub fn mesh_ti_ldc(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        step_log2: u32,
+        table: &mut [i16],
+    ) -> Result<MeshGrid, Error> {
+        let grid = MeshGrid::new(size, step_log2)?;
+        let len = grid.table_len(MeshFormat::TiLdc);
+        ensure_capacity(len, table.len())?;
+        output.pixel_to_ray()?;
+        table[..len].fill(0);
+        let row_len = grid.row_len(MeshFormat::TiLdc);
+        let step = grid.step();
+        let q3 = |offset: f64| Real::round_ties_even(offset * 8.0).clamp(-32768.0, 32767.0) as i16;
+        self.for_each_vertex(output, grid, |c, r, u, v| {
+            table[r * row_len + 2 * c] = q3(u - c as f64 * step);
+            table[r * row_len + 2 * c + 1] = q3(v - r as f64 * step);
+        })?;
+        Ok(grid)
+    }
+
+    /// Fills an NXP DW100 mesh (UQ12.4 absolute positions, 16×16 blocks, so `m = 4`);
+    /// positions outside `[0, 4095.9375]` saturate. As [`Camera::mesh_f32`] otherwise.
+    ///
+    /// # Errors
+    /// As [`Camera::mesh_f32`].
+    pub fn mesh_dw100(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        table: &mut [u32],
+    ) -> Result<MeshGrid, Error> {
+        let grid = MeshGrid::new(size, DW100_STEP_LOG2)?;
+        ensure_capacity(grid.table_len(MeshFormat::Dw100), table.len())?;
+        let row_len = grid.row_len(MeshFormat::Dw100);
+        let q4 = |p: f64| Real::round_ties_even(p * 16.0).clamp(0.0, 65535.0) as u32;
+        self.for_each_vertex(output, grid, |c, r, u, v| {
+            table[r * row_len + c] = q4(u) | (q4(v) << 16);
+        })?;
+        Ok(grid)
+    }
+
+    /// How far a mesh, decoded and interpolated as the hardware does, strays from the exact
+    /// undistortion map over every pixel of the `size` output.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a bad size or output camera, or a mesh whose grid does
+    /// not fit `size`; [`Error::BufferTooSmall`] for a short table.
+    pub fn mesh_error(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        mesh: &Mesh<'_>,
+    ) -> Result<MeshError, Error> {
+        mesh.validate()?;
+        let grid = mesh.grid();
+        if grid != MeshGrid::new(size, grid.step_log2)? {
+            return Err(Error::invalid(
+                "mesh",
+                "its grid does not match the image size",
+            ));
+        }
+        let ray = output.pixel_to_ray()?;
+        let (mut max_px, mut sum) = (0.0f64, 0.0f64);
+        for v in 0..size.height as usize {
+            for u in 0..size.width as usize {
+                let (eu, ev) = self.source_of(&ray, T::from_f64(u as f64), T::from_f64(v as f64));
+                let (mu, mv) = mesh.source(u, v);
+                let err = (f64::from(mu) - eu.to_f64()).hypot(f64::from(mv) - ev.to_f64());
+                max_px = max_px.max(err);
+                sum += err;
+            }
+        }
+        Ok(MeshError {
+            max_px,
+            mean_px: sum / size.pixel_count() as f64,
+        })
+    }
+}
+
+/// How far an interpolated mesh strays from the exact map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshError {
+    /// Largest distance over all output pixels, pixels.
+    pub max_px: f64,
+    /// Mean distance, pixels.
+    pub mean_px: f64,
+}
+
+/// Remaps `src` into `dst` straight from a mesh table, interpolating the mesh bilinearly per
+/// output pixel as an LDC block does, with no dense map in memory. The mesh's grid must
+/// match `dst`'s size.
+///
+/// # Errors
+/// As [`crate::remap`], and [`Error::InvalidArgument`] for a mesh that does not fit `dst`.
+pub fn remap_mesh<S: Sample>(
+    src: &ImageRef<'_, S>,
+    mesh: &Mesh<'_>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    mesh.validate()?;
+    let grid = mesh.grid();
+    let size = ImageSize::new(dst.width, dst.height)?;
+    if grid != MeshGrid::new(size, grid.step_log2)? {
+        return Err(Error::invalid(
+            "mesh",
+            "its grid does not match the destination size",
+        ));
+    }
+    remap_with(src, dst, interpolation, border, |u, v| mesh.source(u, v))
+}
