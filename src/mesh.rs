@@ -314,7 +314,8 @@ impl<T: Real> Camera<T> {
             for u in 0..size.width as usize {
                 let (eu, ev) = self.source_of(&ray, T::from_f64(u as f64), T::from_f64(v as f64));
                 let (mu, mv) = mesh.source(u, v);
-                let err = (f64::from(mu) - eu.to_f64()).hypot(f64::from(mv) - ev.to_f64());
+                let (du, dv) = (f64::from(mu) - eu.to_f64(), f64::from(mv) - ev.to_f64());
+                let err = Real::sqrt(du * du + dv * dv);
                 max_px = max_px.max(err);
                 sum += err;
             }
