@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes tests/golden/maps.csv: OpenCV's undistortion maps, sampled.
+"""Writes tests/golden/maps.csv: OpenCV's undistortion maps, sampled; and optimal.csv, its
+getOptimalNewCameraMatrix for the same cameras at alpha 0, 0.5 and 1.
 
 For each camera, cv2.initUndistortRectifyMap(K, D, R, newK, (1920, 1080), ...) as CV_32FC1
 and as CV_16SC2 + CV_16UC1, sampled every 40th pixel of each row and column (and the last
@@ -59,7 +60,16 @@ def main() -> None:
                 for u in us:
                     w.writerow([i, u, v, repr(float(mx[v, u])), repr(float(my[v, u])), int(m1[v, u, 0]),
                                 int(m1[v, u, 1]), int(m2[v, u])])
-    print(f"wrote maps.csv and maps_cameras.csv with OpenCV {cv2.__version__}")
+    with (here / "optimal.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["id", "alpha", "fx", "fy", "cx", "cy", "roi_x", "roi_y", "roi_w", "roi_h"])
+        for i, (k, d, _, _) in enumerate(CAMERAS):
+            kk = np.array([[k[0], 0, k[2]], [0, k[1], k[3]], [0, 0, 1]])
+            dd = np.array([d[0], d[1], d[3], d[4], d[2]])
+            for alpha in (0.0, 0.5, 1.0):
+                m, roi = cv2.getOptimalNewCameraMatrix(kk, dd, (W, H), alpha, (W, H))
+                w.writerow([i, alpha, *(repr(float(m[a, b])) for a, b in ((0, 0), (1, 1), (0, 2), (1, 2))), *roi])
+    print(f"wrote maps.csv, maps_cameras.csv and optimal.csv with OpenCV {cv2.__version__}")
 
 
 if __name__ == "__main__":
