@@ -45,6 +45,18 @@ typedef enum bc_coefficient {
   BC_P2 = 4,
 } bc_coefficient;
 
+// A mesh table's encoding (see `bc_mesh_size` for the layouts).
+typedef enum bc_mesh_format {
+  // `float` absolute source positions, `x, y` per vertex.
+  BC_MESH_F32 = 0,
+  // TI LDC: `int16_t` S16Q3 (1/8 px) offsets from the vertex's output pixel, `x, y` per
+  // vertex, each row padded with zeros to a multiple of 16 bytes.
+  BC_MESH_TI_LDC = 1,
+  // NXP i.MX8MP DW100: `uint32_t` UQ12.4 (1/16 px) absolute positions, `x` in bits 0-15
+  // and `y` in bits 16-31, 16×16 blocks (`step_log2` = 4).
+  BC_MESH_DW100 = 2,
+} bc_mesh_format;
+
 // A camera: pinhole intrinsics in pixels (pixel centres at integer coordinates) and the
 // five Brown-Conrady coefficients in OpenCV's convention (barrel distortion is `k1 < 0`).
 typedef struct bc_camera {
@@ -67,6 +79,18 @@ typedef struct bc_camera {
   // Second tangential coefficient.
   double p2;
 } bc_camera;
+
+// A pixel rectangle: top-left pixel and size.
+typedef struct bc_roi {
+  // Left column.
+  uint32_t x;
+  // Top row.
+  uint32_t y;
+  // Width, pixels.
+  uint32_t width;
+  // Height, pixels.
+  uint32_t height;
+} bc_roi;
 
 #ifdef __cplusplus
 extern "C" {
@@ -163,6 +187,40 @@ enum bc_status bc_undistort_map_fixed(const struct bc_camera *cam, const struct 
 // `(dst_h - 1)·dst_stride + dst_w·channels` writable bytes, the maps to `dst_w · dst_h`
 // floats each.
 enum bc_status bc_remap_u8(const uint8_t *src, uint32_t src_w, uint32_t src_h, size_t src_stride, uint32_t channels, const float *map_x, const float *map_y, uint8_t *dst, uint32_t dst_w, uint32_t dst_h, size_t dst_stride);
+
+// The size of a mesh table before filling it: the grid is `cols × rows` vertices, `2^step_log2`
+// output pixels apart (`cols = ⌈width / 2^m⌉ + 1`, `rows = ⌈height / 2^m⌉ + 1`), and the table
+// holds `*elements` values of the format's element type (`float`, `int16_t` or
+// `uint32_t`). `step_log2` is at most 10, and 4 for `BC_MESH_DW100`. `cols` and `rows` may be
+// NULL.
+//
+// # Safety
+// `elements` points to a writable `size_t`; non-NULL `cols` and `rows` to writable `uint32_t`.
+enum bc_status bc_mesh_size(uint32_t width, uint32_t height, uint32_t step_log2, bc_mesh_format format, size_t *elements, uint32_t *cols, uint32_t *rows);
+
+// Fills a mesh table of `format` for the undistorted `width × height` output of `cam`
+// (seen with `new_cam`'s intrinsics, or `cam`'s when NULL), vertices `2^step_log2` pixels
+// apart. `table` points to `len` elements of the format's type (`float`, `int16_t` or
+// `uint32_t`), at least what `bc_mesh_size` reports (else `BC_BUFFER_TOO_SMALL`). If
+// `max_error_px` is not NULL it receives the largest distance, over every output pixel,
+// between the table interpolated as the hardware does and the exact map.
+//
+// # Safety
+// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `table` to `len` writable
+// elements of the format's type, aligned for it; a non-NULL `max_error_px` to a double.
+enum bc_status bc_mesh_build(const struct bc_camera *cam, const struct bc_camera *new_cam, uint32_t width, uint32_t height, uint32_t step_log2, bc_mesh_format format, void *table, size_t len, double *max_error_px);
+
+// Intrinsics for the undistorted image of `cam`, like OpenCV's `getOptimalNewCameraMatrix`:
+// `alpha = 0` keeps only valid pixels, `alpha = 1` keeps every source pixel. Robust where
+// the distortion folds inside the image (border pixels beyond the valid domain are replaced
+// by the farthest invertible point towards the principal point). `new_cam` receives the
+// intrinsics with zero distortion; a non-NULL `valid_roi` the rectangle of the new
+// `new_width × new_height` image whose pixels all come from inside the source.
+//
+// # Safety
+// `cam` points to a `bc_camera`; `new_cam` to a writable `bc_camera`; a non-NULL
+// `valid_roi` to a writable `bc_roi`.
+enum bc_status bc_optimal_new_camera(const struct bc_camera *cam, uint32_t width, uint32_t height, double alpha, uint32_t new_width, uint32_t new_height, struct bc_camera *new_cam, struct bc_roi *valid_roi);
 
 // Distorts `n` ideal (undistorted) pixels into distorted pixels. `xy_in` and `xy_out` hold
 // `2·n` values, x and y interleaved; they may be the same buffer (but not partly overlap).

@@ -14,6 +14,7 @@
 mod camera;
 mod guard;
 mod maps;
+mod mesh;
 mod points;
 mod ranges;
 
@@ -21,6 +22,7 @@ use brown_conrady::{Camera, Distortion, Error, Intrinsics};
 
 pub use camera::*;
 pub use maps::*;
+pub use mesh::*;
 pub use points::*;
 pub use ranges::*;
 

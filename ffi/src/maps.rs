@@ -8,7 +8,7 @@ use crate::guard::{boundary, checked_bytes, ensure_disjoint, input, slice, slice
 use crate::{bc_camera, bc_status};
 
 /// The camera and the output view of a map call: `new_cam` NULL means `cam`'s intrinsics.
-fn map_cameras(
+pub(crate) fn map_cameras(
     cam: *const bc_camera,
     new_cam: *const bc_camera,
 ) -> Result<(Camera<f64>, OutputCamera<f64>), Failure> {

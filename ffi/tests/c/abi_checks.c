@@ -241,9 +241,59 @@ static void maps_and_remap(void) {
     EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, NULL, &dst[0][0], W, H, W * 3 + 5), BC_NULL_POINTER);
 }
 
+static void meshes_and_new_camera(void) {
+    bc_camera cam = {.fx = 500, .fy = 500, .cx = 319.5, .cy = 239.5, .k1 = -0.25, .k2 = 0.06, .p1 = 0.0005};
+    size_t elements = 0;
+    uint32_t cols = 0, rows = 0;
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 3, BC_MESH_TI_LDC, &elements, &cols, &rows), BC_OK);
+    EXPECT(cols == 241 && rows == 136 && elements == 488u * 136u);
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 4, BC_MESH_DW100, &elements, NULL, NULL), BC_OK);
+    EXPECT(elements == 121u * 69u);
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 3, BC_MESH_DW100, &elements, NULL, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 11, BC_MESH_F32, &elements, NULL, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 3, (bc_mesh_format)9, &elements, NULL, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_mesh_size(0, 1080, 3, BC_MESH_F32, &elements, NULL, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_mesh_size(1920, 1080, 3, BC_MESH_F32, NULL, NULL, NULL), BC_NULL_POINTER);
+
+    static int16_t ti[8 * 21 * 61];
+    double err_ti = -1.0, err_f32 = -1.0, err_dw = -1.0;
+    EXPECT_STATUS(bc_mesh_size(640, 480, 3, BC_MESH_TI_LDC, &elements, &cols, &rows), BC_OK);
+    EXPECT(elements <= sizeof ti / sizeof ti[0]);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 3, BC_MESH_TI_LDC, ti, elements, &err_ti), BC_OK);
+    EXPECT(err_ti > 0.0 && err_ti < 0.2);
+    /* Vertex (0, 0) of output pixel (0, 0): its offset is where (0, 0) samples, in 1/8 px. */
+    float mx[1], my[1];
+    bc_camera one = cam;
+    EXPECT_STATUS(bc_undistort_map_f32(&one, NULL, 1, 1, mx, my, 1), BC_OK);
+    EXPECT(abs(ti[0] - (int)lrintf(mx[0] * 8.0f)) <= 1 && abs(ti[1] - (int)lrintf(my[0] * 8.0f)) <= 1);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 3, BC_MESH_TI_LDC, ti, elements - 1, NULL), BC_BUFFER_TOO_SMALL);
+    static float f32mesh[2 * 81 * 61];
+    EXPECT_STATUS(bc_mesh_size(640, 480, 3, BC_MESH_F32, &elements, NULL, NULL), BC_OK);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 3, BC_MESH_F32, f32mesh, elements, &err_f32), BC_OK);
+    EXPECT(err_f32 < err_ti);
+    static uint32_t dw[41 * 31];
+    EXPECT_STATUS(bc_mesh_size(640, 480, 4, BC_MESH_DW100, &elements, NULL, NULL), BC_OK);
+    EXPECT(elements == 41u * 31u);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 4, BC_MESH_DW100, dw, elements, &err_dw), BC_OK);
+    EXPECT(err_dw > 0.0 && err_dw < 0.5 && (dw[0] & 0xFFFF) == (uint32_t)lrintf(mx[0] * 16.0f));
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 4, BC_MESH_DW100, (char *)dw + 2, 10, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, 640, 480, 4, BC_MESH_DW100, NULL, elements, NULL), BC_NULL_POINTER);
+
+    bc_camera new_cam = {0};
+    bc_roi roi = {0};
+    EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 0.0, 640, 480, &new_cam, &roi), BC_OK);
+    EXPECT(new_cam.fx > 300 && new_cam.fx < 500 && new_cam.k1 == 0.0 && roi.width > 600 && roi.height > 440);
+    bc_camera wide = {0};
+    EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 1.0, 640, 480, &wide, NULL), BC_OK);
+    EXPECT(wide.fx < new_cam.fx);
+    EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 2.0, 640, 480, &wide, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 0.0, 640, 480, NULL, NULL), BC_NULL_POINTER);
+}
+
 int main(void) {
     camera_construction();
     maps_and_remap();
+    meshes_and_new_camera();
     points();
     domain_and_ranges();
     printf("%d passed, %d failed\n", passed, failed);
