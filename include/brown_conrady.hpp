@@ -90,12 +90,46 @@ public:
         return out;
     }
 
+    /// Intrinsics for the undistorted image (OpenCV's getOptimalNewCameraMatrix, robust
+    /// where the model folds): alpha 0 keeps only valid pixels, 1 every source pixel.
+    camera optimal_new_camera(std::uint32_t width, std::uint32_t height, double alpha, bc_roi* valid_roi = nullptr) const {
+        bc_camera out{};
+        check(bc_optimal_new_camera(&c_, width, height, alpha, width, height, &out, valid_roi));
+        return camera(out);
+    }
+
+    /// For each pixel of the undistorted image seen by `view` (this camera when omitted),
+    /// where to sample this camera's image (OpenCV's initUndistortRectifyMap, CV_32FC1).
+    struct map {
+        std::uint32_t width, height;
+        std::vector<float> x, y;
+    };
+    map undistort_map(std::uint32_t width, std::uint32_t height, const camera* view = nullptr) const {
+        map m{width, height, std::vector<float>(std::size_t(width) * height), std::vector<float>(std::size_t(width) * height)};
+        check(bc_undistort_map_f32(&c_, view ? &view->c_ : nullptr, width, height, m.x.data(), m.y.data(), m.x.size()));
+        return m;
+    }
+
 private:
     static const double* flat(const std::vector<point>& v) { return v.empty() ? nullptr : v.front().data(); }
     static double* flat(std::vector<point>& v) { return v.empty() ? nullptr : v.front().data(); }
 
     bc_camera c_;
 };
+
+/// An 8-bit image with interleaved channels (1, 3 or 4) and no row padding.
+struct image_u8 {
+    std::uint32_t width = 0, height = 0, channels = 0;
+    std::vector<std::uint8_t> pixels;
+};
+
+/// Remaps `src` through `m` (bilinear, black outside the source).
+inline image_u8 remap(const image_u8& src, const camera::map& m) {
+    image_u8 out{m.width, m.height, src.channels, std::vector<std::uint8_t>(std::size_t(m.width) * m.height * src.channels)};
+    check(bc_remap_u8(src.pixels.data(), src.width, src.height, std::size_t(src.width) * src.channels, src.channels,
+                      m.x.data(), m.y.data(), out.pixels.data(), out.width, out.height, std::size_t(out.width) * out.channels));
+    return out;
+}
 
 }  // namespace bc
 

@@ -248,3 +248,148 @@ fn pkg_config_file_links_a_program_in_two_lines() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A binary PPM of `w × h` RGB pixels with a texture, and its pixel bytes.
+fn write_ppm(path: &Path, w: u32, h: u32) -> Vec<u8> {
+    let pixels: Vec<u8> = (0..h)
+        .flat_map(|v| {
+            (0..w).flat_map(move |u| {
+                [
+                    (u * 7 % 256) as u8,
+                    (v * 5 % 256) as u8,
+                    ((u + v) % 256) as u8,
+                ]
+            })
+        })
+        .collect();
+    let mut file = format!("P6\n{w} {h}\n255\n").into_bytes();
+    file.extend_from_slice(&pixels);
+    std::fs::write(path, file).expect("write PPM");
+    pixels
+}
+
+#[test]
+fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
+    let dir = scratch("undistort-ppm");
+    let exe = dir.join("undistort_ppm");
+    compile(
+        "cc",
+        "examples/c/undistort_ppm.c",
+        &with(C_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let (input, output) = (dir.join("in.ppm"), dir.join("out.ppm"));
+    let (w, h) = (160u32, 120u32);
+    let pixels = write_ppm(&input, w, h);
+    let out = Command::new(&exe)
+        .args([&input, &output])
+        .args(["80", "-0.25", "0.06", "0", "0.001", "0"])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let written = std::fs::read(&output).expect("output file");
+    let header = format!("P6\n{w} {h}\n255\n");
+    assert!(
+        written.starts_with(header.as_bytes()),
+        "header of {}",
+        output.display()
+    );
+    let body = &written[header.len()..];
+
+    // The same steps through the Rust library give the same bytes.
+    use brown_conrady::{
+        remap, Border, Camera, Distortion, ImageMut, ImageRef, ImageSize, Interpolation,
+        OutputCamera,
+    };
+    let size = ImageSize::new(w, h).unwrap();
+    let pinhole = Camera::<f64>::from_hfov(80.0, size, 79.5, 59.5).unwrap();
+    let cam = pinhole
+        .with_distortion(Distortion {
+            k1: -0.25,
+            k2: 0.06,
+            k3: 0.0,
+            p1: 0.001,
+            p2: 0.0,
+        })
+        .unwrap();
+    let new = cam.optimal_new_intrinsics(size, 0.0, size).unwrap();
+    let n = size.pixel_count();
+    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+    cam.undistort_map(&OutputCamera::new(new.intrinsics), size, &mut mx, &mut my)
+        .unwrap();
+    let src = ImageRef {
+        data: &pixels,
+        width: w,
+        height: h,
+        stride: 3 * w as usize,
+        channels: 3,
+    };
+    let mut expected = vec![0u8; 3 * n];
+    let mut dst = ImageMut {
+        data: &mut expected,
+        width: w,
+        height: h,
+        stride: 3 * w as usize,
+        channels: 3,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Constant(0),
+    )
+    .unwrap();
+    assert!(
+        body == expected.as_slice(),
+        "the C example and the library disagree"
+    );
+    // Alpha 0: the undistorted image has no black border pixels in its valid region.
+    assert!(
+        new.valid_roi.width > 150 && new.valid_roi.height > 110,
+        "{new:?}"
+    );
+
+    // The C++ example writes the same image.
+    let cpp = dir.join("undistort_image");
+    compile(
+        "c++",
+        "examples/cpp/undistort_image.cpp",
+        &with(CXX_FLAGS, SANITIZERS),
+        &cpp,
+    );
+    let cpp_output = dir.join("out-cpp.ppm");
+    let out = Command::new(&cpp)
+        .args([&input, &cpp_output])
+        .args(["80", "-0.25", "0.06", "0", "0.001", "0"])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        std::fs::read(&cpp_output).unwrap() == written,
+        "the C++ example differs from the C one"
+    );
+
+    // A file that is not a PPM is an error, not a crash.
+    std::fs::write(dir.join("bad.ppm"), b"P6\n-3 2\n255\n").unwrap();
+    let bad = Command::new(&exe)
+        .arg(dir.join("bad.ppm"))
+        .arg(&output)
+        .output()
+        .expect("runs");
+    assert_eq!(
+        bad.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}
