@@ -21,7 +21,7 @@
 //!
 //! | feature | default | what it brings |
 //! |---------|---------|----------------|
-//! | `std`   | yes     | float functions from `std` |
+//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]) |
 //! | `libm`  | no      | float functions from `libm`, for `#![no_std]` builds |
 //!
 //! With `--no-default-features --features libm` the crate is `#![no_std]` and allocates
@@ -69,6 +69,8 @@ mod batch;
 mod camera;
 mod domain;
 mod error;
+#[cfg(feature = "std")]
+mod image_io;
 mod inverse;
 mod maps;
 mod mesh;
@@ -81,6 +83,11 @@ mod sampler;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
 pub use error::Error;
+/// The `image` crate, re-exported (feature `std`).
+#[cfg(feature = "std")]
+pub use image;
+#[cfg(feature = "std")]
+pub use image_io::{distort_image, remap_buffer, undistort_image};
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
 pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
