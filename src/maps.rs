@@ -13,6 +13,7 @@
 //!
 //! The fixed-point forms of OpenCV (`CV_16SC2` + `CV_16UC1`) are in [`Camera::undistort_map_fixed`].
 
+use crate::batch::LANES;
 use crate::error::{ensure_capacity, ensure_finite, ensure_positive};
 use crate::{BatchReport, Camera, Criteria, Error, ImageSize, Intrinsics, Real};
 
@@ -135,9 +136,13 @@ impl<T: Real> Camera<T> {
         map_y: &mut [f32],
     ) -> Result<(), Error> {
         map_len(size, map_x.len(), map_y.len())?;
-        let mut write = |i: usize, u: T, v: T| {
-            map_x[i] = u.to_f64() as f32;
-            map_y[i] = v.to_f64() as f32;
+        let mut write = |i: usize, us: &[T], vs: &[T]| {
+            for (m, u) in map_x[i..i + us.len()].iter_mut().zip(us) {
+                *m = u.to_f64() as f32;
+            }
+            for (m, v) in map_y[i..i + vs.len()].iter_mut().zip(vs) {
+                *m = v.to_f64() as f32;
+            }
         };
         self.for_each_undistorted_source(output, size, &mut write)
     }
@@ -156,15 +161,8 @@ impl<T: Real> Camera<T> {
         xy: &mut [i16],
         frac: &mut [u16],
     ) -> Result<(), Error> {
-        let n = map_len(size, xy.len() / 2, frac.len())?;
-        ensure_capacity(2 * n, xy.len())?;
-        let clamp = |v: i32| v.clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
-        let mut write = |i: usize, u: T, v: T| {
-            let (iu, iv, f) = fixed_point(u, v);
-            (xy[2 * i], xy[2 * i + 1], frac[i]) =
-                (clamp(iu >> FIXED_BITS), clamp(iv >> FIXED_BITS), f);
-        };
-        self.for_each_undistorted_source(output, size, &mut write)
+        let saturate = |v: i32| v.clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
+        self.fill_fixed_map(output, size, xy, frac, saturate)
     }
 
     /// The 32-bit twin of [`Camera::undistort_map_fixed`], for images wider or taller than
@@ -180,40 +178,92 @@ impl<T: Real> Camera<T> {
         xy: &mut [i32],
         frac: &mut [u16],
     ) -> Result<(), Error> {
+        self.fill_fixed_map(output, size, xy, frac, |v| v)
+    }
+
+    /// The fixed-point map with integer parts narrowed to `I` by `narrow`.
+    fn fill_fixed_map<I: Copy>(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        xy: &mut [I],
+        frac: &mut [u16],
+        narrow: impl Fn(i32) -> I,
+    ) -> Result<(), Error> {
         let n = map_len(size, xy.len() / 2, frac.len())?;
         ensure_capacity(2 * n, xy.len())?;
-        let mut write = |i: usize, u: T, v: T| {
-            let (iu, iv, f) = fixed_point(u, v);
-            (xy[2 * i], xy[2 * i + 1], frac[i]) = (iu >> FIXED_BITS, iv >> FIXED_BITS, f);
+        let mut write = |i: usize, us: &[T], vs: &[T]| {
+            for (k, (&u, &v)) in us.iter().zip(vs).enumerate() {
+                let (iu, iv, f) = fixed_point(u, v);
+                let j = i + k;
+                (xy[2 * j], xy[2 * j + 1], frac[j]) =
+                    (narrow(iu >> FIXED_BITS), narrow(iv >> FIXED_BITS), f);
+            }
         };
         self.for_each_undistorted_source(output, size, &mut write)
     }
 
-    /// Calls `write(index, u, v)` with the source position of every output pixel, row-major.
+    /// Calls `write(index, us, vs)` with the source positions of the output pixels from
+    /// `index` on (row-major), a chunk at a time.
+    /// Positions are computed a chunk of [`LANES`] pixels at a time, in loops the compiler
+    /// vectorizes.
     fn for_each_undistorted_source(
         &self,
         output: &OutputCamera<T>,
         size: ImageSize,
-        write: &mut impl FnMut(usize, T, T),
+        write: &mut impl FnMut(usize, &[T], &[T]),
     ) -> Result<(), Error> {
         let ray = output.pixel_to_ray()?;
-        let width = size.width as usize;
-        for row in 0..size.height as usize {
-            let v = T::from_f64(row as f64);
-            for col in 0..width {
-                let (su, sv) = self.source_of(&ray, T::from_f64(col as f64), v);
-                write(row * width + col, su, sv);
-            }
+        // Without rotation the ray's third coordinate is 1: no division per pixel.
+        if ray[2] == [T::ZERO, T::ZERO, T::ONE] {
+            self.for_each_source_in_rows::<false>(&ray, size, write);
+        } else {
+            self.for_each_source_in_rows::<true>(&ray, size, write);
         }
         Ok(())
+    }
+
+    #[inline(always)]
+    fn for_each_source_in_rows<const PROJECTIVE: bool>(
+        &self,
+        ray: &[[T; 3]; 3],
+        size: ImageSize,
+        write: &mut impl FnMut(usize, &[T], &[T]),
+    ) {
+        let width = size.width as usize;
+        let mut lane_offsets = [T::ZERO; LANES];
+        for (k, o) in lane_offsets.iter_mut().enumerate() {
+            *o = T::from_f64(k as f64);
+        }
+        for row in 0..size.height as usize {
+            let v = T::from_f64(row as f64);
+            for start in (0..width).step_by(LANES) {
+                let u0 = T::from_f64(start as f64);
+                let (mut su, mut sv) = ([T::ZERO; LANES], [T::ZERO; LANES]);
+                for k in 0..LANES {
+                    (su[k], sv[k]) = self.source_of_ray::<PROJECTIVE>(ray, u0 + lane_offsets[k], v);
+                }
+                let len = LANES.min(width - start);
+                write(row * width + start, &su[..len], &sv[..len]);
+            }
+        }
     }
 
     /// The source position of output pixel `(u, v)`, given `ray = (K·R)⁻¹` of the output.
     #[inline(always)]
     pub(crate) fn source_of(&self, ray: &[[T; 3]; 3], u: T, v: T) -> (T, T) {
-        let w = T::ONE / (ray[2][0] * u + ray[2][1] * v + ray[2][2]);
-        let x = (ray[0][0] * u + ray[0][1] * v + ray[0][2]) * w;
-        let y = (ray[1][0] * u + ray[1][1] * v + ray[1][2]) * w;
+        self.source_of_ray::<true>(ray, u, v)
+    }
+
+    /// [`Camera::source_of`]; `PROJECTIVE = false` when the ray's third row is `(0, 0, 1)`.
+    #[inline(always)]
+    fn source_of_ray<const PROJECTIVE: bool>(&self, ray: &[[T; 3]; 3], u: T, v: T) -> (T, T) {
+        let mut x = ray[0][0] * u + ray[0][1] * v + ray[0][2];
+        let mut y = ray[1][0] * u + ray[1][1] * v + ray[1][2];
+        if PROJECTIVE {
+            let w = T::ONE / (ray[2][0] * u + ray[2][1] * v + ray[2][2]);
+            (x, y) = (x * w, y * w);
+        }
         let (dx, dy) = self.distortion().displacement_xy(x, y);
         self.pixel_xy(x + dx, y + dy)
     }

@@ -175,6 +175,31 @@ impl Mesh<'_> {
         }
     }
 
+    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the two vertex
+    /// rows around `v` are blended once per vertex column, then stepped along the row.
+    fn row_sources(&self, v: usize, u0: usize, xs: &mut [f32], ys: &mut [f32]) {
+        let m = self.grid().step_log2;
+        let step = 1usize << m;
+        let scale = 1.0 / step as f32;
+        let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
+        let column = |col: usize| {
+            let (a, c) = (self.vertex(col, row), self.vertex(col, row + 1));
+            (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
+        };
+        let mut col = u0 >> m;
+        let (mut left, mut right) = (column(col), column(col + 1));
+        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+            let u = u0 + k;
+            if u >> m != col {
+                col = u >> m;
+                (left, right) = (right, column(col + 1));
+            }
+            let fu = (u & (step - 1)) as f32 * scale;
+            *x = left.0 + (right.0 - left.0) * fu;
+            *y = left.1 + (right.1 - left.1) * fu;
+        }
+    }
+
     /// The source position of output pixel `(u, v)`, interpolated bilinearly between the four
     /// vertices around it (as the hardware does).
     #[inline(always)]
@@ -358,5 +383,7 @@ pub fn remap_mesh<S: Sample>(
             "its grid does not match the destination size",
         ));
     }
-    remap_with(src, dst, interpolation, border, |u, v| mesh.source(u, v))
+    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
+        mesh.row_sources(v, u0, xs, ys)
+    })
 }

@@ -152,8 +152,10 @@ pub fn remap<S: Sample>(
     ensure_capacity(n, map_x.len())?;
     ensure_capacity(n, map_y.len())?;
     let width = dst.width as usize;
-    remap_with(src, dst, interpolation, border, |u, v| {
-        (map_x[v * width + u], map_y[v * width + u])
+    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
+        let start = v * width + u0;
+        xs.copy_from_slice(&map_x[start..start + xs.len()]);
+        ys.copy_from_slice(&map_y[start..start + ys.len()]);
     })
 }
 
@@ -175,23 +177,27 @@ pub fn remap_fixed<S: Sample>(
     ensure_capacity(n, frac.len())?;
     let width = dst.width as usize;
     const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
-    remap_with(src, dst, interpolation, border, |u, v| {
-        let i = v * width + u;
-        let f = frac[i] & 1023;
-        (
-            f32::from(xy[2 * i]) + f32::from(f & 31) * SCALE,
-            f32::from(xy[2 * i + 1]) + f32::from(f >> 5) * SCALE,
-        )
+    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
+        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+            let i = v * width + u0 + k;
+            let f = frac[i] & 1023;
+            *x = f32::from(xy[2 * i]) + f32::from(f & 31) * SCALE;
+            *y = f32::from(xy[2 * i + 1]) + f32::from(f >> 5) * SCALE;
+        }
     })
 }
 
-/// The remap loop: `position(u, v)` gives the source position of destination pixel `(u, v)`.
+/// Destination pixels whose source positions are computed at a time.
+pub(crate) const SEGMENT: usize = 128;
+
+/// The remap loop. `positions(v, u0, xs, ys)` fills the source positions of destination
+/// pixels `u0..u0 + xs.len()` of row `v`, at most [`SEGMENT`] at a time.
 pub(crate) fn remap_with<S: Sample>(
     src: &ImageRef<'_, S>,
     dst: &mut ImageMut<'_, S>,
     interpolation: Interpolation,
     border: Border<S>,
-    position: impl Fn(usize, usize) -> (f32, f32),
+    positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
 ) -> Result<(), Error> {
     check_layout(
         src.width,
@@ -200,7 +206,7 @@ pub(crate) fn remap_with<S: Sample>(
         src.channels,
         src.data.len(),
     )?;
-    let row = check_layout(
+    check_layout(
         dst.width,
         dst.height,
         dst.stride,
@@ -214,22 +220,41 @@ pub(crate) fn remap_with<S: Sample>(
         ));
     }
     let sampler = Sampler::new(src, border);
-    let channels = dst.channels as usize;
+    match dst.channels {
+        1 => rows::<S, 1>(&sampler, dst, interpolation, positions),
+        3 => rows::<S, 3>(&sampler, dst, interpolation, positions),
+        _ => rows::<S, 4>(&sampler, dst, interpolation, positions),
+    }
+    Ok(())
+}
+
+/// The row loop for `C` channels.
+fn rows<S: Sample, const C: usize>(
+    sampler: &Sampler<'_, S>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    mut positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
+) {
+    let width = dst.width as usize;
+    let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
     for (v, out_row) in dst
         .data
         .chunks_mut(dst.stride)
         .take(dst.height as usize)
         .enumerate()
     {
-        for (u, out) in out_row[..row].chunks_exact_mut(channels).enumerate() {
-            let (x, y) = position(u, v);
-            match interpolation {
-                Interpolation::Bilinear => sampler.bilinear(x, y, out),
-                Interpolation::Nearest => sampler.nearest(x, y, out),
+        for u0 in (0..width).step_by(SEGMENT) {
+            let len = SEGMENT.min(width - u0);
+            positions(v, u0, &mut xs[..len], &mut ys[..len]);
+            let out = &mut out_row[u0 * C..(u0 + len) * C];
+            for ((px, &x), &y) in out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]) {
+                match interpolation {
+                    Interpolation::Bilinear => sampler.bilinear::<C>(x, y, px),
+                    Interpolation::Nearest => sampler.nearest(x, y, px),
+                }
             }
         }
     }
-    Ok(())
 }
 
 /// Reads source pixels with the border rule.
@@ -237,6 +262,9 @@ struct Sampler<'a, S> {
     src: &'a ImageRef<'a, S>,
     border: Border<S>,
     channels: usize,
+    /// `width - 1` and `height - 1`: positions below them have all four neighbours inside.
+    last_x: f32,
+    last_y: f32,
 }
 
 impl<'a, S: Sample> Sampler<'a, S> {
@@ -245,6 +273,8 @@ impl<'a, S: Sample> Sampler<'a, S> {
             src,
             border,
             channels: src.channels as usize,
+            last_x: (src.width - 1) as f32,
+            last_y: (src.height - 1) as f32,
         }
     }
 
@@ -287,7 +317,29 @@ impl<'a, S: Sample> Sampler<'a, S> {
     }
 
     #[inline(always)]
-    fn bilinear(&self, x: f32, y: f32, out: &mut [S]) {
+    fn bilinear<const C: usize>(&self, x: f32, y: f32, out: &mut [S]) {
+        // Fast path: all four neighbours inside (comparisons are false for NaN).
+        if x >= 0.0 && y >= 0.0 && x < self.last_x && y < self.last_y {
+            let (xi, yi) = (x as usize, y as usize); // truncation is floor here
+            let (ax, ay) = (x - xi as f32, y - yi as f32);
+            let base = yi * self.src.stride + xi * C;
+            let data = self.src.data;
+            let (top, bottom) = (
+                &data[base..base + 2 * C],
+                &data[base + self.src.stride..base + self.src.stride + 2 * C],
+            );
+            for c in 0..C {
+                let t = top[c].to_f32() + (top[C + c].to_f32() - top[c].to_f32()) * ax;
+                let b = bottom[c].to_f32() + (bottom[C + c].to_f32() - bottom[c].to_f32()) * ax;
+                out[c] = S::from_f32(t + (b - t) * ay);
+            }
+            return;
+        }
+        self.bilinear_at_border(x, y, out);
+    }
+
+    #[inline(never)]
+    fn bilinear_at_border(&self, x: f32, y: f32, out: &mut [S]) {
         if !(x.is_finite() && y.is_finite()) {
             return self.fill_border(out);
         }

@@ -120,6 +120,44 @@ fn float_and_fixed_maps_match_opencv() {
 }
 
 #[test]
+fn the_f32_camera_map_also_matches_opencv_to_1e_3_px() {
+    let size = ImageSize::new(W, H).unwrap();
+    let n = size.pixel_count();
+    let cams = cameras();
+    let mut maps = Vec::new();
+    for g in &cams {
+        let cam32 = g.camera.convert::<f32>().unwrap();
+        let k = g.output.intrinsics;
+        let out32 = OutputCamera {
+            intrinsics: Intrinsics {
+                fx: k.fx as f32,
+                fy: k.fy as f32,
+                cx: k.cx as f32,
+                cy: k.cy as f32,
+            },
+            rotation: g.output.rotation.map(|r| r.map(|v| v as f32)),
+        };
+        let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+        cam32.undistort_map(&out32, size, &mut mx, &mut my).unwrap();
+        maps.push((mx, my));
+    }
+    let mut worst = 0f32;
+    for (id, u, v, ox, oy, ..) in samples() {
+        let (mx, my) = &maps[id];
+        let i = v * W as usize + u;
+        let err = (mx[i] - ox).abs().max((my[i] - oy).abs());
+        worst = worst.max(err);
+        assert!(
+            err <= 1e-3,
+            "camera {id} at ({u}, {v}): ours ({}, {}), OpenCV ({ox}, {oy})",
+            mx[i],
+            my[i]
+        );
+    }
+    eprintln!("f32 camera: worst difference {worst:e} px");
+}
+
+#[test]
 fn fixed_maps_agree_with_the_float_map_and_the_32_bit_twin() {
     let size = ImageSize::new(160, 90).unwrap();
     let cam = support::camera::<f64>([120.0, 120.0, 79.5, 44.5], [-0.2, 0.05, 0.0, 0.001, -0.001]);
