@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""This crate's point throughput beside OpenCV's, on the same machine in the same run.
+"""This crate's throughput beside OpenCV's, on the same machine in the same run.
 
-Runs `cargo bench --bench points` (criterion; 1M points over a 1920x1080 image, one
-thread), then times OpenCV on the same camera and the very same points (the SplitMix64
-stream of benches/points.rs, re-implemented here), and prints the ratios.
+Runs `cargo bench --bench points` and `cargo bench --bench maps` (criterion; one thread),
+then times OpenCV on the same cameras: points (1M over a 1920x1080 image, the very same
+SplitMix64 stream as benches/points.rs, re-implemented here), map generation and remap of
+an RGB frame at 1920x1080. Prints the ratios (ours / OpenCV in throughput, > 1 is faster).
 
     pip install opencv-python-headless numpy
     python3 benches/compare_opencv.py            # add --skip-cargo to reuse the last run
@@ -78,6 +79,7 @@ def criterion_seconds(group, name):
 def main():
     if "--skip-cargo" not in sys.argv:
         subprocess.run(["cargo", "bench", "--bench", "points"], cwd=ROOT, check=True)
+        subprocess.run(["cargo", "bench", "--bench", "maps"], cwd=ROOT, check=True)
     cv2.setNumThreads(1)
     ideal = bench_pixels()
     obj_x = (ideal[:, 0] - CX) / F
@@ -118,6 +120,32 @@ def main():
     for lens, err in errors:
         print(f"OpenCV undistortPoints default error vs truth, {lens} lens: p50 {np.percentile(err, 50):.2e} px, "
               f"p99 {np.percentile(err, 99):.2e} px, max {err.max():.2e} px")
+    maps_and_remap(strong)
+
+
+def maps_and_remap(d):
+    """benches/maps.rs: the strong lens at 1920x1080, a textured RGB frame."""
+    u, v = np.meshgrid(np.arange(W), np.arange(H))
+    frame = np.stack([u % 251, v % 241, (u ^ v) % 256], axis=2).astype(np.uint8)
+    mx, my = cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_32FC1)
+    m1, m2 = cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_16SC2)
+    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_32FC1))
+    t_map16 = best_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_16SC2))
+    t_remap = best_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
+    t_remap16 = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
+    ms = lambda group, name: criterion_seconds(group, name) * 1e3
+    rows = [
+        ("undistort_map f64 camera", ms("maps", "undistort_map-f64"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3),
+        ("undistort_map f32 camera", ms("maps", "undistort_map-f32"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3),
+        ("undistort_map_fixed", ms("maps", "undistort_map_fixed-f64"), "initUndistortRectifyMap CV_16SC2", t_map16 * 1e3),
+        ("remap RGB, float map", ms("remap-rgb8", "float-map"), "remap INTER_LINEAR, float maps", t_remap * 1e3),
+        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map"), "remap INTER_LINEAR, fixed maps", t_remap16 * 1e3),
+        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3"), "remap INTER_LINEAR, float maps", t_remap * 1e3),
+    ]
+    print(f"\n{W}x{H}, one thread; milliseconds per frame (ratio: OpenCV time / ours, > 1 is faster)")
+    print(f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}")
+    for ours_name, ours_ms, cv_name, cv_ms in rows:
+        print(f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x")
 
 
 if __name__ == "__main__":
