@@ -17,6 +17,35 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
     fn to_f32(self) -> f32;
     /// The nearest value to `v` (rounded half up and saturated for integers).
     fn from_f32(v: f32) -> Self;
+    /// Bilinear blend of `p00, p01` (top) and `p10, p11` (bottom) with weights `w = (wx, wy)`
+    /// in 1/[`WEIGHT_ONE`] (from [`weights`]). Integers blend in fixed point: with
+    /// [`WEIGHT_BITS`] = 11 fractional bits per axis the result stays within half a level of
+    /// the exact value, plus 1/2048 of the pixel difference.
+    fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), exact: (f32, f32)) -> Self;
+}
+
+/// Fractional bits of the fixed-point bilinear weights of integer samples (OpenCV uses 5).
+pub const WEIGHT_BITS: u32 = 11;
+/// `1 << WEIGHT_BITS`.
+pub const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
+
+/// The fixed-point weights of fractions `ax, ay` in `[0, 1)`.
+#[inline(always)]
+pub(crate) fn weights(ax: f32, ay: f32) -> (u32, u32) {
+    (
+        (ax * WEIGHT_ONE as f32 + 0.5) as u32,
+        (ay * WEIGHT_ONE as f32 + 0.5) as u32,
+    )
+}
+
+/// Fixed-point bilinear blend, rounded to nearest.
+#[inline(always)]
+fn blend_fixed(p00: u32, p01: u32, p10: u32, p11: u32, (wx, wy): (u32, u32)) -> u64 {
+    let top = u64::from(p00 * (WEIGHT_ONE - wx) + p01 * wx);
+    let bottom = u64::from(p10 * (WEIGHT_ONE - wx) + p11 * wx);
+    let one = u64::from(WEIGHT_ONE);
+    (top * (one - u64::from(wy)) + bottom * u64::from(wy) + (1 << (2 * WEIGHT_BITS - 1)))
+        >> (2 * WEIGHT_BITS)
 }
 
 impl Sample for u8 {
@@ -27,6 +56,11 @@ impl Sample for u8 {
     #[inline(always)]
     fn from_f32(v: f32) -> Self {
         (v + 0.5) as u8 // `as` saturates, and maps NaN to 0
+    }
+    #[inline(always)]
+    fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), _: (f32, f32)) -> Self {
+        let [a, b, c, d] = [p00, p01, p10, p11].map(u32::from);
+        blend_fixed(a, b, c, d, w) as u8 // a convex combination: at most 255
     }
 }
 
@@ -39,6 +73,11 @@ impl Sample for u16 {
     fn from_f32(v: f32) -> Self {
         (v + 0.5) as u16
     }
+    #[inline(always)]
+    fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), _: (f32, f32)) -> Self {
+        let [a, b, c, d] = [p00, p01, p10, p11].map(u32::from);
+        blend_fixed(a, b, c, d, w) as u16
+    }
 }
 
 impl Sample for f32 {
@@ -49,6 +88,19 @@ impl Sample for f32 {
     #[inline(always)]
     fn from_f32(v: f32) -> Self {
         v
+    }
+    #[inline(always)]
+    fn blend(
+        p00: Self,
+        p01: Self,
+        p10: Self,
+        p11: Self,
+        _: (u32, u32),
+        (ax, ay): (f32, f32),
+    ) -> Self {
+        let top = p00 + (p01 - p00) * ax;
+        let bottom = p10 + (p11 - p10) * ax;
+        top + (bottom - top) * ay
     }
 }
 
@@ -328,10 +380,9 @@ impl<'a, S: Sample> Sampler<'a, S> {
                 &data[base..base + 2 * C],
                 &data[base + self.src.stride..base + self.src.stride + 2 * C],
             );
+            let w = weights(ax, ay);
             for c in 0..C {
-                let t = top[c].to_f32() + (top[C + c].to_f32() - top[c].to_f32()) * ax;
-                let b = bottom[c].to_f32() + (bottom[C + c].to_f32() - bottom[c].to_f32()) * ax;
-                out[c] = S::from_f32(t + (b - t) * ay);
+                out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, (ax, ay));
             }
             return;
         }
