@@ -17,17 +17,17 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
     fn to_f32(self) -> f32;
     /// The nearest value to `v` (rounded half up and saturated for integers).
     fn from_f32(v: f32) -> Self;
-    /// Bilinear blend of `p00, p01` (top) and `p10, p11` (bottom) with weights `w = (wx, wy)`
-    /// in 1/[`WEIGHT_ONE`] (from [`weights`]). Integers blend in fixed point: with
-    /// [`WEIGHT_BITS`] = 11 fractional bits per axis the result stays within half a level of
-    /// the exact value, plus 1/2048 of the pixel difference.
+    /// Bilinear blend of `p00, p01` (top) and `p10, p11` (bottom) at fractions `exact = (ax,
+    /// ay)`, or `w`, the same in fixed point (1/2048). Integers blend in fixed point: with 11
+    /// fractional bits per axis the result stays within half a level of the exact value,
+    /// plus 1/2048 of the pixel difference; `f32` uses `exact`.
     fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), exact: (f32, f32)) -> Self;
 }
 
 /// Fractional bits of the fixed-point bilinear weights of integer samples (OpenCV uses 5).
-pub const WEIGHT_BITS: u32 = 11;
+const WEIGHT_BITS: u32 = 11;
 /// `1 << WEIGHT_BITS`.
-pub const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
+const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
 
 /// The fixed-point weights of fractions `ax, ay` in `[0, 1)`.
 #[inline(always)]
