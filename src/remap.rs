@@ -32,10 +32,8 @@ const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
 /// The fixed-point weights of fractions `ax, ay` in `[0, 1)`.
 #[inline(always)]
 pub(crate) fn weights(ax: f32, ay: f32) -> (u32, u32) {
-    (
-        (ax * WEIGHT_ONE as f32 + 0.5) as u32,
-        (ay * WEIGHT_ONE as f32 + 0.5) as u32,
-    )
+    let w = |a: f32| (a * WEIGHT_ONE as f32 + 0.5) as i32 as u32; // in [0, 2048]
+    (w(ax), w(ay))
 }
 
 /// Fixed-point bilinear blend, rounded to nearest.
@@ -299,10 +297,13 @@ fn rows<S: Sample, const C: usize>(
             let len = SEGMENT.min(width - u0);
             positions(v, u0, &mut xs[..len], &mut ys[..len]);
             let out = &mut out_row[u0 * C..(u0 + len) * C];
-            for ((px, &x), &y) in out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]) {
-                match interpolation {
-                    Interpolation::Bilinear => sampler.bilinear::<C>(x, y, px),
-                    Interpolation::Nearest => sampler.nearest(x, y, px),
+            let pixels = out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]);
+            match interpolation {
+                Interpolation::Bilinear => {
+                    pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
+                }
+                Interpolation::Nearest => {
+                    pixels.for_each(|((px, &x), &y)| sampler.nearest(x, y, px))
                 }
             }
         }
@@ -372,8 +373,10 @@ impl<'a, S: Sample> Sampler<'a, S> {
     fn bilinear<const C: usize>(&self, x: f32, y: f32, out: &mut [S]) {
         // Fast path: all four neighbours inside (comparisons are false for NaN).
         if x >= 0.0 && y >= 0.0 && x < self.last_x && y < self.last_y {
-            let (xi, yi) = (x as usize, y as usize); // truncation is floor here
+            // Truncation is floor here; i32 converts to and from f32 in one instruction.
+            let (xi, yi) = (x as i32, y as i32);
             let (ax, ay) = (x - xi as f32, y - yi as f32);
+            let (xi, yi) = (xi as usize, yi as usize);
             let base = yi * self.src.stride + xi * C;
             let data = self.src.data;
             let (top, bottom) = (
