@@ -99,6 +99,59 @@ fn bilinear_remap_is_within_one_grey_level_of_exact_interpolation() {
 }
 
 #[test]
+fn bilinear_remap_of_a_real_photo_is_within_one_grey_level_of_exact_interpolation() {
+    let photo = brown_conrady::image::load_from_memory(include_bytes!("data/chelsea.png"))
+        .unwrap()
+        .to_rgb8();
+    let (w, h) = photo.dimensions();
+    let size = ImageSize::new(w, h).unwrap();
+    let cam = support::camera::<f64>(
+        [380.0, 380.0, 225.0, 149.5],
+        [-0.27, 0.07, -0.005, 0.0009, -0.0006],
+    );
+    let n = size.pixel_count();
+    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+    let wide = cam
+        .optimal_new_intrinsics(size, 1.0, size)
+        .unwrap()
+        .intrinsics;
+    cam.undistort_map(&OutputCamera::new(wide), size, &mut mx, &mut my)
+        .unwrap();
+    let src = ImageRef {
+        data: photo.as_raw(),
+        width: w,
+        height: h,
+        stride: 3 * w as usize,
+        channels: 3,
+    };
+    let mut out = vec![0u8; 3 * n];
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: w,
+        height: h,
+        stride: 3 * w as usize,
+        channels: 3,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Constant(0),
+    )
+    .unwrap();
+    let mut worst = 0.0f64;
+    for i in 0..n {
+        for c in 0..3 {
+            let exact = exact_bilinear(&src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
+            worst = worst.max((f64::from(out[3 * i + c]) - exact).abs());
+        }
+    }
+    assert!(worst <= 1.0, "worst {worst} grey levels");
+}
+
+#[test]
 fn borders_nearest_and_odd_maps() {
     let src_data: Vec<u16> = (0..12).map(|v| v * 1000).collect(); // 4×3, one channel
     let src = ImageRef {
