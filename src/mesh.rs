@@ -186,17 +186,20 @@ impl Mesh<'_> {
             let (a, c) = (self.vertex(col, row), self.vertex(col, row + 1));
             (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
         };
-        let mut col = u0 >> m;
-        let (mut left, mut right) = (column(col), column(col + 1));
-        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
-            let u = u0 + k;
-            if u >> m != col {
-                col = u >> m;
-                (left, right) = (right, column(col + 1));
+        // Block by block: within a block the position moves by a constant step per pixel.
+        let end = u0 + xs.len();
+        let mut u = u0;
+        while u < end {
+            let col = u >> m;
+            let (left, right) = (column(col), column(col + 1));
+            let block_end = ((col + 1) << m).min(end);
+            let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
+            for k in u..block_end {
+                let t = (k & (step - 1)) as f32;
+                xs[k - u0] = left.0 + dx * t;
+                ys[k - u0] = left.1 + dy * t;
             }
-            let fu = (u & (step - 1)) as f32 * scale;
-            *x = left.0 + (right.0 - left.0) * fu;
-            *y = left.1 + (right.1 - left.1) * fu;
+            u = block_end;
         }
     }
 

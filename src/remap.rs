@@ -377,12 +377,11 @@ impl<'a, S: Sample> Sampler<'a, S> {
             let (xi, yi) = (x as i32, y as i32);
             let (ax, ay) = (x - xi as f32, y - yi as f32);
             let (xi, yi) = (xi as usize, yi as usize);
-            let base = yi * self.src.stride + xi * C;
-            let data = self.src.data;
-            let (top, bottom) = (
-                &data[base..base + 2 * C],
-                &data[base + self.src.stride..base + self.src.stride + 2 * C],
-            );
+            let stride = self.src.stride;
+            let base = yi * stride + xi * C;
+            // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
+            let window = &self.src.data[base..base + stride + 2 * C];
+            let (top, bottom) = window.split_at(stride);
             let w = weights(ax, ay);
             for c in 0..C {
                 out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, (ax, ay));
