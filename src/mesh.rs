@@ -195,7 +195,7 @@ impl Mesh<'_> {
             let block_end = ((col + 1) << m).min(end);
             let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
             for k in u..block_end {
-                let t = (k & (step - 1)) as f32;
+                let t = (k & (step - 1)) as u32 as f32; // u32 converts in one instruction
                 xs[k - u0] = left.0 + dx * t;
                 ys[k - u0] = left.1 + dy * t;
             }
