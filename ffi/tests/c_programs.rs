@@ -301,10 +301,7 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
     let body = &written[header.len()..];
 
     // The same steps through the Rust library give the same bytes.
-    use brown_conrady::{
-        remap, Border, Camera, Distortion, ImageMut, ImageRef, ImageSize, Interpolation,
-        OutputCamera,
-    };
+    use brown_conrady::{Camera, Distortion, ImageSize, OutputCamera};
     let size = ImageSize::new(w, h).unwrap();
     let pinhole = Camera::<f64>::from_hfov(80.0, size, 79.5, 59.5).unwrap();
     let cam = pinhole
@@ -317,34 +314,14 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         })
         .unwrap();
     let new = cam.optimal_new_intrinsics(size, 0.0, size).unwrap();
-    let n = size.pixel_count();
-    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
-    cam.undistort_map(&OutputCamera::new(new.intrinsics), size, &mut mx, &mut my)
-        .unwrap();
-    let src = ImageRef {
-        data: &pixels,
-        width: w,
-        height: h,
-        stride: 3 * w as usize,
-        channels: 3,
-    };
-    let mut expected = vec![0u8; 3 * n];
-    let mut dst = ImageMut {
-        data: &mut expected,
-        width: w,
-        height: h,
-        stride: 3 * w as usize,
-        channels: 3,
-    };
-    remap(
-        &src,
-        &mx,
-        &my,
-        &mut dst,
-        Interpolation::Bilinear,
-        Border::Constant(0),
+    let photo = brown_conrady::image::RgbImage::from_raw(w, h, pixels).expect("RGB buffer");
+    let undistorted = brown_conrady::undistort_image(
+        &cam,
+        &brown_conrady::image::DynamicImage::ImageRgb8(photo),
+        &OutputCamera::new(new.intrinsics),
     )
     .unwrap();
+    let expected = undistorted.as_rgb8().expect("RGB stays RGB").as_raw();
     assert!(
         body == expected.as_slice(),
         "the C example and the library disagree"
