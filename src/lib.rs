@@ -74,6 +74,7 @@ mod image_io;
 mod inverse;
 mod maps;
 mod mesh;
+mod metrics;
 mod model;
 mod optimal;
 mod ranges;
@@ -91,6 +92,10 @@ pub use image_io::{distort_image, remap_buffer, undistort_image};
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
 pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
+pub use metrics::{
+    accumulate, error_map, line_profiles, ErrorMapSummary, LineProfiles, RowRange,
+    INVALID_PIXEL_ERROR,
+};
 pub use optimal::{NewIntrinsics, Roi};
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
