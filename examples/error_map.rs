@@ -1,0 +1,165 @@
+//! The paper's error map of an estimated camera against the true one.
+//!
+//! ```text
+//! cargo run --release --example error_map -- --truth T.json --estimate E.json [--json] [--png OUT.png]
+//! ```
+//!
+//! Camera files: `{"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"}`
+//! (missing coefficients are zero). Prints the summary readably, or with `--json` one JSON
+//! object with `top`, `middle` and `bottom` (each `[min, max]`), `invalid_fraction`, `mean`
+//! and `max`. `--png` writes a heat map of the error map above a plot of the three line
+//! profiles.
+
+use std::process::ExitCode;
+
+use brown_conrady::image::{Rgb, RgbImage};
+use brown_conrady::{error_map, line_profiles, Camera, Distortion, ImageSize, Intrinsics};
+use serde_json::{json, Value};
+
+struct Options {
+    truth: String,
+    estimate: String,
+    json: bool,
+    png: Option<String>,
+}
+
+fn parse() -> Result<Options, String> {
+    let (mut truth, mut estimate, mut json, mut png) = (None, None, false, None);
+    let mut args = std::env::args().skip(1);
+    while let Some(flag) = args.next() {
+        match flag.as_str() {
+            "--truth" => truth = args.next(),
+            "--estimate" => estimate = args.next(),
+            "--png" => png = Some(args.next().ok_or("--png needs a file")?),
+            "--json" => json = true,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    let usage = "usage: error_map --truth T.json --estimate E.json [--json] [--png OUT.png]";
+    Ok(Options {
+        truth: truth.ok_or(usage)?,
+        estimate: estimate.ok_or(usage)?,
+        json,
+        png,
+    })
+}
+
+/// A camera file: its camera and image size.
+fn read_camera(path: &str) -> Result<(Camera<f64>, ImageSize), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+    let number = |key: &str, default: Option<f64>| match v.get(key) {
+        Some(x) => x
+            .as_f64()
+            .ok_or_else(|| format!("{path}: `{key}` is not a number")),
+        None => default.ok_or_else(|| format!("{path}: `{key}` is missing")),
+    };
+    let side = |key: &str| -> Result<u32, String> {
+        let x = number(key, None)?;
+        if x.fract() == 0.0 && x >= 1.0 && x <= f64::from(u32::MAX) {
+            Ok(x as u32)
+        } else {
+            Err(format!("{path}: `{key}` must be a positive integer"))
+        }
+    };
+    let size =
+        ImageSize::new(side("width")?, side("height")?).map_err(|e| format!("{path}: {e}"))?;
+    let k = Intrinsics {
+        fx: number("fx", None)?,
+        fy: number("fy", None)?,
+        cx: number("cx", None)?,
+        cy: number("cy", None)?,
+    };
+    let z = Some(0.0);
+    let d = Distortion {
+        k1: number("k1", z)?,
+        k2: number("k2", z)?,
+        k3: number("k3", z)?,
+        p1: number("p1", z)?,
+        p2: number("p2", z)?,
+    };
+    let camera = Camera::new(k, d).map_err(|e| format!("{path}: {e}"))?;
+    Ok((camera, size))
+}
+
+/// A blue → red colour ramp for `t` in [0, 1].
+fn ramp(t: f64) -> Rgb<u8> {
+    let t = t.clamp(0.0, 1.0);
+    let channel = |c: f64| (255.0 * c.clamp(0.0, 1.0)) as u8;
+    Rgb([
+        channel(1.5 * t - 0.25),
+        channel(1.0 - (2.0 * t - 1.0).abs()),
+        channel(1.25 - 1.5 * t),
+    ])
+}
+
+/// The heat map above a plot of the top, middle and bottom rows.
+fn picture(errors: &[f64], size: ImageSize) -> RgbImage {
+    const PLOT: u32 = 200;
+    let (w, h) = (size.width, size.height);
+    let max = errors.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
+    let mut img = RgbImage::from_pixel(w, h + PLOT, Rgb([255, 255, 255]));
+    for (i, &e) in errors.iter().enumerate() {
+        img.put_pixel(i as u32 % w, i as u32 / w, ramp(e / max));
+    }
+    let colours = [Rgb([200, 0, 0]), Rgb([0, 140, 0]), Rgb([0, 0, 220])];
+    for (row, colour) in [0, h / 2, h - 1].into_iter().zip(colours) {
+        for u in 0..w {
+            let e = errors[(row * w + u) as usize];
+            let y = h + PLOT - 1 - ((e / max) * f64::from(PLOT - 1)).round() as u32;
+            img.put_pixel(u, y, colour);
+        }
+    }
+    img
+}
+
+fn run(o: &Options) -> Result<(), String> {
+    let (truth, size) = read_camera(&o.truth)?;
+    let (estimate, estimate_size) = read_camera(&o.estimate)?;
+    if size != estimate_size {
+        return Err(format!(
+            "the two cameras have different image sizes: {size:?} and {estimate_size:?}"
+        ));
+    }
+    let mut errors = vec![0.0; size.pixel_count()];
+    let summary = error_map(&truth, &estimate, size, &mut errors).map_err(|e| e.to_string())?;
+    let p = line_profiles(&errors, size).map_err(|e| e.to_string())?;
+    if o.json {
+        let out = json!({
+            "width": size.width, "height": size.height,
+            "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max], "bottom": [p.bottom.min, p.bottom.max],
+            "invalid_fraction": summary.invalid_fraction, "mean": summary.mean, "max": summary.max,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "error map {}×{} (distance / width):",
+            size.width, size.height
+        );
+        println!(
+            "  mean {:.3e}, max {:.3e}, invalid pixels {:.2} %",
+            summary.mean,
+            summary.max,
+            100.0 * summary.invalid_fraction
+        );
+        for (name, r) in [("top", p.top), ("middle", p.middle), ("bottom", p.bottom)] {
+            println!("  {name:>6} row: min {:.3e}, max {:.3e}", r.min, r.max);
+        }
+    }
+    if let Some(path) = &o.png {
+        picture(&errors, size)
+            .save(path)
+            .map_err(|e| format!("{path}: {e}"))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match parse().and_then(|o| run(&o)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
