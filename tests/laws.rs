@@ -34,11 +34,25 @@ fn round_trip<T: Real>(
     let (tx, ty) = T::xy(distorted_px);
     let reprojected = cam64.distort_pixel(DVec2::new(ux.to_f64(), uy.to_f64()));
     let target = DVec2::new(tx.to_f64(), ty.to_f64());
-    // The pixel coordinates carry a few ulps of their magnitude, and the residual a few ulps
-    // of the displacement (which matters only for displacements of hundreds of pixels).
+    // This check goes through pixel coordinates: pixel → normalized → pixel on the way in,
+    // and again here, each conversion rounding to an ulp or two of the largest magnitude
+    // involved (coordinates or principal point), magnified up to about twice by the model:
+    // a dozen ulps in all. The residual itself carries a few ulps of the displacement (which
+    // matters only for displacements of hundreds of pixels).
     let displacement = (target - DVec2::new(ux.to_f64(), uy.to_f64())).length();
-    let ulps =
-        T::EPSILON.to_f64() * (4.0 * target.abs().max_element().max(1.0) + 32.0 * displacement);
+    let k = cam64.intrinsics();
+    let magnitude = [
+        target.x,
+        target.y,
+        k.cx,
+        k.cy,
+        ux.to_f64(),
+        uy.to_f64(),
+        1.0,
+    ]
+    .iter()
+    .fold(0.0f64, |m, v| m.max(v.abs()));
+    let ulps = T::EPSILON.to_f64() * (12.0 * magnitude + 32.0 * displacement);
     let error = (reprojected - target).length();
     prop_assert!(
         error <= criteria.tolerance_px.to_f64() + ulps,
@@ -213,6 +227,26 @@ fn closed_form_interval(cam: &Camera<f64>, coefficient: Coefficient, budget: f64
     let (qa, qb, qc) = (b.dot(b), 2.0 * a.dot(b), a.dot(a) - budget * budget);
     let disc = (qb * qb - 4.0 * qa * qc).sqrt();
     ((-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa))
+}
+
+/// The fresh-clone CI run's failure, pinned: the solver's residual was 6.4e-13 px, the
+/// pixel-space check 2.8e-12 px at coordinates near 1400 px (about 12 ulps).
+#[test]
+fn round_trip_far_from_the_principal_point_within_conversion_rounding() {
+    let k = [
+        1982.1411520442714,
+        1925.1288100259449,
+        100.0,
+        1221.2242924257023,
+    ];
+    let d = [
+        -0.39078377102882156,
+        0.16504918116294837,
+        0.018679459491319408,
+        0.005984439354484055,
+        0.0,
+    ];
+    round_trip::<f64>(k, d, 0.5678347423657929, 4.43620685795913).unwrap();
 }
 
 #[test]
