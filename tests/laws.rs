@@ -74,7 +74,7 @@ fn round_trip<T: Real>(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(support::config(2000))]
 
     #[test]
     fn undistort_inverts_distort_f64(k in intrinsics(), d in coefficients(), f in 0.0..0.999f64, a in 0.0..6.3f64) {
@@ -88,7 +88,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(500))]
+    #![proptest_config(support::config(500))]
 
     #[test]
     fn batch_inverse_agrees_with_the_pointwise_solver(k in intrinsics(), d in coefficients(), seed in any::<u64>()) {

@@ -4,6 +4,16 @@
 use brown_conrady::{Camera, Distortion, Intrinsics, Real};
 use proptest::prelude::*;
 
+/// Property-test settings: `cases` cases from a fixed seed, so that every run (CI's too)
+/// checks the same inputs; set `PROPTEST_RNG_SEED` to explore others.
+pub fn config(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if config.rng_seed == proptest::test_runner::RngSeed::Random {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(20_261_213);
+    }
+    config
+}
+
 /// A camera from plain numbers, in either precision.
 pub fn camera<T: Real>(k: [f64; 4], d: [f64; 5]) -> Camera<T> {
     let c = T::from_f64;
