@@ -81,6 +81,8 @@ mod ranges;
 mod real;
 mod remap;
 mod sampler;
+#[cfg(feature = "std")]
+mod transforms;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
 pub use error::Error;
@@ -101,6 +103,8 @@ pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
 pub use remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
+#[cfg(feature = "std")]
+pub use transforms::{Transform, TransformKind};
 
 /// glam, re-exported so that callers use the same point types.
 pub use glam;

@@ -151,7 +151,7 @@ pub enum Border<S> {
 }
 
 /// Checks an image's layout; returns the samples per row it uses.
-fn check_layout(
+pub(crate) fn check_layout(
     width: u32,
     height: u32,
     stride: usize,
