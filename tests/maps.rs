@@ -3,7 +3,7 @@
 mod support;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{Camera, Criteria, Distortion, Error, ImageSize, Intrinsics, OutputCamera};
+use brown_conrady::{Camera, Distortion, Error, ImageSize, Intrinsics, OutputCamera};
 
 const W: u32 = 1920;
 const H: u32 = 1080;
@@ -233,7 +233,6 @@ fn distort_map_inverts_the_undistort_map() {
         .unwrap();
     assert!(report.out_of_domain > 0 && dx.iter().any(|v| v.is_nan()));
     assert_eq!(report.status(), Err(Error::OutOfDomain));
-    let _ = Criteria::<f64>::default();
 }
 
 #[test]

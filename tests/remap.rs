@@ -4,8 +4,7 @@
 mod support;
 
 use brown_conrady::{
-    remap, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera,
-    SplitMix64,
+    remap, Border, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera, SplitMix64,
 };
 
 /// A photo-like test image: smooth shading, fine texture and noise, `channels` interleaved.
@@ -458,5 +457,4 @@ fn a_grid_distorted_then_undistorted_keeps_straight_lines() {
             assert!((c - r).abs() <= 0.5, "row {v}: line at {c} vs {r}");
         }
     }
-    let _ = Camera::<f64>::from_hfov(60.0, size, 0.0, 0.0);
 }
