@@ -67,27 +67,12 @@ fn samples() -> Vec<Sample> {
         .collect()
 }
 
-#[test]
-fn float_and_fixed_maps_match_opencv() {
-    let size = ImageSize::new(W, H).unwrap();
-    let n = size.pixel_count();
-    let cams = cameras();
-    assert_eq!(cams.len(), 3);
-    let mut maps = Vec::new();
-    for g in &cams {
-        let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
-        g.camera
-            .undistort_map(&g.output, size, &mut mx, &mut my)
-            .unwrap();
-        let (mut xy, mut frac) = (vec![0i16; 2 * n], vec![0u16; n]);
-        g.camera
-            .undistort_map_fixed(&g.output, size, &mut xy, &mut frac)
-            .unwrap();
-        maps.push((mx, my, xy, frac));
-    }
-    let (mut worst, mut checked, mut ties) = (0f32, 0, 0);
-    for (id, u, v, ox, oy, fx, fy, ff) in samples() {
-        let (mx, my, xy, frac) = &maps[id];
+/// Checks float maps (one `(map_x, map_y)` per golden camera) against OpenCV's at every
+/// sample, to 1e-3 px; returns the worst difference.
+fn assert_float_maps_match_opencv(maps: &[(Vec<f32>, Vec<f32>)]) -> f32 {
+    let mut worst = 0f32;
+    for (id, u, v, ox, oy, ..) in samples() {
+        let (mx, my) = &maps[id];
         let i = v * W as usize + u;
         let err = (mx[i] - ox).abs().max((my[i] - oy).abs());
         worst = worst.max(err);
@@ -97,6 +82,34 @@ fn float_and_fixed_maps_match_opencv() {
             mx[i],
             my[i]
         );
+    }
+    worst
+}
+
+#[test]
+fn float_and_fixed_maps_match_opencv() {
+    let size = ImageSize::new(W, H).unwrap();
+    let n = size.pixel_count();
+    let cams = cameras();
+    assert_eq!(cams.len(), 3);
+    let (mut floats, mut fixed) = (Vec::new(), Vec::new());
+    for g in &cams {
+        let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+        g.camera
+            .undistort_map(&g.output, size, &mut mx, &mut my)
+            .unwrap();
+        let (mut xy, mut frac) = (vec![0i16; 2 * n], vec![0u16; n]);
+        g.camera
+            .undistort_map_fixed(&g.output, size, &mut xy, &mut frac)
+            .unwrap();
+        floats.push((mx, my));
+        fixed.push((xy, frac));
+    }
+    let worst = assert_float_maps_match_opencv(&floats);
+    let (mut checked, mut ties) = (0, 0);
+    for (id, u, v, _, _, fx, fy, ff) in samples() {
+        let (xy, frac) = &fixed[id];
+        let i = v * W as usize + u;
         if (xy[2 * i], xy[2 * i + 1], frac[i]) != (fx, fy, ff) {
             // Only a rounding tie may differ: by one step of 1/32 px in one coordinate.
             let ours = |x: i16, f: u16| 32 * i32::from(x) + i32::from(f & 31);
@@ -141,19 +154,7 @@ fn the_f32_camera_map_also_matches_opencv_to_1e_3_px() {
         cam32.undistort_map(&out32, size, &mut mx, &mut my).unwrap();
         maps.push((mx, my));
     }
-    let mut worst = 0f32;
-    for (id, u, v, ox, oy, ..) in samples() {
-        let (mx, my) = &maps[id];
-        let i = v * W as usize + u;
-        let err = (mx[i] - ox).abs().max((my[i] - oy).abs());
-        worst = worst.max(err);
-        assert!(
-            err <= 1e-3,
-            "camera {id} at ({u}, {v}): ours ({}, {}), OpenCV ({ox}, {oy})",
-            mx[i],
-            my[i]
-        );
-    }
+    let worst = assert_float_maps_match_opencv(&maps);
     eprintln!("f32 camera: worst difference {worst:e} px");
 }
 

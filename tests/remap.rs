@@ -4,7 +4,8 @@
 mod support;
 
 use brown_conrady::{
-    remap, Border, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera, SplitMix64,
+    remap, Border, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera, Sample,
+    SplitMix64,
 };
 
 /// A photo-like test image: smooth shading, fine texture and noise, `channels` interleaved.
@@ -150,109 +151,58 @@ fn bilinear_remap_of_a_real_photo_is_within_one_grey_level_of_exact_interpolatio
     assert!(worst <= 1.0, "worst {worst} grey levels");
 }
 
-#[test]
-fn borders_nearest_and_odd_maps() {
-    let src_data: Vec<u16> = (0..12).map(|v| v * 1000).collect(); // 4×3, one channel
+/// Remaps a one-channel `src` (4 × 3) through the six positions `(mx, my)` into one row.
+fn remap_row<S: Sample>(
+    src: &[S],
+    mx: &[f32; 6],
+    my: &[f32; 6],
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> [S; 6] {
     let src = ImageRef {
-        data: &src_data,
+        data: src,
         width: 4,
         height: 3,
         stride: 4,
         channels: 1,
     };
+    let mut out = [S::default(); 6];
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: 6,
+        height: 1,
+        stride: 6,
+        channels: 1,
+    };
+    remap(&src, mx, my, &mut dst, interpolation, border).unwrap();
+    out
+}
+
+#[test]
+fn borders_nearest_and_odd_maps() {
+    let src: Vec<u16> = (0..12).map(|v| v * 1000).collect();
     // Inside, between pixels, far outside, NaN, infinity, just beyond the last pixel.
     let mx = [1.0f32, 1.5, -100.0, f32::NAN, f32::INFINITY, 3.25];
     let my = [1.0f32, 0.5, 1.0, 1.0, 1.0, 2.0];
-    let mut out = [7u16; 6];
-    let mut dst = ImageMut {
-        data: &mut out,
-        width: 6,
-        height: 1,
-        stride: 6,
-        channels: 1,
-    };
-    remap(
-        &src,
-        &mx,
-        &my,
-        &mut dst,
-        Interpolation::Bilinear,
-        Border::Constant(9),
-    )
-    .unwrap();
     // (1.5, 0.5) averages 1000, 2000, 5000, 6000; (3.25, 2) mixes 11000 with the border 9.
-    assert_eq!(
-        out,
-        [
-            5000,
-            3500,
-            9,
-            9,
-            9,
-            (0.75f32 * 11000.0 + 0.25 * 9.0 + 0.5) as u16
-        ]
-    );
-    let mut dst = ImageMut {
-        data: &mut out,
-        width: 6,
-        height: 1,
-        stride: 6,
-        channels: 1,
-    };
-    remap(
-        &src,
+    let mixed = (0.75f32 * 11000.0 + 0.25 * 9.0 + 0.5) as u16;
+    let bilinear = remap_row(&src, &mx, &my, Interpolation::Bilinear, Border::Constant(9));
+    assert_eq!(bilinear, [5000, 3500, 9, 9, 9, mixed]);
+    let replicate = remap_row(&src, &mx, &my, Interpolation::Bilinear, Border::Replicate);
+    assert_eq!(replicate, [5000, 3500, 4000, 0, 0, 11000]);
+    // Nearest rounds ties to even: (1.5, 0.5) -> (2, 0).
+    let nearest = remap_row(&src, &mx, &my, Interpolation::Nearest, Border::Constant(9));
+    assert_eq!(nearest, [5000, 2000, 9, 9, 9, 11000]);
+    // f32 images interpolate without rounding.
+    let fsrc: Vec<f32> = src.iter().map(|&v| f32::from(v) / 1000.0).collect();
+    let f = remap_row(
+        &fsrc,
         &mx,
         &my,
-        &mut dst,
-        Interpolation::Bilinear,
-        Border::Replicate,
-    )
-    .unwrap();
-    assert_eq!(out, [5000, 3500, 4000, 0, 0, 11000]);
-    let mut dst = ImageMut {
-        data: &mut out,
-        width: 6,
-        height: 1,
-        stride: 6,
-        channels: 1,
-    };
-    remap(
-        &src,
-        &mx,
-        &my,
-        &mut dst,
-        Interpolation::Nearest,
-        Border::Constant(9),
-    )
-    .unwrap();
-    assert_eq!(out, [5000, 2000, 9, 9, 9, 11000]); // ties to even: (1.5, 0.5) -> (2, 0)
-                                                   // f32 images interpolate without rounding.
-    let fsrc: Vec<f32> = src_data.iter().map(|&v| f32::from(v) / 1000.0).collect();
-    let fref = ImageRef {
-        data: &fsrc,
-        width: 4,
-        height: 3,
-        stride: 4,
-        channels: 1,
-    };
-    let mut fout = [0f32; 6];
-    let mut fdst = ImageMut {
-        data: &mut fout,
-        width: 6,
-        height: 1,
-        stride: 6,
-        channels: 1,
-    };
-    remap(
-        &fref,
-        &mx,
-        &my,
-        &mut fdst,
         Interpolation::Bilinear,
         Border::Constant(0.0),
-    )
-    .unwrap();
-    assert_eq!(fout[1], 3.5);
+    );
+    assert_eq!(f[1], 3.5);
 }
 
 #[test]
