@@ -18,7 +18,7 @@
 //! Values beyond an encoding's range saturate.
 
 use crate::error::{ensure_capacity, Error};
-use crate::remap::{remap_with, Border, ImageMut, ImageRef, Interpolation, Sample};
+use crate::remap::{remap_with, Border, ImageMut, ImageRef, Interpolation, Sample, SEGMENT};
 use crate::{Camera, ImageSize, OutputCamera, Real};
 
 /// The vertex grid of a mesh: `cols × rows` vertices, `2^step_log2` pixels apart.
@@ -202,23 +202,6 @@ impl Mesh<'_> {
             u = block_end;
         }
     }
-
-    /// The source position of output pixel `(u, v)`, interpolated bilinearly between the four
-    /// vertices around it (as the hardware does).
-    #[inline(always)]
-    fn source(&self, u: usize, v: usize) -> (f32, f32) {
-        let m = self.grid().step_log2;
-        let (col, row) = (u >> m, v >> m);
-        let mask = (1usize << m) - 1;
-        let scale = 1.0 / (1u32 << m) as f32;
-        let (fu, fv) = ((u & mask) as f32 * scale, (v & mask) as f32 * scale);
-        let (a, b) = (self.vertex(col, row), self.vertex(col + 1, row));
-        let (c, d) = (self.vertex(col, row + 1), self.vertex(col + 1, row + 1));
-        let lerp = |p: f32, q: f32, t: f32| p + (q - p) * t;
-        let top = (lerp(a.0, b.0, fu), lerp(a.1, b.1, fu));
-        let bottom = (lerp(c.0, d.0, fu), lerp(c.1, d.1, fu));
-        (lerp(top.0, bottom.0, fv), lerp(top.1, bottom.1, fv))
-    }
 }
 
 impl<T: Real> Camera<T> {
@@ -337,15 +320,22 @@ impl<T: Real> Camera<T> {
             ));
         }
         let ray = output.pixel_to_ray()?;
+        // The positions remap_mesh samples at, segment by segment, against the exact map.
         let (mut max_px, mut sum) = (0.0f64, 0.0f64);
+        let width = size.width as usize;
+        let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
         for v in 0..size.height as usize {
-            for u in 0..size.width as usize {
-                let (eu, ev) = self.source_of(&ray, T::from_f64(u as f64), T::from_f64(v as f64));
-                let (mu, mv) = mesh.source(u, v);
-                let (du, dv) = (f64::from(mu) - eu.to_f64(), f64::from(mv) - ev.to_f64());
-                let err = Real::sqrt(du * du + dv * dv);
-                max_px = max_px.max(err);
-                sum += err;
+            for u0 in (0..width).step_by(SEGMENT) {
+                let len = SEGMENT.min(width - u0);
+                mesh.row_sources(v, u0, &mut xs[..len], &mut ys[..len]);
+                for (k, (&mu, &mv)) in xs[..len].iter().zip(&ys[..len]).enumerate() {
+                    let (eu, ev) =
+                        self.source_of(&ray, T::from_f64((u0 + k) as f64), T::from_f64(v as f64));
+                    let (du, dv) = (f64::from(mu) - eu.to_f64(), f64::from(mv) - ev.to_f64());
+                    let err = Real::sqrt(du * du + dv * dv);
+                    max_px = max_px.max(err);
+                    sum += err;
+                }
             }
         }
         Ok(MeshError {
