@@ -77,10 +77,13 @@ mod mesh;
 mod metrics;
 mod model;
 mod optimal;
+mod parameters;
 mod ranges;
 mod real;
 mod remap;
 mod sampler;
+#[cfg(feature = "std")]
+pub mod synth;
 #[cfg(feature = "std")]
 mod transforms;
 
@@ -99,6 +102,9 @@ pub use metrics::{
     INVALID_PIXEL_ERROR,
 };
 pub use optimal::{NewIntrinsics, Roi};
+pub use parameters::{
+    CameraParameters, ParameterNormalization, MIN_PARAMETER_SCALE, PARAMETER_COUNT, PARAMETER_NAMES,
+};
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
 pub use remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};

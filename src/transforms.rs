@@ -93,14 +93,9 @@ impl Transform {
                 let weights: Vec<f32> = (-radius..=radius)
                     .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma).max(1e-12)).exp())
                     .collect();
-                let taps: Vec<(f32, f32, f32)> = (-radius..=radius)
-                    .zip(weights)
-                    .map(|(i, w)| (i as f32, 0.0, w))
-                    .collect();
-                convolve(image, &taps)?;
-                let taps: Vec<(f32, f32, f32)> =
-                    taps.iter().map(|&(d, _, w)| (0.0, d, w)).collect();
-                convolve(image, &taps)
+                convolve_axis(image, &weights, Axis::X);
+                convolve_axis(image, &weights, Axis::Y);
+                Ok(())
             }
             Transform::MotionBlur { length, angle_deg } => {
                 let length = positive("length", length)?;
@@ -158,6 +153,52 @@ fn for_each_row(image: &mut ImageMut<'_, u8>, mut f: impl FnMut(&mut [u8])) {
     }
 }
 
+/// The direction of a one-dimensional convolution.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Axis {
+    X,
+    Y,
+}
+
+/// Replaces the image by the normalized weighted sum of its pixels at the integer offsets
+/// `-r..=r` along `axis` (`weights` has `2r + 1` entries), with replicated borders: the
+/// integer-tap case of [`convolve`], the same sums in the same order, without the bilinear
+/// lookups.
+fn convolve_axis(image: &mut ImageMut<'_, u8>, weights: &[f32], axis: Axis) {
+    let (w, h, c) = (
+        image.width as usize,
+        image.height as usize,
+        image.channels as usize,
+    );
+    let radius = (weights.len() / 2) as isize;
+    let total: f32 = weights.iter().sum();
+    let stride = image.stride;
+    let src: Vec<u8> = image.data.to_vec();
+    let (len, step) = match axis {
+        Axis::X => (w, c),
+        Axis::Y => (h, stride),
+    };
+    let mut sums = vec![0f32; w * c];
+    for v in 0..h {
+        for (u, px) in sums.chunks_exact_mut(c).enumerate() {
+            let along = if axis == Axis::X { u } else { v };
+            let base = v * stride + u * c - along * step;
+            px.fill(0.0);
+            for (k, &wt) in weights.iter().enumerate() {
+                let pos = (along as isize + k as isize - radius).clamp(0, len as isize - 1);
+                let at = base + pos as usize * step;
+                for (ch, sum) in px.iter_mut().enumerate() {
+                    *sum += wt * f32::from(src[at + ch]);
+                }
+            }
+        }
+        let row = &mut image.data[v * stride..v * stride + w * c];
+        for (out, sum) in row.iter_mut().zip(&sums) {
+            *out = (sum / total + 0.5) as u8;
+        }
+    }
+}
+
 /// Replaces the image by the normalized weighted sum of its bilinear samples at the offsets
 /// `(dx, dy)` of `taps` (weights `w`), with replicated borders.
 fn convolve(image: &mut ImageMut<'_, u8>, taps: &[(f32, f32, f32)]) -> Result<(), Error> {
@@ -191,4 +232,40 @@ fn convolve(image: &mut ImageMut<'_, u8>, taps: &[(f32, f32, f32)]) -> Result<()
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_convolution_equals_the_general_one_with_integer_taps() {
+        let (w, h) = (13usize, 9usize);
+        let stride = w * 3 + 2;
+        let mut rng = SplitMix64::new(3);
+        let data: Vec<u8> = (0..stride * h).map(|_| rng.next_u64() as u8).collect();
+        let weights = [0.2f32, 1.0, 3.0, 1.0, 0.5];
+        for axis in [Axis::X, Axis::Y] {
+            let (mut a, mut b) = (data.clone(), data.clone());
+            fn image(d: &mut [u8], w: usize, h: usize, stride: usize) -> ImageMut<'_, u8> {
+                ImageMut {
+                    data: d,
+                    width: w as u32,
+                    height: h as u32,
+                    stride,
+                    channels: 3,
+                }
+            }
+            convolve_axis(&mut image(&mut a, w, h, stride), &weights, axis);
+            let taps: Vec<(f32, f32, f32)> = (-2..=2)
+                .zip(weights)
+                .map(|(i, wt)| match axis {
+                    Axis::X => (i as f32, 0.0, wt),
+                    Axis::Y => (0.0, i as f32, wt),
+                })
+                .collect();
+            convolve(&mut image(&mut b, w, h, stride), &taps).unwrap();
+            assert_eq!(a, b);
+        }
+    }
 }

@@ -108,3 +108,69 @@ fn error_map_prints_the_json_keys_and_writes_a_png() {
         String::from_utf8_lossy(&bad.stderr)
     );
 }
+
+#[test]
+fn generate_writes_labels_and_shards_reproduce_the_whole() {
+    let root = std::env::temp_dir().join(format!("bc-generate-{}", std::process::id()));
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let status = Command::new(example("generate"))
+            .arg("--out")
+            .arg(out)
+            .args([
+                "--count", "7", "--width", "64", "--height", "48", "--seed", "9",
+            ])
+            .args(extra)
+            .output()
+            .expect("runs");
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        std::fs::read_to_string(out.join("labels.jsonl")).unwrap()
+    };
+    let whole = run(&root.join("whole"), &["--jobs", "2"]);
+    let lines: Vec<&str> = whole.lines().collect();
+    assert_eq!(lines.len(), 7);
+    for (i, line) in lines.iter().enumerate() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        for key in [
+            "file", "width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1",
+            "p2", "split",
+        ] {
+            assert!(v.get(key).is_some(), "{key} missing in {line}");
+        }
+        assert_eq!(v["index"], i);
+        assert!(["train", "val", "test"].contains(&v["split"].as_str().unwrap()));
+        let f = v["fx"].as_f64().unwrap();
+        let hfov = v["hfov_deg"].as_f64().unwrap();
+        assert!((2.0 * (32.0 / f).atan().to_degrees() - hfov).abs() < 1e-9);
+        let png = brown_conrady::image::open(root.join("whole").join(v["file"].as_str().unwrap()))
+            .unwrap();
+        assert_eq!((png.width(), png.height()), (64, 48));
+    }
+    let shard0 = run(&root.join("s0"), &["--shard", "0/2", "--jobs", "1"]);
+    let shard1 = run(&root.join("s1"), &["--shard", "1/2"]);
+    assert_eq!(format!("{shard0}{shard1}"), whole);
+    for line in shard0
+        .lines()
+        .map(|l| ("s0", l))
+        .chain(shard1.lines().map(|l| ("s1", l)))
+    {
+        let v: serde_json::Value = serde_json::from_str(line.1).unwrap();
+        let file = v["file"].as_str().unwrap();
+        assert_eq!(
+            std::fs::read(root.join(line.0).join(file)).unwrap(),
+            std::fs::read(root.join("whole").join(file)).unwrap(),
+            "{file} differs between the shard and the whole"
+        );
+    }
+    let bad = Command::new(example("generate"))
+        .args([
+            "--out", "/tmp/x", "--count", "1", "--width", "0", "--height", "4", "--seed", "1",
+        ])
+        .output()
+        .expect("runs");
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("width"));
+    std::fs::remove_dir_all(&root).ok();
+}

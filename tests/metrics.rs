@@ -122,3 +122,56 @@ fn pixels_the_estimate_cannot_invert_count_as_one() {
     let mut short = vec![0.0; 10];
     assert!(error_map(&truth, &estimate, size, &mut short).is_err());
 }
+
+#[test]
+fn camera_parameters_round_trip_and_the_mse_is_zero_only_for_equal_cameras() {
+    use brown_conrady::{
+        Camera, CameraParameters, Distortion, ParameterNormalization, PARAMETER_COUNT,
+    };
+    let size = ImageSize::new(640, 360).unwrap();
+    let camera = Camera::<f64>::from_hfov(75.0, size, 330.0, 170.0)
+        .unwrap()
+        .with_distortion(Distortion {
+            k1: -0.1,
+            k2: 0.02,
+            k3: -0.003,
+            p1: 0.001,
+            p2: -0.002,
+        })
+        .unwrap();
+    let p = CameraParameters::from_camera(&camera, size);
+    assert!((p.0[0] - 75f64.to_radians()).abs() < 1e-12);
+    assert_eq!(p.0[6], 330.0 / 640.0);
+    let back = p.to_camera(size).unwrap();
+    assert!((back.intrinsics().fx - camera.intrinsics().fx).abs() < 1e-9);
+    assert_eq!(back.distortion(), camera.distortion());
+
+    let samples = (0..50).map(|i| {
+        let t = f64::from(i);
+        CameraParameters(core::array::from_fn(|k| {
+            t * (k as f64 + 1.0) * 1e-2 + k as f64
+        }))
+    });
+    let norm = ParameterNormalization::from_samples(samples).unwrap();
+    // The mean of 0..50 times s, plus k; the population standard deviation of 0..50 is √208.25.
+    for k in 0..PARAMETER_COUNT {
+        let s = (k as f64 + 1.0) * 1e-2;
+        assert!((norm.mean[k] - (24.5 * s + k as f64)).abs() < 1e-9);
+        assert!((norm.scale[k] - 208.25f64.sqrt() * s).abs() < 1e-9);
+    }
+    let n = norm.normalize(&p);
+    assert_eq!(
+        norm.denormalize(&n).0.map(|v| (v * 1e9).round()),
+        p.0.map(|v| (v * 1e9).round())
+    );
+    assert_eq!(norm.mse(&p, &p).unwrap(), 0.0);
+    let mut other = p;
+    other.0[1] += norm.scale[1] * 2.0; // two standard deviations off in k1 alone
+    assert!((norm.mse(&p, &other).unwrap() - 4.0 / 8.0).abs() < 1e-12);
+    assert!(ParameterNormalization::from_samples(std::iter::empty()).is_err());
+    let bad = ParameterNormalization {
+        scale: [0.0; 8],
+        ..norm
+    };
+    assert!(bad.mse(&p, &p).is_err());
+}

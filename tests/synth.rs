@@ -1,0 +1,281 @@
+//! The synthetic-data generator: straight lines come out straight after undistortion with
+//! the label, labels honour their ranges, and images are deterministic.
+
+use brown_conrady::glam::{DVec2, Vec3};
+use brown_conrady::image::{DynamicImage, RgbImage};
+use brown_conrady::synth::{
+    CameraRanges, City, CityLayout, DatasetConfig, Look, Pose, RenderOptions, Scene, Split,
+};
+use brown_conrady::{undistort_image, Camera, Distortion, ImageSize, OutputCamera};
+
+/// A plain dark building against a bright sky, seen level from the road.
+fn known_scene() -> Scene {
+    let layout = CityLayout {
+        block_pitch: 50.0,
+        road_half_width: 6.0,
+        curb_height: 0.15,
+        sidewalk_width: 2.0,
+    };
+    let city = City::with_buildings(
+        layout,
+        &[(Vec3::new(3.0, 15.0, 0.0), Vec3::new(40.0, 40.0, 8.0))],
+    );
+    let look = Look {
+        sun: Vec3::new(0.3, -0.5, 0.8).normalize(),
+        sun_color: Vec3::splat(1.0),
+        ambient: Vec3::splat(0.6),
+        horizon: Vec3::splat(0.8),
+        zenith: Vec3::splat(0.8),
+        fog_distance: 1e6,
+        exposure: 1.0,
+        texture_seed: 1,
+    };
+    let pose = Pose {
+        position: Vec3::new(0.0, 0.0, 1.5),
+        yaw_deg: 0.0,
+        pitch_deg: 0.0,
+        roll_deg: 0.0,
+    };
+    Scene { city, pose, look }
+}
+
+fn gray(image: &RgbImage, x: u32, y: u32) -> f64 {
+    let p = image.get_pixel(x, y).0;
+    (f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2])) / 3.0
+}
+
+/// Where a run of samples crosses the level half-way between its two ends, by linear
+/// interpolation at the first crossing.
+fn crossing(samples: &[f64]) -> Option<f64> {
+    let (a, b) = (samples[0], samples[samples.len() - 1]);
+    let level = 0.5 * (a + b);
+    if (a - b).abs() < 60.0 {
+        return None;
+    }
+    samples.windows(2).enumerate().find_map(|(i, w)| {
+        let (s0, s1) = (w[0] - level, w[1] - level);
+        (s0 == 0.0 || s0.signum() != s1.signum()).then(|| i as f64 + s0 / (s0 - s1))
+    })
+}
+
+/// Largest distance of the points to their least-squares line `v = a·u + b`.
+fn line_fit_residual(points: &[DVec2]) -> f64 {
+    let n = points.len() as f64;
+    let mean = points.iter().fold(DVec2::ZERO, |s, p| s + *p) / n;
+    let (mut suu, mut suv) = (0.0, 0.0);
+    for p in points {
+        let d = *p - mean;
+        suu += d.x * d.x;
+        suv += d.x * d.y;
+    }
+    let slope = suv / suu;
+    let normal = DVec2::new(-slope, 1.0).normalize();
+    points
+        .iter()
+        .map(|p| (*p - mean).dot(normal).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The roof edge (a horizontal scene line) and the near vertical corner of the building,
+/// as edge points found along columns and rows.
+fn edge_residuals(image: &RgbImage) -> (f64, f64, usize, usize) {
+    // Roof edge: down each column from the sky into the wall.
+    let roof: Vec<DVec2> = (215..300)
+        .filter_map(|u| {
+            let column: Vec<f64> = (10..90).map(|v| gray(image, u, v)).collect();
+            crossing(&column).map(|v| DVec2::new(f64::from(u), 10.0 + v))
+        })
+        .collect();
+    // The far corner (x = 3 m, y = 40 m; the silhouette's left edge below the slanted top
+    // of the side wall): along each row from the sky into the wall; (v, u) so that the
+    // fit is well conditioned.
+    let corner: Vec<DVec2> = (96..116)
+        .filter_map(|v| {
+            let row: Vec<f64> = (150..240).map(|u| gray(image, u, v)).collect();
+            crossing(&row).map(|u| DVec2::new(f64::from(v), 150.0 + u))
+        })
+        .collect();
+    (
+        line_fit_residual(&roof),
+        line_fit_residual(&corner),
+        roof.len(),
+        corner.len(),
+    )
+}
+
+#[test]
+fn rendered_lines_are_straight_once_undistorted_with_the_label() {
+    let size = ImageSize::new(320, 240).unwrap();
+    let pinhole = Camera::<f64>::from_hfov(90.0, size, 161.3, 118.2).unwrap();
+    let camera = pinhole
+        .with_distortion(Distortion {
+            k1: -0.28,
+            k2: 0.06,
+            k3: 0.0,
+            p1: 0.002,
+            p2: -0.001,
+        })
+        .unwrap();
+    assert!(camera.image_in_domain(size));
+    let options = RenderOptions {
+        supersampling: 4,
+        noise_sigma: 0.0,
+        max_distance: 1000.0,
+    };
+    let distorted = known_scene()
+        .render(&camera, size, &options, &[], 0)
+        .unwrap();
+    let undistorted = undistort_image(
+        &camera,
+        &DynamicImage::ImageRgb8(distorted.clone()),
+        &OutputCamera::new(*camera.intrinsics()),
+    )
+    .unwrap()
+    .to_rgb8();
+
+    if std::env::var_os("BC_SAVE").is_some() {
+        distorted.save("/tmp/known_d.png").unwrap();
+        undistorted.save("/tmp/known_u.png").unwrap();
+    }
+    let (roof, corner, n_roof, n_corner) = edge_residuals(&undistorted);
+    assert!(
+        n_roof > 60 && n_corner > 15,
+        "edges found: {n_roof}, {n_corner}"
+    );
+    assert!(
+        roof <= 0.5 && corner <= 0.5,
+        "residuals {roof} px, {corner} px"
+    );
+
+    // The same edges in the distorted image are visibly curved: the check can fail.
+    let (roof_d, _, _, _) = edge_residuals(&distorted);
+    assert!(roof_d > 1.0, "distorted roof residual {roof_d}");
+}
+
+#[test]
+fn sampled_cameras_honour_their_ranges() {
+    let size = ImageSize::new(480, 270).unwrap();
+    let mut config = DatasetConfig::new(size, 11);
+    config.cameras = CameraRanges {
+        hfov_deg: [40.0, 120.0],
+        principal_offset: 0.03,
+        max_shift_fraction: 0.08,
+        zero_distortion_share: 0.2,
+    };
+    let budget = config.cameras.shift_budget(size);
+    assert_eq!(budget.max_shift_px, 0.08 * 480.0);
+    let mut zero = 0;
+    let count = 300;
+    for i in 0..count {
+        let camera = config.camera_of(i).unwrap();
+        let hfov = camera.hfov_deg(size.width);
+        assert!((40.0 - 1e-9..=120.0 + 1e-9).contains(&hfov), "{hfov}");
+        let k = camera.intrinsics();
+        assert!((k.cx - 239.5).abs() <= 0.03 * 480.0 + 1e-9);
+        assert!((k.cy - 134.5).abs() <= 0.03 * 270.0 + 1e-9);
+        assert_eq!(k.fx, k.fy);
+        assert!(camera.image_in_domain(size));
+        let shift = (camera.distort_pixel(DVec2::ZERO) - DVec2::ZERO).length();
+        assert!(shift <= budget.max_shift_px + 1e-6, "{shift}");
+        if *camera.distortion() == Distortion::NONE {
+            zero += 1;
+        }
+    }
+    let share = f64::from(zero) / count as f64;
+    assert!(
+        (0.12..0.28).contains(&share),
+        "zero-distortion share {share}"
+    );
+    // The draw is reproducible.
+    assert_eq!(config.camera_of(5).unwrap(), config.camera_of(5).unwrap());
+}
+
+#[test]
+fn splits_are_seventy_fifteen_fifteen() {
+    let config = DatasetConfig::new(ImageSize::new(64, 48).unwrap(), 3);
+    let mut counts = [0u32; 3];
+    for i in 0..4000 {
+        counts[match config.split_of(i) {
+            Split::Train => 0,
+            Split::Val => 1,
+            Split::Test => 2,
+        }] += 1;
+    }
+    let share = |n: u32| f64::from(n) / 4000.0;
+    assert!((share(counts[0]) - 0.70).abs() < 0.03, "{counts:?}");
+    assert!((share(counts[1]) - 0.15).abs() < 0.03, "{counts:?}");
+    assert!((share(counts[2]) - 0.15).abs() < 0.03, "{counts:?}");
+}
+
+#[test]
+fn images_are_a_function_of_seed_and_index() {
+    let config = DatasetConfig::new(ImageSize::new(80, 60).unwrap(), 21);
+    let a = config.sample(4, &[]).unwrap();
+    let b = config.sample(4, &[]).unwrap();
+    assert_eq!(a.image, b.image);
+    assert_eq!(a.camera, b.camera);
+    let other_index = config.sample(5, &[]).unwrap();
+    assert_ne!(a.image, other_index.image);
+    let other_seed = DatasetConfig { seed: 22, ..config }.sample(4, &[]).unwrap();
+    assert_ne!(a.image, other_seed.image);
+}
+
+#[test]
+fn photo_textures_change_the_facades() {
+    let config = DatasetConfig::new(ImageSize::new(120, 80).unwrap(), 5);
+    let photo = RgbImage::from_fn(32, 32, |x, y| {
+        brown_conrady::image::Rgb([(x * 8) as u8, (y * 8) as u8, 128])
+    });
+    let differs = (0..6).any(|i| {
+        config.sample(i, &[]).unwrap().image
+            != config
+                .sample(i, std::slice::from_ref(&photo))
+                .unwrap()
+                .image
+    });
+    assert!(differs);
+}
+
+#[test]
+fn bad_render_options_are_errors() {
+    let size = ImageSize::new(32, 24).unwrap();
+    let camera = Camera::<f64>::from_hfov(60.0, size, 15.5, 11.5).unwrap();
+    let scene = Scene::from_seed(1);
+    for options in [
+        RenderOptions {
+            supersampling: 0,
+            ..RenderOptions::default()
+        },
+        RenderOptions {
+            noise_sigma: f32::NAN,
+            ..RenderOptions::default()
+        },
+        RenderOptions {
+            noise_sigma: -1.0,
+            ..RenderOptions::default()
+        },
+        RenderOptions {
+            max_distance: 0.0,
+            ..RenderOptions::default()
+        },
+    ] {
+        assert!(
+            scene.render(&camera, size, &options, &[], 0).is_err(),
+            "{options:?}"
+        );
+    }
+    // A camera that folds inside the image cannot be rendered silently.
+    let folding = camera
+        .with_distortion(Distortion {
+            k1: -2.0,
+            ..Distortion::NONE
+        })
+        .unwrap();
+    assert!(!folding.image_in_domain(size));
+    assert!(scene
+        .render(&folding, size, &RenderOptions::default(), &[], 0)
+        .is_err());
+    let mut config = DatasetConfig::new(size, 1);
+    config.cameras.hfov_deg = [100.0, 10.0];
+    assert!(config.sample(0, &[]).is_err());
+}
