@@ -29,6 +29,8 @@ typedef enum bc_status {
   BC_NOT_CONVERGED = 5,
   // The library panicked; this is a bug, please report it.
   BC_PANIC = 6,
+  // A network file is corrupt, or its inputs, outputs or metadata do not fit.
+  BC_INVALID_MODEL = 7,
 } bc_status;
 
 // One of the five coefficients, for [`bc_coefficient_interval`].
@@ -56,6 +58,11 @@ typedef enum bc_mesh_format {
   // and `y` in bits 16-31, 16×16 blocks (`step_log2` = 4).
   BC_MESH_DW100 = 2,
 } bc_mesh_format;
+
+#if defined(BC_FEATURE_ONNX)
+// A loaded network (opaque). One estimator may be used from many threads at once.
+typedef struct bc_estimator bc_estimator;
+#endif
 
 // A camera: pinhole intrinsics in pixels (pixel centres at integer coordinates) and the
 // five Brown-Conrady coefficients in OpenCV's convention (barrel distortion is `k1 < 0`).
@@ -149,6 +156,38 @@ enum bc_status bc_is_valid_pixel(const struct bc_camera *cam, double u, double v
 // # Safety
 // `cam` points to a `bc_camera`; `inside` to a writable bool.
 enum bc_status bc_image_in_domain(const struct bc_camera *cam, uint32_t width, uint32_t height, bool *inside);
+
+#if defined(BC_FEATURE_ONNX)
+// Loads the network at `model_path` (an ONNX file written by `training/train.py`), or the
+// model built into the library when `model_path` is NULL, into `*out`. Free it with
+// `bc_estimator_free`. On failure `*out` is left untouched: `BC_INVALID_ARGUMENT` for a
+// path that is not UTF-8 or cannot be read, `BC_INVALID_MODEL` for a corrupt file or one
+// whose inputs, outputs or metadata do not fit.
+//
+// # Safety
+// `model_path` is NULL or a NUL-terminated string; `out` points to writable storage for
+// a pointer.
+enum bc_status bc_estimator_new(const char *model_path, struct bc_estimator **out);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+// Predicts the camera of an 8-bit photo of `width × height` pixels with `channels` 1
+// (gray), 3 (RGB) or 4 (RGBA) interleaved samples, rows `stride` bytes apart, into
+// `*out` (fx = fy; principal point in pixels). Nothing is written on failure.
+//
+// # Safety
+// `est` comes from `bc_estimator_new` and is not freed; `pixels` points to at least
+// `(height - 1) · stride + width · channels` bytes; `out` to a writable `bc_camera`.
+enum bc_status bc_estimator_estimate_u8(const struct bc_estimator *est, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, struct bc_camera *out);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+// Frees an estimator from `bc_estimator_new`; NULL is ignored.
+//
+// # Safety
+// `est` is NULL or comes from `bc_estimator_new` and is freed only once.
+void bc_estimator_free(struct bc_estimator *est);
+#endif
 
 // The text of the last failed call on this thread ("" when none failed yet). The pointer
 // stays valid until the next failing call on the same thread; never NULL.

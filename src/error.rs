@@ -28,6 +28,12 @@ pub enum Error {
     OutOfDomain,
     /// An iterative solver stopped before it met its tolerance.
     NotConverged,
+    /// A network file cannot be used (feature `onnx`): truncated or corrupt, or its
+    /// inputs, outputs or metadata are not what the estimator needs.
+    InvalidModel {
+        /// What is wrong, e.g. `"metadata `target_mean` is missing"`.
+        reason: &'static str,
+    },
 }
 
 impl Error {
@@ -53,6 +59,7 @@ impl fmt::Display for Error {
                 f.write_str("point outside the valid (invertible) domain of the distortion model")
             }
             Error::NotConverged => f.write_str("iterative solver did not reach its tolerance"),
+            Error::InvalidModel { reason } => write!(f, "invalid model: {reason}"),
         }
     }
 }

@@ -69,6 +69,8 @@ mod batch;
 mod camera;
 mod domain;
 mod error;
+#[cfg(feature = "onnx")]
+pub mod estimator;
 #[cfg(feature = "std")]
 mod image_io;
 mod inverse;

@@ -14,25 +14,7 @@
 #include <string.h>
 
 #include "brown_conrady.h"
-
-/* Reads a P5/P6 header's next number, skipping whitespace and comments. */
-static int read_number(FILE *f, unsigned *out) {
-    int c;
-    do {
-        c = fgetc(f);
-        if (c == '#')
-            while (c != '\n' && c != EOF) c = fgetc(f);
-    } while (c == ' ' || c == '\t' || c == '\n' || c == '\r');
-    if (c < '0' || c > '9') return 0;
-    unsigned v = 0;
-    while (c >= '0' && c <= '9') {
-        if (v > 100000000u) return 0;
-        v = v * 10 + (unsigned)(c - '0');
-        c = fgetc(f);
-    }
-    *out = v;
-    return 1; /* the single whitespace after the number is consumed */
-}
+#include "netpbm.h"
 
 static int fail(const char *what, bc_status status) {
     fprintf(stderr, "%s: %s (%s)\n", what, bc_status_string(status), bc_last_error_message());
@@ -47,29 +29,17 @@ int main(int argc, char **argv) {
     double p[6] = {90.0, -0.2, 0.05, 0.0, 0.0, 0.0};
     for (int i = 0; argc == 9 && i < 6; ++i) p[i] = atof(argv[3 + i]);
 
-    FILE *in = fopen(argv[1], "rb");
-    if (!in) {
-        perror(argv[1]);
-        return 1;
-    }
-    char magic[3] = {0};
-    unsigned w = 0, h = 0, maxval = 0;
-    if (fread(magic, 1, 2, in) != 2 || (strcmp(magic, "P6") && strcmp(magic, "P5")) || !read_number(in, &w) ||
-        !read_number(in, &h) || !read_number(in, &maxval) || maxval != 255 || w == 0 || h == 0) {
-        fprintf(stderr, "%s: not an 8-bit binary PPM (P6) or PGM (P5)\n", argv[1]);
-        fclose(in);
-        return 1;
-    }
-    const unsigned channels = magic[1] == '6' ? 3 : 1;
+    unsigned w = 0, h = 0, channels = 0;
+    unsigned char *src = netpbm_read(argv[1], &w, &h, &channels);
+    if (!src) return 1;
+    const char *magic = channels == 3 ? "P6" : "P5";
     const size_t n = (size_t)w * h, bytes = n * channels;
-    unsigned char *src = malloc(bytes), *dst = malloc(bytes);
+    unsigned char *dst = malloc(bytes);
     float *map_x = malloc(n * sizeof *map_x), *map_y = malloc(n * sizeof *map_y);
-    if (!src || !dst || !map_x || !map_y || fread(src, 1, bytes, in) != bytes) {
-        fprintf(stderr, "%s: truncated image or out of memory\n", argv[1]);
-        fclose(in);
+    if (!dst || !map_x || !map_y) {
+        fprintf(stderr, "out of memory\n");
         return 1;
     }
-    fclose(in);
 
     bc_camera cam, new_cam;
     bc_status s = bc_camera_from_hfov(p[0], w, h, (w - 1) / 2.0, (h - 1) / 2.0, &cam);

@@ -125,6 +125,30 @@ pub(crate) unsafe fn slice_mut<'a, T>(
     Ok(unsafe { core::slice::from_raw_parts_mut(ptr, len) })
 }
 
+/// The samples an 8-bit image of `w × h` pixels of `channels` samples, rows `stride`
+/// samples apart, spans: `(h - 1) · stride + w · channels`.
+pub(crate) fn image_extent(
+    w: u32,
+    h: u32,
+    stride: usize,
+    channels: u32,
+    name: &str,
+) -> Result<usize, Failure> {
+    if w == 0 || h == 0 {
+        return Err(Failure::invalid(format!("`{name}` has a zero size")));
+    }
+    let row = w as usize * channels as usize;
+    if stride < row {
+        return Err(Failure::invalid(format!(
+            "`{name}` stride is smaller than a row"
+        )));
+    }
+    (h as usize - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(row))
+        .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
+}
+
 /// The size in bytes of `len` elements, if it fits an `isize`.
 pub(crate) fn checked_bytes<T>(len: usize, name: &str) -> Result<usize, Failure> {
     len.checked_mul(size_of::<T>())

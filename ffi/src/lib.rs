@@ -12,6 +12,8 @@
 #![allow(non_camel_case_types)]
 
 mod camera;
+#[cfg(feature = "onnx")]
+mod estimator;
 mod guard;
 mod maps;
 mod mesh;
@@ -21,6 +23,8 @@ mod ranges;
 use brown_conrady::{Camera, Distortion, Error, Intrinsics};
 
 pub use camera::*;
+#[cfg(feature = "onnx")]
+pub use estimator::*;
 pub use maps::*;
 pub use mesh::*;
 pub use points::*;
@@ -71,6 +75,8 @@ pub enum bc_status {
     BC_NOT_CONVERGED = 5,
     /// The library panicked; this is a bug, please report it.
     BC_PANIC = 6,
+    /// A network file is corrupt, or its inputs, outputs or metadata do not fit.
+    BC_INVALID_MODEL = 7,
 }
 
 impl From<Error> for bc_status {
@@ -80,6 +86,7 @@ impl From<Error> for bc_status {
             Error::BufferTooSmall { .. } => bc_status::BC_BUFFER_TOO_SMALL,
             Error::OutOfDomain => bc_status::BC_OUT_OF_DOMAIN,
             Error::NotConverged => bc_status::BC_NOT_CONVERGED,
+            Error::InvalidModel { .. } => bc_status::BC_INVALID_MODEL,
             _ => bc_status::BC_INVALID_ARGUMENT,
         }
     }
@@ -157,6 +164,7 @@ pub extern "C" fn bc_status_string(status: bc_status_value) -> *const core::ffi:
         4 => c"point outside the valid domain of the distortion model",
         5 => c"iterative solver did not converge",
         6 => c"internal panic (a bug in brown-conrady)",
+        7 => c"invalid model file",
         _ => c"unknown status",
     };
     text.as_ptr()

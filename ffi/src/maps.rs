@@ -4,7 +4,9 @@ use brown_conrady::{
     remap, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera,
 };
 
-use crate::guard::{boundary, checked_bytes, ensure_disjoint, input, slice, slice_mut, Failure};
+use crate::guard::{
+    boundary, checked_bytes, ensure_disjoint, image_extent, input, slice, slice_mut, Failure,
+};
 use crate::{bc_camera, bc_status};
 
 /// The camera and the output view of a map call: `new_cam` NULL means `cam`'s intrinsics.
@@ -145,21 +147,7 @@ pub unsafe extern "C" fn bc_remap_u8(
     dst_stride: usize,
 ) -> bc_status {
     boundary(|| {
-        let extent = |w: u32, h: u32, stride: usize, name: &str| -> Result<usize, Failure> {
-            if w == 0 || h == 0 {
-                return Err(Failure::invalid(format!("`{name}` has a zero size")));
-            }
-            let row = w as usize * channels as usize;
-            if stride < row {
-                return Err(Failure::invalid(format!(
-                    "`{name}` stride is smaller than a row"
-                )));
-            }
-            (h as usize - 1)
-                .checked_mul(stride)
-                .and_then(|n| n.checked_add(row))
-                .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
-        };
+        let extent = |w, h, stride, name| image_extent(w, h, stride, channels, name);
         if !matches!(channels, 1 | 3 | 4) {
             return Err(Error::InvalidArgument {
                 name: "channels",

@@ -39,14 +39,13 @@ fn library_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         let target = profile_dir().join("c-abi-library");
-        let out = Command::new(env!("CARGO"))
-            .args([
-                "build",
-                "--quiet",
-                "-p",
-                "brown-conrady-ffi",
-                "--target-dir",
-            ])
+        let mut build = Command::new(env!("CARGO"));
+        build.args(["build", "--quiet", "-p", "brown-conrady-ffi"]);
+        if cfg!(feature = "onnx") {
+            build.args(["--features", "onnx"]);
+        }
+        let out = build
+            .arg("--target-dir")
             .arg(&target)
             .current_dir(repo())
             .output()
@@ -68,8 +67,14 @@ fn static_library() -> PathBuf {
 
 /// Compiles `source` into `out`, failing the test with the compiler's output.
 fn compile(compiler: &str, source: &str, flags: &[&str], out: &Path) {
+    let feature: &[&str] = if cfg!(feature = "onnx") {
+        &["-DBC_FEATURE_ONNX"]
+    } else {
+        &[]
+    };
     let status = Command::new(compiler)
         .args(flags)
+        .args(feature)
         .arg("-I")
         .arg(repo().join("include"))
         .arg(repo().join(source))
@@ -95,7 +100,9 @@ fn run(wrapper: &[&str], exe: &Path) -> String {
         }
         None => Command::new(exe),
     };
+    let tiny_model = repo().join("tests/data/models/tiny.onnx");
     let out = command
+        .env("BC_TINY_MODEL", tiny_model)
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", exe.display()));
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -369,4 +376,56 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         "{}",
         String::from_utf8_lossy(&bad.stderr)
     );
+}
+
+#[cfg(feature = "onnx")]
+#[test]
+fn c_calibrate_example_prints_the_camera_file_of_a_photo() {
+    let dir = scratch("calibrate");
+    let exe = dir.join("calibrate");
+    compile(
+        "cc",
+        "examples/c/calibrate.c",
+        &with(C_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let input = dir.join("photo.ppm");
+    write_ppm(&input, 96, 64);
+    let tiny = repo().join("tests/data/models/tiny.onnx");
+    let out = Command::new(&exe)
+        .arg(&input)
+        .arg(&tiny)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for key in [
+        "\"width\": 96",
+        "\"height\": 64",
+        "\"hfov_deg\"",
+        "\"fx\"",
+        "\"fy\"",
+        "\"cx\"",
+        "\"cy\"",
+        "\"k1\"",
+        "\"k2\"",
+        "\"k3\"",
+        "\"p1\"",
+        "\"p2\"",
+    ] {
+        assert!(text.contains(key), "{key} missing in {text}");
+    }
+    let corrupt = dir.join("corrupt.onnx");
+    std::fs::write(&corrupt, b"not a model").unwrap();
+    let bad = Command::new(&exe)
+        .arg(&input)
+        .arg(&corrupt)
+        .output()
+        .expect("runs");
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("invalid model"));
 }

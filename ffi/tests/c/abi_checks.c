@@ -290,8 +290,39 @@ static void meshes_and_new_camera(void) {
     EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 0.0, 640, 480, NULL, NULL), BC_NULL_POINTER);
 }
 
+#if defined(BC_FEATURE_ONNX)
+/* The estimator, on the tiny test model named by BC_TINY_MODEL (the Rust test sets it). */
+static void estimator(void) {
+    const char *tiny = getenv("BC_TINY_MODEL");
+    if (!tiny) return;
+    bc_estimator *est = NULL;
+    EXPECT_STATUS(bc_estimator_new(tiny, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_new("/nonexistent/model.onnx", &est), BC_INVALID_ARGUMENT);
+    EXPECT(est == NULL);
+    EXPECT_STATUS(bc_estimator_new(tiny, &est), BC_OK);
+    EXPECT(est != NULL);
+    static uint8_t pixels[48 * 64 * 3];
+    for (size_t i = 0; i < sizeof pixels; ++i) pixels[i] = (uint8_t)(i * 31 % 251);
+    bc_camera cam = {0}, untouched = {0};
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 64, 48, 64 * 3, 3, &cam), BC_OK);
+    EXPECT(cam.fx > 0 && cam.fx == cam.fy && cam.cx > 0 && cam.cx < 64 && cam.cy > 0 && cam.cy < 48);
+    EXPECT_STATUS(bc_estimator_estimate_u8(NULL, pixels, 64, 48, 64 * 3, 3, &cam), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, NULL, 64, 48, 64 * 3, 3, &cam), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 64, 48, 64 * 3, 3, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 64, 48, 64 * 3, 2, &untouched), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 64, 48, 10, 3, &untouched), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 0, 48, 64 * 3, 3, &untouched), BC_INVALID_ARGUMENT);
+    EXPECT(untouched.fx == 0.0);
+    bc_estimator_free(est);
+    bc_estimator_free(NULL);
+}
+#endif
+
 int main(void) {
     camera_construction();
+#if defined(BC_FEATURE_ONNX)
+    estimator();
+#endif
     maps_and_remap();
     meshes_and_new_camera();
     points();

@@ -1,0 +1,50 @@
+/*
+ * Single-image calibration from C: predict the camera of an 8-bit binary PPM (P6) or PGM
+ * (P5) photo with the network built into the library (or a model file), and print it.
+ *
+ *   calibrate IMAGE.ppm [MODEL.onnx]
+ *
+ * Build (the estimator needs the `onnx` feature): cargo build --release -p brown-conrady-ffi
+ * --features onnx, then
+ *   cc -std=c11 -DBC_FEATURE_ONNX -Iinclude examples/c/calibrate.c
+ *      target/release/libbrown_conrady_ffi.a -lpthread -ldl -lm -o calibrate
+ */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "brown_conrady.h"
+#include "netpbm.h"
+
+int main(int argc, char **argv) {
+    if (argc != 2 && argc != 3) {
+        fprintf(stderr, "usage: %s IMAGE.ppm [MODEL.onnx]\n", argv[0]);
+        return 2;
+    }
+    unsigned w = 0, h = 0, channels = 0;
+    unsigned char *pixels = netpbm_read(argv[1], &w, &h, &channels);
+    if (!pixels) return 1;
+
+    bc_estimator *est = NULL;
+    bc_status s = bc_estimator_new(argc == 3 ? argv[2] : NULL, &est);
+    if (s != BC_OK) {
+        fprintf(stderr, "bc_estimator_new: %s (%s)\n", bc_status_string(s), bc_last_error_message());
+        free(pixels);
+        return 1;
+    }
+    bc_camera cam;
+    s = bc_estimator_estimate_u8(est, pixels, w, h, (size_t)w * channels, channels, &cam);
+    if (s != BC_OK) {
+        fprintf(stderr, "bc_estimator_estimate_u8: %s (%s)\n", bc_status_string(s), bc_last_error_message());
+        bc_estimator_free(est);
+        free(pixels);
+        return 1;
+    }
+    double hfov = 0.0;
+    bc_camera_hfov(&cam, w, &hfov);
+    printf("{\"width\": %u, \"height\": %u, \"hfov_deg\": %.6f, \"fx\": %.6f, \"fy\": %.6f, \"cx\": %.6f, "
+           "\"cy\": %.6f, \"k1\": %.9g, \"k2\": %.9g, \"k3\": %.9g, \"p1\": %.9g, \"p2\": %.9g}\n",
+           w, h, hfov, cam.fx, cam.fy, cam.cx, cam.cy, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2);
+    bc_estimator_free(est);
+    free(pixels);
+    return 0;
+}

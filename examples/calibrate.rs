@@ -1,0 +1,143 @@
+//! Single-image calibration with the shipped network.
+//!
+//! ```text
+//! cargo run --release --features onnx --example calibrate -- [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx]
+//! ```
+//!
+//! Predicts H-FOV, principal point and k1, k2, k3, p1, p2 of the camera that took IMAGE and
+//! prints them readably, or with `--json` as one JSON object with `width`, `height`,
+//! `hfov_deg`, `fx`, `fy`, `cx`, `cy`, `k1`, `k2`, `k3`, `p1`, `p2` (the camera file of the
+//! `error_map` example). `--undistorted` writes the photo undistorted with the prediction.
+//! Without IMAGE it renders a synthetic street through a known camera and compares.
+
+use std::process::ExitCode;
+
+use brown_conrady::estimator::Estimator;
+use brown_conrady::image::DynamicImage;
+use brown_conrady::synth::DatasetConfig;
+use brown_conrady::{error_map, line_profiles, undistort_image, Camera, ImageSize, OutputCamera};
+use serde_json::json;
+
+struct Options {
+    image: Option<String>,
+    undistorted: Option<String>,
+    json: bool,
+    model: Option<String>,
+}
+
+fn parse() -> Result<Options, String> {
+    let mut o = Options {
+        image: None,
+        undistorted: None,
+        json: false,
+        model: None,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--undistorted" => o.undistorted = Some(args.next().ok_or("--undistorted needs a file")?),
+            "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
+            "--json" => o.json = true,
+            flag if flag.starts_with("--") => {
+                return Err(format!(
+                    "unknown flag {flag}\nusage: calibrate [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx]"
+                ))
+            }
+            _ if o.image.is_none() => o.image = Some(a),
+            _ => return Err("only one IMAGE".into()),
+        }
+    }
+    Ok(o)
+}
+
+fn camera_json(camera: &Camera<f64>, size: ImageSize) -> serde_json::Value {
+    let k = camera.intrinsics();
+    let d = camera.distortion();
+    json!({
+        "width": size.width, "height": size.height, "hfov_deg": camera.hfov_deg(size.width),
+        "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
+        "k1": d.k1, "k2": d.k2, "k3": d.k3, "p1": d.p1, "p2": d.p2,
+    })
+}
+
+fn describe(label: &str, camera: &Camera<f64>, size: ImageSize) {
+    let k = camera.intrinsics();
+    let d = camera.distortion();
+    println!("{label}: {}x{} px", size.width, size.height);
+    println!(
+        "  H-FOV {:.2} deg, fx = fy = {:.2} px",
+        camera.hfov_deg(size.width),
+        k.fx
+    );
+    println!("  principal point ({:.2}, {:.2}) px", k.cx, k.cy);
+    println!(
+        "  k1 {:+.5}  k2 {:+.5}  k3 {:+.5}  p1 {:+.5}  p2 {:+.5}",
+        d.k1, d.k2, d.k3, d.p1, d.p2
+    );
+}
+
+fn run(o: &Options) -> Result<(), String> {
+    let estimator = match &o.model {
+        Some(path) => Estimator::from_path(path),
+        None => Estimator::shipped(),
+    }
+    .map_err(|e| e.to_string())?;
+    let (image, truth) = match &o.image {
+        Some(path) => (
+            brown_conrady::image::open(path).map_err(|e| format!("{path}: {e}"))?,
+            None,
+        ),
+        None => {
+            let size = ImageSize::new(480, 270).map_err(|e| e.to_string())?;
+            let sample = DatasetConfig::new(size, 7)
+                .sample(3, &[])
+                .map_err(|e| e.to_string())?;
+            (DynamicImage::ImageRgb8(sample.image), Some(sample.camera))
+        }
+    };
+    let estimate = estimator
+        .estimate_image(&image)
+        .map_err(|e| e.to_string())?;
+    if o.json {
+        println!("{}", camera_json(&estimate.camera, estimate.size));
+    } else {
+        if o.image.is_none() {
+            println!("no IMAGE given: a synthetic street rendered through a known camera");
+        }
+        describe("estimated camera", &estimate.camera, estimate.size);
+        if let Some(truth) = &truth {
+            describe("true camera", truth, estimate.size);
+            let mut errors = vec![0.0; estimate.size.pixel_count()];
+            error_map(truth, &estimate.camera, estimate.size, &mut errors)
+                .and_then(|_| line_profiles(&errors, estimate.size))
+                .map(|p| {
+                    println!(
+                        "  line error (fraction of the width): top {:.4}, middle {:.4}, bottom {:.4} (max)",
+                        p.top.max, p.middle.max, p.bottom.max
+                    )
+                })
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    if let Some(out) = &o.undistorted {
+        let view = OutputCamera::new(*estimate.camera.intrinsics());
+        undistort_image(&estimate.camera, &image, &view)
+            .map_err(|e| e.to_string())?
+            .save(out)
+            .map_err(|e| format!("{out}: {e}"))?;
+        if !o.json {
+            println!("wrote {out}");
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match parse().and_then(|o| run(&o)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("calibrate: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! Single-image calibration (feature `onnx`): an opaque estimator handle.
+
+use std::ffi::{c_char, CStr};
+
+use brown_conrady::estimator::Estimator;
+
+use crate::guard::{boundary, image_extent, output, slice, Failure};
+use crate::{bc_camera, bc_status};
+
+/// A loaded network (opaque). One estimator may be used from many threads at once.
+pub struct bc_estimator {
+    inner: Estimator,
+}
+
+/// Loads the network at `model_path` (an ONNX file written by `training/train.py`), or the
+/// model built into the library when `model_path` is NULL, into `*out`. Free it with
+/// `bc_estimator_free`. On failure `*out` is left untouched: `BC_INVALID_ARGUMENT` for a
+/// path that is not UTF-8 or cannot be read, `BC_INVALID_MODEL` for a corrupt file or one
+/// whose inputs, outputs or metadata do not fit.
+///
+/// # Safety
+/// `model_path` is NULL or a NUL-terminated string; `out` points to writable storage for
+/// a pointer.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_new(
+    model_path: *const c_char,
+    out: *mut *mut bc_estimator,
+) -> bc_status {
+    boundary(|| {
+        let out = output!(out);
+        let estimator = if model_path.is_null() {
+            Estimator::shipped()?
+        } else {
+            // SAFETY: non-null, and the caller passes a NUL-terminated string.
+            let path = unsafe { CStr::from_ptr(model_path) }
+                .to_str()
+                .map_err(|_| Failure::invalid("`model_path` is not UTF-8".to_owned()))?;
+            Estimator::from_path(path)?
+        };
+        *out = Box::into_raw(Box::new(bc_estimator { inner: estimator }));
+        Ok(())
+    })
+}
+
+/// Predicts the camera of an 8-bit photo of `width × height` pixels with `channels` 1
+/// (gray), 3 (RGB) or 4 (RGBA) interleaved samples, rows `stride` bytes apart, into
+/// `*out` (fx = fy; principal point in pixels). Nothing is written on failure.
+///
+/// # Safety
+/// `est` comes from `bc_estimator_new` and is not freed; `pixels` points to at least
+/// `(height - 1) · stride + width · channels` bytes; `out` to a writable `bc_camera`.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_estimate_u8(
+    est: *const bc_estimator,
+    pixels: *const u8,
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    out: *mut bc_camera,
+) -> bc_status {
+    boundary(|| {
+        crate::guard::check_pointer(est, "est")?;
+        // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+        let estimator = unsafe { &(*est).inner };
+        let out = output!(out);
+        if !matches!(channels, 1 | 3 | 4) {
+            return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
+        }
+        let len = image_extent(width, height, stride, channels, "pixels")?;
+        // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
+        let data = unsafe { slice(pixels, len, "pixels")? };
+        let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
+        *out = bc_camera::from_camera(&estimate.camera);
+        Ok(())
+    })
+}
+
+/// Frees an estimator from `bc_estimator_new`; NULL is ignored.
+///
+/// # Safety
+/// `est` is NULL or comes from `bc_estimator_new` and is freed only once.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_free(est: *mut bc_estimator) {
+    if !est.is_null() {
+        // SAFETY: the caller's contract: `est` came from `Box::into_raw` in
+        // `bc_estimator_new` and is freed once. Dropping cannot unwind across the boundary:
+        // a panic in a destructor is caught.
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe {
+            drop(Box::from_raw(est));
+        }));
+    }
+}

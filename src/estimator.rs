@@ -1,0 +1,481 @@
+//! Single-image calibration (feature `onnx`): the paper's network, run by tract, predicts
+//! H-FOV, principal point and the five coefficients from one photo.
+//!
+//! A model is an ONNX file with two inputs, `image` (`[1, 1, H, W]`, gray in `[0, 1]`) and
+//! `size` (`[1, 2]`, the photo's width and height divided by the model's `size_scale`),
+//! one output `[1, 8]` of normalized [`CameraParameters`], and metadata: `input_width`,
+//! `input_height`, `size_scale`, `output_order`, `target_mean`, `target_scale`. The
+//! training recipe in `training/` writes such files; one is built into the crate
+//! ([`Estimator::shipped`]).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use tract_onnx::prelude::*;
+
+use crate::remap::check_layout;
+use crate::{
+    Camera, CameraParameters, Error, ImageSize, ParameterNormalization, PARAMETER_COUNT,
+    PARAMETER_NAMES,
+};
+
+/// The model shipped with the crate (see `models/README.md`).
+pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/dbc-compact.onnx");
+
+/// What a model's metadata says about it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// Network input width, pixels.
+    pub input_width: u32,
+    /// Network input height, pixels.
+    pub input_height: u32,
+    /// The photo's size is fed as `(width / size_scale[0], height / size_scale[1])`.
+    pub size_scale: [f32; 2],
+    /// Maps the network's outputs back to [`CameraParameters`].
+    pub normalization: ParameterNormalization,
+    /// The backbone's name (`compact`, `resnet34`), if the file says.
+    pub backbone: Option<String>,
+}
+
+/// One prediction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// The predicted camera, for the photo's own size (`fx = fy`).
+    pub camera: Camera<f64>,
+    /// The photo's size.
+    pub size: ImageSize,
+    /// The prediction as the network's eight parameters, de-normalized.
+    pub parameters: CameraParameters,
+}
+
+type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn TypedOp>>>;
+
+/// A loaded network. `Send + Sync`: threads share one estimator.
+#[derive(Clone)]
+pub struct Estimator {
+    plan: Arc<Plan>,
+    info: ModelInfo,
+}
+
+impl core::fmt::Debug for Estimator {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Estimator")
+            .field("info", &self.info)
+            .finish_non_exhaustive()
+    }
+}
+
+const fn invalid_model(reason: &'static str) -> Error {
+    Error::InvalidModel { reason }
+}
+
+impl Estimator {
+    /// The model built into the crate.
+    ///
+    /// # Errors
+    /// None expected; as [`Estimator::from_bytes`].
+    pub fn shipped() -> Result<Estimator, Error> {
+        Estimator::from_bytes(SHIPPED_MODEL)
+    }
+
+    /// Loads a model file.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] when the file cannot be read; as
+    /// [`Estimator::from_bytes`] otherwise.
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Estimator, Error> {
+        let bytes =
+            std::fs::read(path).map_err(|_| Error::invalid("model_path", "cannot be read"))?;
+        Estimator::from_bytes(&bytes)
+    }
+
+    /// Loads a model from the bytes of an ONNX file.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] for a truncated or corrupt file, missing or malformed
+    /// metadata, or inputs and outputs of the wrong rank or size.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Estimator, Error> {
+        let onnx = tract_onnx::onnx();
+        let proto = onnx
+            .proto_model_for_read(&mut &bytes[..])
+            .map_err(|_| invalid_model("not an ONNX file (truncated or corrupt)"))?;
+        let info = read_metadata(&proto.metadata_props)?;
+        check_declared_inputs(&proto, &info)?;
+        let model = onnx
+            .model_for_proto_model(&proto)
+            .map_err(|_| invalid_model("the graph cannot be read"))?;
+        if model.inputs.len() != 2 || model.outputs.len() != 1 {
+            return Err(invalid_model(
+                "needs two inputs (image, size) and one output",
+            ));
+        }
+        let (w, h) = (info.input_width as usize, info.input_height as usize);
+        let typed = model
+            .with_input_fact(0, f32::fact([1, 1, h, w]).into())
+            .and_then(|m| m.with_input_fact(1, f32::fact([1, 2]).into()))
+            .and_then(|m| m.into_optimized())
+            .map_err(|_| {
+                invalid_model(
+                    "inputs are not image [1, 1, H, W] and size [1, 2] as the metadata says",
+                )
+            })?;
+        let output = typed
+            .output_fact(0)
+            .map_err(|_| invalid_model("the output cannot be typed"))?;
+        let shape = output.shape.as_concrete();
+        if shape != Some(&[1, PARAMETER_COUNT][..]) {
+            return Err(invalid_model("the output is not [1, 8]"));
+        }
+        let plan = typed
+            .into_runnable()
+            .map_err(|_| invalid_model("the graph cannot be planned"))?;
+        Ok(Estimator {
+            plan: Arc::new(plan),
+            info,
+        })
+    }
+
+    /// What the model's metadata says.
+    #[must_use]
+    pub fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    /// Predicts the camera of a photo given as 8-bit samples: `channels` 1 (gray), 3 (RGB)
+    /// or 4 (RGBA), rows `stride` samples apart.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a bad layout or too small a buffer;
+    /// [`Error::InvalidModel`] when the network fails or predicts a camera that cannot be
+    /// (an H-FOV outside (0°, 180°), a non-finite value).
+    pub fn estimate_u8(
+        &self,
+        pixels: &[u8],
+        width: u32,
+        height: u32,
+        stride: usize,
+        channels: u32,
+    ) -> Result<Estimate, Error> {
+        if !matches!(channels, 1 | 3 | 4) {
+            return Err(Error::invalid("channels", "must be 1, 3 or 4"));
+        }
+        check_layout(width, height, stride, channels, pixels.len())?;
+        let size = ImageSize::new(width, height)?;
+        let input = preprocess(pixels, size, stride, channels, &self.info);
+        self.run(&input, size)
+    }
+
+    /// Predicts the camera of a photo.
+    ///
+    /// # Errors
+    /// As [`Estimator::estimate_u8`].
+    pub fn estimate_image(&self, image: &image::DynamicImage) -> Result<Estimate, Error> {
+        let rgb = image.to_rgb8();
+        let (w, h) = rgb.dimensions();
+        self.estimate_u8(rgb.as_raw(), w, h, w as usize * 3, 3)
+    }
+
+    /// Runs the network on a prepared input: `image` is the model's
+    /// `input_height × input_width` gray samples in `[0, 1]` (see [`preprocess`]), `size`
+    /// the photo's size divided by the model's `size_scale`. Returns the raw (normalized)
+    /// outputs.
+    ///
+    /// # Errors
+    /// [`Error::BufferTooSmall`] or [`Error::InvalidArgument`] when `image` does not hold
+    /// exactly the input's samples or a value is not finite; [`Error::InvalidModel`] when the
+    /// network fails.
+    pub fn run_network(
+        &self,
+        image: &[f32],
+        size: [f32; 2],
+    ) -> Result<[f32; PARAMETER_COUNT], Error> {
+        let (w, h) = (
+            self.info.input_width as usize,
+            self.info.input_height as usize,
+        );
+        if image.len() != w * h {
+            return Err(Error::invalid(
+                "image",
+                "must hold input_width × input_height samples",
+            ));
+        }
+        if !image.iter().chain(&size).all(|v| v.is_finite()) {
+            return Err(Error::invalid("image", "must be finite"));
+        }
+        let tensor = tract_ndarray::Array4::from_shape_vec((1, 1, h, w), image.to_vec())
+            .map_err(|_| invalid_model("input size mismatch"))?;
+        let size_input = tract_ndarray::arr2(&[size]);
+        let outputs = self
+            .plan
+            .run(tvec!(
+                Tensor::from(tensor).into(),
+                Tensor::from(size_input).into()
+            ))
+            .map_err(|_| invalid_model("the network failed to run"))?;
+        let view = outputs[0]
+            .to_array_view::<f32>()
+            .map_err(|_| invalid_model("the output is not f32"))?;
+        let mut out = [0f32; PARAMETER_COUNT];
+        for (slot, value) in out.iter_mut().zip(view.iter()) {
+            *slot = *value;
+        }
+        Ok(out)
+    }
+
+    fn run(&self, input: &[f32], size: ImageSize) -> Result<Estimate, Error> {
+        let s = self.info.size_scale;
+        let raw = self.run_network(input, [size.width as f32 / s[0], size.height as f32 / s[1]])?;
+        let normalized = raw.map(f64::from);
+        let parameters = self.info.normalization.denormalize(&normalized);
+        let camera = parameters
+            .to_camera(size)
+            .map_err(|_| invalid_model("the network predicted an impossible camera"))?;
+        Ok(Estimate {
+            camera,
+            size,
+            parameters,
+        })
+    }
+}
+
+/// The network's input: gray (ITU-R 601 luma, as PIL's `L`), area-averaged down to the
+/// model's input size, scaled to `[0, 1]`.
+#[must_use]
+pub fn preprocess(
+    pixels: &[u8],
+    size: ImageSize,
+    stride: usize,
+    channels: u32,
+    info: &ModelInfo,
+) -> Vec<f32> {
+    let (w, h) = (size.width as usize, size.height as usize);
+    let c = channels as usize;
+    let mut gray = vec![0f32; w * h];
+    for (y, row) in gray.chunks_exact_mut(w).enumerate() {
+        let src = &pixels[y * stride..y * stride + w * c];
+        for (g, px) in row.iter_mut().zip(src.chunks_exact(c)) {
+            *g = if c == 1 {
+                f32::from(px[0])
+            } else {
+                let l =
+                    u32::from(px[0]) * 19595 + u32::from(px[1]) * 38470 + u32::from(px[2]) * 7471;
+                ((l + 0x8000) >> 16) as f32
+            };
+        }
+    }
+    let (ow, oh) = (info.input_width as usize, info.input_height as usize);
+    let horizontal = box_weights(w, ow);
+    let vertical = box_weights(h, oh);
+    // Rows first, then columns: a separable box filter with fractional coverage.
+    let mut rows = vec![0f32; ow * h];
+    for y in 0..h {
+        for (x, taps) in horizontal.iter().enumerate() {
+            rows[y * ow + x] = taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum();
+        }
+    }
+    let mut out = vec![0f32; ow * oh];
+    for (y, taps) in vertical.iter().enumerate() {
+        for x in 0..ow {
+            let v: f32 = taps.iter().map(|&(i, wt)| wt * rows[i * ow + x]).sum();
+            out[y * ow + x] = v / 255.0;
+        }
+    }
+    out
+}
+
+/// For each output sample of a `from → to` resize, the input samples its box covers and
+/// their normalized weights.
+fn box_weights(from: usize, to: usize) -> Vec<Vec<(usize, f32)>> {
+    let scale = from as f64 / to as f64;
+    (0..to)
+        .map(|o| {
+            let (lo, hi) = (o as f64 * scale, (o as f64 + 1.0) * scale);
+            let mut taps = Vec::new();
+            let mut i = lo.floor() as usize;
+            while (i as f64) < hi && i < from {
+                let cover = (hi.min(i as f64 + 1.0) - lo.max(i as f64)).max(0.0);
+                if cover > 0.0 {
+                    taps.push((i, (cover / (hi - lo)) as f32));
+                }
+                i += 1;
+            }
+            taps
+        })
+        .collect()
+}
+
+fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<ModelInfo, Error> {
+    let get = |key: &str| {
+        props
+            .iter()
+            .find(|p| p.key == key)
+            .map(|p| p.value.as_str())
+    };
+    let number = |key: &'static str, missing: &'static str, bad: &'static str| {
+        get(key)
+            .ok_or(invalid_model(missing))?
+            .trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| (1..=8192).contains(v))
+            .ok_or(invalid_model(bad))
+    };
+    let input_width = number(
+        "input_width",
+        "metadata `input_width` is missing",
+        "metadata `input_width` is not a size",
+    )?;
+    let input_height = number(
+        "input_height",
+        "metadata `input_height` is missing",
+        "metadata `input_height` is not a size",
+    )?;
+    let list = |key: &'static str, missing: &'static str, bad: &'static str| {
+        let text = get(key).ok_or(invalid_model(missing))?;
+        parse_number_list(text).ok_or(invalid_model(bad))
+    };
+    let size_scale = list(
+        "size_scale",
+        "metadata `size_scale` is missing",
+        "metadata `size_scale` is not a list of two positive numbers",
+    )?;
+    let [sw, sh] = size_scale[..] else {
+        return Err(invalid_model(
+            "metadata `size_scale` is not a list of two positive numbers",
+        ));
+    };
+    if !(sw > 0.0 && sh > 0.0) {
+        return Err(invalid_model(
+            "metadata `size_scale` is not a list of two positive numbers",
+        ));
+    }
+    let order = get("output_order").ok_or(invalid_model("metadata `output_order` is missing"))?;
+    let names: Vec<&str> = order
+        .trim_matches(|c| c == '[' || c == ']')
+        .split(',')
+        .map(|s| s.trim().trim_matches('"'))
+        .collect();
+    if names != PARAMETER_NAMES {
+        return Err(invalid_model(
+            "metadata `output_order` is not the estimator's order",
+        ));
+    }
+    let eight = |key: &'static str, missing: &'static str, bad: &'static str| {
+        let v = list(key, missing, bad)?;
+        <[f64; PARAMETER_COUNT]>::try_from(v).map_err(|_| invalid_model(bad))
+    };
+    let normalization = ParameterNormalization {
+        mean: eight(
+            "target_mean",
+            "metadata `target_mean` is missing",
+            "metadata `target_mean` is not eight numbers",
+        )?,
+        scale: eight(
+            "target_scale",
+            "metadata `target_scale` is missing",
+            "metadata `target_scale` is not eight numbers",
+        )?,
+    };
+    normalization
+        .validate()
+        .map_err(|_| invalid_model("metadata `target_scale` must be positive and finite"))?;
+    Ok(ModelInfo {
+        input_width,
+        input_height,
+        size_scale: [sw as f32, sh as f32],
+        normalization,
+        backbone: get("backbone").map(str::to_owned),
+    })
+}
+
+/// The graph's own input declarations must agree with the metadata where they are
+/// concrete: image `[1, 1, input_height, input_width]`, size `[1, 2]`.
+fn check_declared_inputs(
+    proto: &tract_onnx::pb::ModelProto,
+    info: &ModelInfo,
+) -> Result<(), Error> {
+    use tract_onnx::pb::tensor_shape_proto::dimension::Value as Dim;
+    use tract_onnx::pb::type_proto::Value as Type;
+    let graph = proto
+        .graph
+        .as_ref()
+        .ok_or(invalid_model("the file has no graph"))?;
+    let initializers: Vec<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
+    let inputs: Vec<_> = graph
+        .input
+        .iter()
+        .filter(|i| !initializers.contains(&i.name.as_str()))
+        .collect();
+    if inputs.len() != 2 {
+        return Err(invalid_model(
+            "needs two inputs (image, size) and one output",
+        ));
+    }
+    let expected: [&[i64]; 2] = [
+        &[
+            1,
+            1,
+            i64::from(info.input_height),
+            i64::from(info.input_width),
+        ],
+        &[1, 2],
+    ];
+    for (input, want) in inputs.iter().zip(expected) {
+        let Some(Type::TensorType(tensor)) = input.r#type.as_ref().and_then(|t| t.value.as_ref())
+        else {
+            continue;
+        };
+        let Some(shape) = &tensor.shape else { continue };
+        let fits = shape.dim.len() == want.len()
+            && shape
+                .dim
+                .iter()
+                .zip(want)
+                .enumerate()
+                .all(|(axis, (d, w))| {
+                    match &d.value {
+                        Some(Dim::DimValue(v)) => v == w,
+                        // A symbolic batch axis is fine; the others must be fixed.
+                        Some(Dim::DimParam(_)) | None => axis == 0,
+                    }
+                });
+        if !fits {
+            return Err(invalid_model(
+                "inputs are not image [1, 1, H, W] and size [1, 2] as the metadata says",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `[1.0, 2.5e-3, ...]` (a JSON list of numbers) into numbers; `None` if malformed.
+fn parse_number_list(text: &str) -> Option<Vec<f64>> {
+    let inner = text.trim().strip_prefix('[')?.strip_suffix(']')?;
+    inner
+        .split(',')
+        .map(|s| s.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_weights_cover_each_output_once() {
+        for (from, to) in [(1920, 192), (100, 30), (7, 7), (5, 8)] {
+            for taps in box_weights(from, to) {
+                let total: f32 = taps.iter().map(|t| t.1).sum();
+                assert!((total - 1.0).abs() < 1e-5, "{from}->{to}: {total}");
+            }
+        }
+    }
+
+    #[test]
+    fn number_lists_parse_strictly() {
+        assert_eq!(parse_number_list("[1, 2.5e-3]"), Some(vec![1.0, 2.5e-3]));
+        assert_eq!(parse_number_list("1, 2"), None);
+        assert_eq!(parse_number_list("[1, x]"), None);
+        assert_eq!(parse_number_list("[1, NaN]"), None);
+    }
+}

@@ -1,0 +1,179 @@
+//! The ONNX estimator: tract agrees with PyTorch on the exported models, bad files and
+//! bad images are clear errors, and the shipped model beats a constant guess on held-out
+//! synthetic images.
+#![cfg(feature = "onnx")]
+
+use brown_conrady::estimator::{preprocess, Estimator, SHIPPED_MODEL};
+use brown_conrady::synth::{DatasetConfig, Split};
+use brown_conrady::{CameraParameters, Error, ImageSize};
+
+fn models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models")
+}
+
+/// The fixed input of `training/train.py::check_input`.
+fn check_input(width: u32, height: u32) -> Vec<f32> {
+    (0..height)
+        .flat_map(|y| (0..width).map(move |x| ((x * 7 + y * 13) % 256) as f32 / 255.0))
+        .collect()
+}
+
+fn pytorch_output(check_json: &std::path::Path) -> Vec<f32> {
+    let text = std::fs::read_to_string(check_json).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["output"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+fn assert_agrees_with_pytorch(estimator: &Estimator, check_json: &std::path::Path) {
+    let info = estimator.info();
+    let input = check_input(info.input_width, info.input_height);
+    let got = estimator.run_network(&input, [0.25, 0.25]).unwrap();
+    let want = pytorch_output(check_json);
+    assert_eq!(want.len(), 8);
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= 1e-4, "tract {got:?} vs torch {want:?}");
+    }
+}
+
+#[test]
+fn tract_agrees_with_pytorch_on_the_tiny_model() {
+    let estimator = Estimator::from_path(models_dir().join("tiny.onnx")).unwrap();
+    assert_eq!(
+        (estimator.info().input_width, estimator.info().input_height),
+        (32, 18)
+    );
+    assert_eq!(estimator.info().backbone.as_deref(), Some("tiny"));
+    assert_agrees_with_pytorch(&estimator, &models_dir().join("tiny.check.json"));
+}
+
+#[test]
+fn tract_agrees_with_pytorch_on_the_shipped_model() {
+    let estimator = Estimator::shipped().unwrap();
+    let check =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/dbc-compact.check.json");
+    assert_agrees_with_pytorch(&estimator, &check);
+}
+
+fn model_error(bytes: &[u8]) -> &'static str {
+    match Estimator::from_bytes(bytes) {
+        Err(Error::InvalidModel { reason }) => reason,
+        other => panic!("expected InvalidModel, got {other:?}"),
+    }
+}
+
+#[test]
+fn broken_model_files_are_clear_errors() {
+    let tiny = std::fs::read(models_dir().join("tiny.onnx")).unwrap();
+    assert!(model_error(&tiny[..tiny.len() / 2]).contains("truncated"));
+    assert!(model_error(b"definitely not a protobuf \xff\xff\xff").contains("ONNX"));
+    assert!(model_error(&[]).contains("metadata") || model_error(&[]).contains("ONNX"));
+    let read = |name: &str| std::fs::read(models_dir().join(name)).unwrap();
+    assert!(model_error(&read("missing-mean.onnx")).contains("target_mean"));
+    assert!(model_error(&read("five-outputs.onnx")).contains("[1, 8]"));
+    assert!(model_error(&read("wrong-input-size.onnx")).contains("inputs"));
+    assert!(matches!(
+        Estimator::from_path("/nonexistent/model.onnx"),
+        Err(Error::InvalidArgument {
+            name: "model_path",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn bad_images_are_errors() {
+    let estimator = Estimator::from_path(models_dir().join("tiny.onnx")).unwrap();
+    let pixels = vec![100u8; 64 * 48 * 3];
+    assert!(estimator.estimate_u8(&pixels, 64, 48, 64 * 3, 2).is_err());
+    assert!(estimator.estimate_u8(&pixels, 64, 48, 10, 3).is_err());
+    assert!(estimator.estimate_u8(&pixels, 64, 49, 64 * 3, 3).is_err());
+    assert!(estimator.estimate_u8(&pixels, 0, 48, 64 * 3, 3).is_err());
+    assert!(estimator.run_network(&[0.0; 5], [0.1, 0.1]).is_err());
+    assert!(estimator
+        .run_network(&vec![f32::NAN; 32 * 18], [0.1, 0.1])
+        .is_err());
+    // A valid call works, with every layout giving the same answer for a gray photo.
+    let rgb = estimator.estimate_u8(&pixels, 64, 48, 64 * 3, 3).unwrap();
+    let gray = estimator
+        .estimate_u8(&vec![100u8; 64 * 48], 64, 48, 64, 1)
+        .unwrap();
+    let rgba = estimator
+        .estimate_u8(&vec![100u8; 70 * 48 * 4], 64, 48, 70 * 4, 4)
+        .unwrap();
+    assert_eq!(rgb, gray);
+    assert_eq!(rgb, rgba);
+    assert_eq!(rgb.size, ImageSize::new(64, 48).unwrap());
+}
+
+#[test]
+fn preprocessing_is_luma_and_area_average() {
+    let estimator = Estimator::from_path(models_dir().join("tiny.onnx")).unwrap();
+    let info = estimator.info();
+    let size = ImageSize::new(64, 36).unwrap();
+    // Two-by-two blocks of a checkerboard average to mid-gray at half size.
+    let pixels: Vec<u8> = (0..36)
+        .flat_map(|y| (0..64).map(move |x| if (x + y) % 2 == 0 { 255 } else { 0 }))
+        .collect();
+    let out = preprocess(&pixels, size, 64, 1, info);
+    assert_eq!(out.len(), 32 * 18);
+    assert!(
+        out.iter().all(|v| (v - 0.5).abs() < 1e-6),
+        "{:?}",
+        &out[..4]
+    );
+    // Pure red is PIL's luma 76.
+    let red: Vec<u8> = (0..64 * 36).flat_map(|_| [255, 0, 0]).collect();
+    let out = preprocess(&red, size, 64 * 3, 3, info);
+    assert!(out.iter().all(|v| (v * 255.0 - 76.0).abs() < 1e-3));
+}
+
+#[test]
+fn one_estimator_serves_many_threads() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Estimator>();
+    let estimator = Estimator::from_bytes(SHIPPED_MODEL).unwrap();
+    let pixels: Vec<u8> = (0..96 * 54 * 3).map(|i| (i * 31 % 251) as u8).collect();
+    let alone = estimator.estimate_u8(&pixels, 96, 54, 96 * 3, 3).unwrap();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..3)
+            .map(|_| s.spawn(|| estimator.estimate_u8(&pixels, 96, 54, 96 * 3, 3).unwrap()))
+            .collect();
+        for h in handles {
+            assert_eq!(h.join().unwrap(), alone);
+        }
+    });
+}
+
+#[test]
+fn the_shipped_model_beats_the_mean_on_held_out_synthetic_images() {
+    // Test-split images of a dataset the model never saw (another seed), at a training size.
+    let estimator = Estimator::shipped().unwrap();
+    let norm = estimator.info().normalization;
+    let size = ImageSize::new(320, 180).unwrap();
+    let config = DatasetConfig::new(size, 99);
+    let test: Vec<u64> = (0..200)
+        .filter(|&i| config.split_of(i) == Split::Test)
+        .take(24)
+        .collect();
+    let (mut model_mse, mut mean_mse) = (0.0, 0.0);
+    for &i in &test {
+        let sample = config.sample(i, &[]).unwrap();
+        let truth = CameraParameters::from_camera(&sample.camera, size);
+        let estimate = estimator
+            .estimate_u8(sample.image.as_raw(), 320, 180, 320 * 3, 3)
+            .unwrap();
+        model_mse += norm.mse(&truth, &estimate.parameters).unwrap();
+        mean_mse += norm.mse(&truth, &CameraParameters(norm.mean)).unwrap();
+    }
+    let n = test.len() as f64;
+    let (model_mse, mean_mse) = (model_mse / n, mean_mse / n);
+    assert!(
+        model_mse < 0.8 * mean_mse,
+        "model {model_mse:.3} vs constant mean {mean_mse:.3}"
+    );
+}
