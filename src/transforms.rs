@@ -179,16 +179,29 @@ fn convolve_axis(image: &mut ImageMut<'_, u8>, weights: &[f32], axis: Axis) {
         Axis::Y => (h, stride),
     };
     let mut sums = vec![0f32; w * c];
+    let clamped = |along: usize, k: usize| {
+        (along as isize + k as isize - radius).clamp(0, len as isize - 1) as usize
+    };
     for v in 0..h {
-        for (u, px) in sums.chunks_exact_mut(c).enumerate() {
-            let along = if axis == Axis::X { u } else { v };
-            let base = v * stride + u * c - along * step;
-            px.fill(0.0);
-            for (k, &wt) in weights.iter().enumerate() {
-                let pos = (along as isize + k as isize - radius).clamp(0, len as isize - 1);
-                let at = base + pos as usize * step;
-                for (ch, sum) in px.iter_mut().enumerate() {
-                    *sum += wt * f32::from(src[at + ch]);
+        sums.fill(0.0);
+        match axis {
+            Axis::X => {
+                for (u, px) in sums.chunks_exact_mut(c).enumerate() {
+                    for (k, &wt) in weights.iter().enumerate() {
+                        let at = v * stride + clamped(u, k) * step;
+                        for (ch, sum) in px.iter_mut().enumerate() {
+                            *sum += wt * f32::from(src[at + ch]);
+                        }
+                    }
+                }
+            }
+            // Whole rows at a time (the same sums in the same order, cache-friendly).
+            Axis::Y => {
+                for (k, &wt) in weights.iter().enumerate() {
+                    let at = clamped(v, k) * step;
+                    for (sum, &s) in sums.iter_mut().zip(&src[at..at + w * c]) {
+                        *sum += wt * f32::from(s);
+                    }
                 }
             }
         }

@@ -174,3 +174,69 @@ fn generate_writes_labels_and_shards_reproduce_the_whole() {
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("width"));
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[cfg(feature = "onnx")]
+#[test]
+fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
+    let dir = std::env::temp_dir().join(format!("bc-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let photo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/chelsea.png");
+    let out_png = dir.join("undistorted.png");
+    let out = Command::new(example("calibrate"))
+        .arg(&photo)
+        .arg("--json")
+        .arg("--undistorted")
+        .arg(&out_png)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2",
+    ] {
+        assert!(v[key].is_number(), "{key} missing in {v}");
+    }
+    let input = brown_conrady::image::open(&photo).unwrap();
+    assert_eq!(v["width"], input.width());
+    let written = brown_conrady::image::open(&out_png).unwrap();
+    assert_eq!(
+        (written.width(), written.height()),
+        (input.width(), input.height())
+    );
+    // The JSON is a camera file of the error_map example.
+    let camera_file = dir.join("estimate.json");
+    std::fs::write(&camera_file, out.stdout).unwrap();
+    let map = Command::new(example("error_map"))
+        .arg("--truth")
+        .arg(&camera_file)
+        .arg("--estimate")
+        .arg(&camera_file)
+        .arg("--json")
+        .output()
+        .expect("runs");
+    assert!(
+        map.status.success(),
+        "{}",
+        String::from_utf8_lossy(&map.stderr)
+    );
+
+    // Without an image: a synthetic street, compared with its true camera.
+    let demo = Command::new(example("calibrate")).output().expect("runs");
+    let text = String::from_utf8_lossy(&demo.stdout);
+    assert!(
+        demo.status.success() && text.contains("true camera"),
+        "{text}"
+    );
+
+    let bad = Command::new(example("calibrate"))
+        .arg(&photo)
+        .args(["--model", "/nonexistent.onnx"])
+        .output()
+        .expect("runs");
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("model_path"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,236 @@
+//! The paper's figures for a model on a generated dataset: the normalized-parameter MSE per
+//! robustness transform (Table 1) and the line profiles of the mean error map (Table 2).
+//!
+//! ```text
+//! cargo run --release --features onnx --example evaluate -- --data DIR [--data DIR]...
+//!     [--split test] [--model MODEL.onnx] [--limit N] [--json]
+//! ```
+//!
+//! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
+//! the chosen split (default `test`) are estimated as they are and after each transform
+//! (seeded by the image index); the constant guess of the training mean is reported beside
+//! the model as a yardstick.
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+
+use brown_conrady::estimator::Estimator;
+use brown_conrady::{
+    accumulate, error_map, line_profiles, Camera, CameraParameters, Distortion, ImageMut,
+    ImageSize, Intrinsics, SplitMix64, Transform, TransformKind,
+};
+use serde_json::{json, Value};
+
+struct Options {
+    data: Vec<String>,
+    split: String,
+    model: Option<String>,
+    limit: usize,
+    json: bool,
+}
+
+fn parse() -> Result<Options, String> {
+    let mut o = Options {
+        data: Vec::new(),
+        split: "test".into(),
+        model: None,
+        limit: usize::MAX,
+        json: false,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--data" => o.data.push(args.next().ok_or("--data needs a directory")?),
+            "--split" => o.split = args.next().ok_or("--split needs a name")?,
+            "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
+            "--limit" => {
+                o.limit = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or("--limit needs a number")?
+            }
+            "--json" => o.json = true,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if o.data.is_empty() {
+        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--json]".into());
+    }
+    Ok(o)
+}
+
+/// The camera of a label line.
+fn label_camera(v: &Value) -> Result<(Camera<f64>, ImageSize), String> {
+    let n = |k: &str| v[k].as_f64().ok_or(format!("label has no `{k}`"));
+    let size =
+        ImageSize::new(n("width")? as u32, n("height")? as u32).map_err(|e| e.to_string())?;
+    let camera = Camera::new(
+        Intrinsics {
+            fx: n("fx")?,
+            fy: n("fy")?,
+            cx: n("cx")?,
+            cy: n("cy")?,
+        },
+        Distortion {
+            k1: n("k1")?,
+            k2: n("k2")?,
+            k3: n("k3")?,
+            p1: n("p1")?,
+            p2: n("p2")?,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    Ok((camera, size))
+}
+
+/// Mixed into each image index to seed its transforms.
+const TRANSFORM_SEED: u64 = 0x7AB1_E001;
+
+const TRANSFORMS: [(&str, Option<TransformKind>); 5] = [
+    ("none", None),
+    ("gaussian_blur", Some(TransformKind::GaussianBlur)),
+    ("motion_blur", Some(TransformKind::MotionBlur)),
+    ("gamma", Some(TransformKind::Gamma)),
+    ("dropout", Some(TransformKind::Dropout)),
+];
+
+struct MeanMap {
+    sum: Vec<f64>,
+    count: usize,
+}
+
+fn run(o: &Options) -> Result<(), String> {
+    let estimator = match &o.model {
+        Some(p) => Estimator::from_path(p),
+        None => Estimator::shipped(),
+    }
+    .map_err(|e| e.to_string())?;
+    let norm = estimator.info().normalization;
+    let mean_guess = CameraParameters(norm.mean);
+    let mut mse = [0.0f64; TRANSFORMS.len()];
+    let mut baseline = 0.0;
+    let mut count = 0usize;
+    let mut maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
+    let start = std::time::Instant::now();
+    for dir in &o.data {
+        let labels = std::fs::read_to_string(format!("{dir}/labels.jsonl"))
+            .map_err(|e| format!("{dir}/labels.jsonl: {e}"))?;
+        for line in labels.lines() {
+            if count >= o.limit {
+                break;
+            }
+            let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
+            if v["split"].as_str() != Some(o.split.as_str()) {
+                continue;
+            }
+            let (truth, size) = label_camera(&v)?;
+            let file = format!("{dir}/{}", v["file"].as_str().ok_or("label has no `file`")?);
+            let image = brown_conrady::image::open(&file)
+                .map_err(|e| format!("{file}: {e}"))?
+                .to_rgb8();
+            let truth_p = CameraParameters::from_camera(&truth, size);
+            let index = v["index"].as_u64().unwrap_or(count as u64);
+            for (slot, (_, kind)) in mse.iter_mut().zip(TRANSFORMS) {
+                let mut pixels = image.clone();
+                if let Some(kind) = kind {
+                    let mut rng = SplitMix64::new(index ^ TRANSFORM_SEED);
+                    let t = Transform::random(kind, &mut rng);
+                    let (w, h) = pixels.dimensions();
+                    let mut view = ImageMut {
+                        data: &mut pixels,
+                        width: w,
+                        height: h,
+                        stride: w as usize * 3,
+                        channels: 3,
+                    };
+                    t.apply(&mut view, &mut rng).map_err(|e| e.to_string())?;
+                }
+                let estimate = estimator
+                    .estimate_u8(
+                        pixels.as_raw(),
+                        size.width,
+                        size.height,
+                        size.width as usize * 3,
+                        3,
+                    )
+                    .map_err(|e| format!("{file}: {e}"))?;
+                *slot += norm
+                    .mse(&truth_p, &estimate.parameters)
+                    .map_err(|e| e.to_string())?;
+                if kind.is_none() {
+                    let mut errors = vec![0.0; size.pixel_count()];
+                    error_map(&truth, &estimate.camera, size, &mut errors)
+                        .map_err(|e| e.to_string())?;
+                    let entry = maps
+                        .entry((size.width, size.height))
+                        .or_insert_with(|| MeanMap {
+                            sum: vec![0.0; size.pixel_count()],
+                            count: 0,
+                        });
+                    accumulate(&mut entry.sum, &errors).map_err(|e| e.to_string())?;
+                    entry.count += 1;
+                }
+            }
+            baseline += norm.mse(&truth_p, &mean_guess).map_err(|e| e.to_string())?;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        return Err(format!("no `{}` images found", o.split));
+    }
+    let n = count as f64;
+    let table1: serde_json::Map<String, Value> = TRANSFORMS
+        .iter()
+        .zip(mse)
+        .map(|((name, _), m)| ((*name).to_owned(), json!(m / n)))
+        .collect();
+    let mut table2 = Vec::new();
+    for ((w, h), m) in &maps {
+        let size = ImageSize::new(*w, *h).map_err(|e| e.to_string())?;
+        let mean: Vec<f64> = m.sum.iter().map(|s| s / m.count as f64).collect();
+        let p = line_profiles(&mean, size).map_err(|e| e.to_string())?;
+        table2.push(json!({
+            "width": w, "height": h, "images": m.count,
+            "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max],
+            "bottom": [p.bottom.min, p.bottom.max],
+        }));
+    }
+    let report = json!({
+        "split": o.split, "images": count, "seconds": start.elapsed().as_secs_f64(),
+        "normalized_mse": table1, "mean_guess_mse": baseline / n, "line_errors": table2,
+    });
+    if o.json {
+        println!("{report}");
+    } else {
+        println!(
+            "{count} `{}` images ({:.1} s)",
+            o.split,
+            start.elapsed().as_secs_f64()
+        );
+        println!(
+            "normalized-parameter MSE (Table 1); constant training-mean guess: {:.4}",
+            baseline / n
+        );
+        for ((name, _), m) in TRANSFORMS.iter().zip(mse) {
+            println!("  {name:<14} {:.4}", m / n);
+        }
+        println!("line errors of the mean error map, fraction of the width (Table 2):");
+        for t in &table2 {
+            println!(
+                "  {}x{} ({} images): top {} middle {} bottom {}",
+                t["width"], t["height"], t["images"], t["top"], t["middle"], t["bottom"]
+            );
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match parse().and_then(|o| run(&o)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("evaluate: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
