@@ -99,12 +99,20 @@ fn run(o: &Options) -> Result<(), String> {
         .estimate_image(&image)
         .map_err(|e| e.to_string())?;
     if o.json {
-        println!("{}", camera_json(&estimate.camera, estimate.size));
+        let mut v = camera_json(&estimate.camera, estimate.size);
+        v["distortion_scale"] = json!(estimate.distortion_scale);
+        println!("{v}");
     } else {
         if o.image.is_none() {
             println!("no IMAGE given: a synthetic street rendered through a known camera");
         }
         describe("estimated camera", &estimate.camera, estimate.size);
+        if estimate.distortion_scale < 1.0 {
+            println!(
+                "  (the predicted coefficients folded inside the image; scaled by {:.3} to keep it invertible)",
+                estimate.distortion_scale
+            );
+        }
         if let Some(truth) = &truth {
             describe("true camera", truth, estimate.size);
             let mut errors = vec![0.0; estimate.size.pixel_count()];

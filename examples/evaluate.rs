@@ -8,8 +8,9 @@
 //!
 //! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
 //! the chosen split (default `test`) are estimated as they are and after each transform
-//! (seeded by the image index); the constant guess of the training mean is reported beside
-//! the model as a yardstick.
+//! (seeded by the image index). Yardsticks beside the model: for the MSE the constant guess
+//! of the training mean, for the line errors a pinhole guess (the mean H-FOV and principal
+//! point, no distortion).
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -109,8 +110,12 @@ fn run(o: &Options) -> Result<(), String> {
     let mean_guess = CameraParameters(norm.mean);
     let mut mse = [0.0f64; TRANSFORMS.len()];
     let mut baseline = 0.0;
+    let mut scaled = 0usize;
     let mut count = 0usize;
     let mut maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
+    let mut pinhole_maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
+    let mut pinhole_guess = norm.mean;
+    pinhole_guess[1..6].fill(0.0);
     let start = std::time::Instant::now();
     for dir in &o.data {
         let labels = std::fs::read_to_string(format!("{dir}/labels.jsonl"))
@@ -158,17 +163,12 @@ fn run(o: &Options) -> Result<(), String> {
                     .mse(&truth_p, &estimate.parameters)
                     .map_err(|e| e.to_string())?;
                 if kind.is_none() {
-                    let mut errors = vec![0.0; size.pixel_count()];
-                    error_map(&truth, &estimate.camera, size, &mut errors)
+                    scaled += usize::from(estimate.distortion_scale < 1.0);
+                    add_error_map(&mut maps, &truth, &estimate.camera, size)?;
+                    let guess = CameraParameters(pinhole_guess)
+                        .to_camera(size)
                         .map_err(|e| e.to_string())?;
-                    let entry = maps
-                        .entry((size.width, size.height))
-                        .or_insert_with(|| MeanMap {
-                            sum: vec![0.0; size.pixel_count()],
-                            count: 0,
-                        });
-                    accumulate(&mut entry.sum, &errors).map_err(|e| e.to_string())?;
-                    entry.count += 1;
+                    add_error_map(&mut pinhole_maps, &truth, &guess, size)?;
                 }
             }
             baseline += norm.mse(&truth_p, &mean_guess).map_err(|e| e.to_string())?;
@@ -184,20 +184,13 @@ fn run(o: &Options) -> Result<(), String> {
         .zip(mse)
         .map(|((name, _), m)| ((*name).to_owned(), json!(m / n)))
         .collect();
-    let mut table2 = Vec::new();
-    for ((w, h), m) in &maps {
-        let size = ImageSize::new(*w, *h).map_err(|e| e.to_string())?;
-        let mean: Vec<f64> = m.sum.iter().map(|s| s / m.count as f64).collect();
-        let p = line_profiles(&mean, size).map_err(|e| e.to_string())?;
-        table2.push(json!({
-            "width": w, "height": h, "images": m.count,
-            "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max],
-            "bottom": [p.bottom.min, p.bottom.max],
-        }));
-    }
+    let table2 = line_table(&maps)?;
+    let pinhole_table2 = line_table(&pinhole_maps)?;
     let report = json!({
         "split": o.split, "images": count, "seconds": start.elapsed().as_secs_f64(),
         "normalized_mse": table1, "mean_guess_mse": baseline / n, "line_errors": table2,
+        "scaled_into_domain_fraction": scaled as f64 / n,
+        "pinhole_guess_line_errors": pinhole_table2,
     });
     if o.json {
         println!("{report}");
@@ -214,15 +207,57 @@ fn run(o: &Options) -> Result<(), String> {
         for ((name, _), m) in TRANSFORMS.iter().zip(mse) {
             println!("  {name:<14} {:.4}", m / n);
         }
+        println!(
+            "estimates scaled into the valid domain: {:.1} %",
+            100.0 * scaled as f64 / n
+        );
         println!("line errors of the mean error map, fraction of the width (Table 2):");
-        for t in &table2 {
-            println!(
-                "  {}x{} ({} images): top {} middle {} bottom {}",
-                t["width"], t["height"], t["images"], t["top"], t["middle"], t["bottom"]
-            );
+        for (who, table) in [("model", &table2), ("pinhole guess", &pinhole_table2)] {
+            for t in table {
+                println!(
+                    "  {who:<13} {}x{} ({} images): top {} middle {} bottom {}",
+                    t["width"], t["height"], t["images"], t["top"], t["middle"], t["bottom"]
+                );
+            }
         }
     }
     Ok(())
+}
+
+/// Adds the error map of `estimate` against `truth` to the mean map of its size.
+fn add_error_map(
+    maps: &mut BTreeMap<(u32, u32), MeanMap>,
+    truth: &Camera<f64>,
+    estimate: &Camera<f64>,
+    size: ImageSize,
+) -> Result<(), String> {
+    let mut errors = vec![0.0; size.pixel_count()];
+    error_map(truth, estimate, size, &mut errors).map_err(|e| e.to_string())?;
+    let entry = maps
+        .entry((size.width, size.height))
+        .or_insert_with(|| MeanMap {
+            sum: vec![0.0; size.pixel_count()],
+            count: 0,
+        });
+    accumulate(&mut entry.sum, &errors).map_err(|e| e.to_string())?;
+    entry.count += 1;
+    Ok(())
+}
+
+/// Table 2: the line profiles of each size's mean map, `[min, max]` per row.
+fn line_table(maps: &BTreeMap<(u32, u32), MeanMap>) -> Result<Vec<Value>, String> {
+    let mut table = Vec::new();
+    for ((w, h), m) in maps {
+        let size = ImageSize::new(*w, *h).map_err(|e| e.to_string())?;
+        let mean: Vec<f64> = m.sum.iter().map(|s| s / m.count as f64).collect();
+        let p = line_profiles(&mean, size).map_err(|e| e.to_string())?;
+        table.push(json!({
+            "width": w, "height": h, "images": m.count,
+            "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max],
+            "bottom": [p.bottom.min, p.bottom.max],
+        }));
+    }
+    Ok(table)
 }
 
 fn main() -> ExitCode {

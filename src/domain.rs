@@ -169,7 +169,46 @@ impl<T: Real> Camera<T> {
                 .is_ok_and(|solution| solution.converged)
         })
     }
+
+    /// This camera with its five coefficients scaled by the largest factor `s` in `[0, 1]`
+    /// (found by bisection to within [`SCALE_INTO_DOMAIN_TOLERANCE`]) for which the whole
+    /// image of `size` lies in the valid domain, and `s`. A camera already in the domain comes
+    /// back unchanged with `s = 1`; zero distortion (`s = 0`) is always valid. For estimates
+    /// (a network's, say) whose distortion folds inside the image.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidArgument`] for a zero size.
+    pub fn scaled_into_domain(&self, size: ImageSize) -> Result<(Camera<T>, T), crate::Error> {
+        size.validate()?;
+        if self.image_in_domain(size) {
+            return Ok((*self, T::ONE));
+        }
+        let d = *self.distortion();
+        let scaled = |s: T| {
+            self.with_distortion(Distortion {
+                k1: d.k1 * s,
+                k2: d.k2 * s,
+                k3: d.k3 * s,
+                p1: d.p1 * s,
+                p2: d.p2 * s,
+            })
+        };
+        let (mut lo, mut hi) = (T::ZERO, T::ONE);
+        let tolerance = T::from_f64(SCALE_INTO_DOMAIN_TOLERANCE);
+        while hi - lo > tolerance {
+            let mid = (lo + hi) * T::HALF;
+            if scaled(mid)?.image_in_domain(size) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok((scaled(lo)?, lo))
+    }
 }
+
+/// How close [`Camera::scaled_into_domain`] brings its factor to the largest valid one.
+pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;
 
 /// Every pixel centre on the border of an image, each once.
 pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T::Vec2> {

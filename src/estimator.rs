@@ -40,12 +40,17 @@ pub struct ModelInfo {
 /// One prediction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimate {
-    /// The predicted camera, for the photo's own size (`fx = fy`).
+    /// The predicted camera, for the photo's own size (`fx = fy`), always usable: the whole
+    /// image lies in its valid domain (see `distortion_scale`).
     pub camera: Camera<f64>,
     /// The photo's size.
     pub size: ImageSize,
-    /// The prediction as the network's eight parameters, de-normalized.
+    /// The network's eight parameters as predicted, de-normalized.
     pub parameters: CameraParameters,
+    /// 1 when the predicted coefficients leave the whole image invertible; otherwise the
+    /// factor in `[0, 1)` they were scaled by to make it so
+    /// ([`Camera::scaled_into_domain`]).
+    pub distortion_scale: f64,
 }
 
 type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn TypedOp>>>;
@@ -227,13 +232,15 @@ impl Estimator {
         let raw = self.run_network(input, [size.width as f32 / s[0], size.height as f32 / s[1]])?;
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
-        let camera = parameters
+        let predicted = parameters
             .to_camera(size)
             .map_err(|_| invalid_model("the network predicted an impossible camera"))?;
+        let (camera, distortion_scale) = predicted.scaled_into_domain(size)?;
         Ok(Estimate {
             camera,
             size,
             parameters,
+            distortion_scale,
         })
     }
 }

@@ -90,6 +90,7 @@ pub mod synth;
 mod transforms;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
+pub use domain::SCALE_INTO_DOMAIN_TOLERANCE;
 pub use error::Error;
 /// The `image` crate, re-exported (feature `std`).
 #[cfg(feature = "std")]

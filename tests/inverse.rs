@@ -150,3 +150,40 @@ fn a_second_preimage_beyond_a_tangential_fold_is_not_valid() {
     );
     assert!((cam.distort_normalized(s.point) - target).length() < 1e-14);
 }
+
+#[test]
+fn a_folding_camera_is_scaled_into_the_domain_as_little_as_needed() {
+    use brown_conrady::{Camera, Distortion, ImageSize, SCALE_INTO_DOMAIN_TOLERANCE};
+    let size = ImageSize::new(320, 240).unwrap();
+    let pinhole = Camera::<f64>::from_hfov(100.0, size, 160.0, 120.0).unwrap();
+    let folding = pinhole
+        .with_distortion(Distortion {
+            k1: -0.6,
+            k2: 0.05,
+            k3: 0.0,
+            p1: 0.01,
+            p2: 0.0,
+        })
+        .unwrap();
+    assert!(!folding.image_in_domain(size));
+    let (fixed, s) = folding.scaled_into_domain(size).unwrap();
+    assert!(s > 0.0 && s < 1.0);
+    assert!(fixed.image_in_domain(size));
+    assert_eq!(fixed.distortion().k1, -0.6 * s);
+    // A little more distortion would fold: the factor is the largest valid one.
+    let more = s + 2.0 * SCALE_INTO_DOMAIN_TOLERANCE;
+    let d = folding.distortion();
+    let beyond = pinhole
+        .with_distortion(Distortion {
+            k1: d.k1 * more,
+            k2: d.k2 * more,
+            k3: d.k3 * more,
+            p1: d.p1 * more,
+            p2: d.p2 * more,
+        })
+        .unwrap();
+    assert!(!beyond.image_in_domain(size));
+    // A valid camera is left alone.
+    let (same, one) = fixed.scaled_into_domain(size).unwrap();
+    assert_eq!((same, one), (fixed, 1.0));
+}

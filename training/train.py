@@ -146,6 +146,42 @@ class DeepBrownConrady(nn.Module):
         return self.head(torch.cat([self.backbone(x), size], dim=1))
 
 
+def corner_powers(hfov, aspect):
+    """Per target, the power of the normalized corner radius r = tan(hfov/2)·sqrt(1 + aspect²)
+    that turns a coefficient into its effect at the image corner: k1·r², k2·r⁴, k3·r⁶,
+    p1·r, p2·r (and 1 for hfov and the principal point)."""
+    r = torch.tan(0.5 * hfov) * torch.sqrt(1 + aspect * aspect)
+    one = torch.ones_like(r)
+    return torch.stack([one, r ** 2, r ** 4, r ** 6, r, r, one, one], dim=1)
+
+
+class CornerTargets(nn.Module):
+    """Regresses the coefficients' effect at the image corner instead of the coefficients:
+    the adaptive ranges make k2 and k3 heavy-tailed and FOV-dependent (k3 reaches ±100 at
+    narrow fields of view), their corner effects are not. The exported graph converts back
+    with its own predicted H-FOV, so it outputs the paper's normalized targets
+    [hfov, k1, k2, k3, p1, p2, cx/W, cy/H] like the plain model."""
+
+    def __init__(self, net, corner_mean, corner_scale, mean, scale):
+        super().__init__()
+        self.net = net
+        for name, v in [("corner_mean", corner_mean), ("corner_scale", corner_scale),
+                        ("mean", mean), ("scale", scale)]:
+            self.register_buffer(name, torch.tensor(v, dtype=torch.float32))
+
+    def forward(self, image, size):
+        """In training mode the normalized corner effects (what the loss sees); in eval mode
+        (validation, export) the paper's normalized targets."""
+        if self.training:
+            return self.net(image, size)
+        c = self.net(image, size) * self.corner_scale + self.corner_mean
+        hfov = c[:, 0].clamp(0.05, 3.0)
+        aspect = (size[:, 1] / size[:, 0]) * (SIZE_SCALE[1] / SIZE_SCALE[0])
+        values = c / corner_powers(hfov, aspect)
+        values = torch.cat([hfov[:, None], values[:, 1:]], dim=1)
+        return (values - self.mean) / self.scale
+
+
 def batches_by_size(indices, sizes, batch, rng):
     """Shuffled batches, each of one image size (the paper's v2 sampler)."""
     groups = {}
@@ -171,6 +207,12 @@ def main():
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--threads", type=int, default=0, help="CPU threads (0: torch default)")
     ap.add_argument("--checkpoint", help="also save the PyTorch weights here")
+    ap.add_argument("--targets", choices=["paper", "corner"], default="corner",
+                    help="regress the paper's coefficients, or their effect at the image corner "
+                         "(converted back inside the exported graph)")
+    ap.add_argument("--target-clip", type=float, default=0.0,
+                    help="clip normalized targets to +-this many standard deviations in the "
+                         "loss (0: off); the adaptive ranges give k2 and k3 heavy tails")
     args = ap.parse_args()
 
     distributed = "WORLD_SIZE" in os.environ
@@ -193,12 +235,24 @@ def main():
     mean = targets[train].mean(axis=0)
     scale = np.maximum(targets[train].std(axis=0), 1e-6)
     normalized = ((targets - mean) / scale).astype(np.float32)
+    fit = targets  # what the network regresses
+    if args.targets == "corner":
+        aspect = torch.from_numpy(sizes[:, 1] / sizes[:, 0]).double()
+        fit = targets * corner_powers(torch.from_numpy(targets[:, 0]), aspect).numpy()
+    fit_mean = fit[train].mean(axis=0)
+    fit_scale = np.maximum(fit[train].std(axis=0), 1e-6)
+    fit_normalized = ((fit - fit_mean) / fit_scale).astype(np.float32)
+    if args.target_clip > 0:
+        fit_normalized = np.clip(fit_normalized, -args.target_clip, args.target_clip)
     size_input = sizes / np.array(SIZE_SCALE, dtype=np.float32)
     if rank == 0:
         print(f"{len(images)} images: {len(train)} train, {len(val)} val; device {device}, "
               f"{world} process(es), backbone {args.backbone}", flush=True)
 
-    model = DeepBrownConrady(args.backbone).to(device)
+    model = DeepBrownConrady(args.backbone)
+    if args.targets == "corner":
+        model = CornerTargets(model, fit_mean, fit_scale, mean, scale)
+    model = model.to(device)
     net = nn.parallel.DistributedDataParallel(model) if distributed else model
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     milestones = [args.epochs // 3, 2 * args.epochs // 3]  # the paper: 20 and 40 of 60
@@ -206,6 +260,7 @@ def main():
     to_tensor = lambda idx: (  # noqa: E731
         torch.from_numpy(images[idx]).float().div_(255).unsqueeze(1).to(device),
         torch.from_numpy(size_input[idx]).to(device),
+        torch.from_numpy(fit_normalized[idx]).to(device),
         torch.from_numpy(normalized[idx]).to(device))
 
     start = time.time()
@@ -214,7 +269,7 @@ def main():
         plan = batches_by_size(list(train), sizes, args.batch, rng)[rank::world]
         total, count = 0.0, 0
         for idx in plan:
-            x, s, y = to_tensor(idx)
+            x, s, y, _ = to_tensor(idx)
             loss = F.mse_loss(net(x, s), y)
             opt.zero_grad()
             loss.backward()
@@ -223,12 +278,15 @@ def main():
         sched.step()
         net.eval()
         with torch.no_grad():
-            val_loss = sum(F.mse_loss(model(*to_tensor(idx)[:2]), to_tensor(idx)[2],
-                                      reduction="sum").item() / len(OUTPUT_ORDER)
-                           for idx in batches_by_size(list(val), sizes, 256, rng)) / len(val)
+            val_loss = 0.0
+            for idx in batches_by_size(list(val), sizes, 256, rng):
+                x, s, _, y = to_tensor(idx)
+                val_loss += F.mse_loss(model(x, s), y, reduction="sum").item() / len(OUTPUT_ORDER)
+            val_loss /= len(val)
         if rank == 0:
-            print(f"epoch {epoch + 1}/{args.epochs}: train mse {total / count:.4f}, "
-                  f"val mse {val_loss:.4f}, {time.time() - start:.0f} s", flush=True)
+            print(f"epoch {epoch + 1}/{args.epochs}: train loss {total / count:.4f}, "
+                  f"val mse {val_loss:.4f} (paper targets), {time.time() - start:.0f} s",
+                  flush=True)
 
     if rank == 0:
         model = model.cpu().eval()
@@ -289,6 +347,7 @@ def metadata_for(width, height, mean, scale, backbone, training):
 
 def export(model, mean, scale, args, seconds, train_count):
     training = {"epochs": args.epochs, "batch": args.batch, "lr": args.lr, "seed": args.seed,
+                "target_clip": args.target_clip, "targets": args.targets,
                 "train_images": train_count, "seconds": round(seconds),
                 "data": [os.path.basename(os.path.normpath(d)) for d in args.data]}
     export_onnx(model, args.out, INPUT_WIDTH, INPUT_HEIGHT,
