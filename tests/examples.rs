@@ -4,6 +4,17 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+/// Runs `command`, fails the test with its stderr unless it succeeds, and returns its output.
+fn succeeds(command: &mut Command) -> std::process::Output {
+    let out = command.output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn example(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
     let dir = exe
@@ -21,15 +32,7 @@ fn example(name: &str) -> PathBuf {
 
 #[test]
 fn quickstart_prints_the_camera_ranges_and_round_trips() {
-    let out = Command::new(example("quickstart"))
-        .args(["--hfov", "70", "--seed", "3"])
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeds(Command::new(example("quickstart")).args(["--hfov", "70", "--seed", "3"]));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
         text.contains("fold radius") && text.contains("K1: [") && text.contains("residual"),
@@ -55,20 +58,15 @@ fn error_map_prints_the_json_keys_and_writes_a_png() {
     )
     .unwrap();
     let png = dir.join("map.png");
-    let out = Command::new(example("error_map"))
-        .arg("--truth")
-        .arg(&truth)
-        .arg("--estimate")
-        .arg(&estimate)
-        .arg("--json")
-        .arg("--png")
-        .arg(&png)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeds(
+        Command::new(example("error_map"))
+            .arg("--truth")
+            .arg(&truth)
+            .arg("--estimate")
+            .arg(&estimate)
+            .arg("--json")
+            .arg("--png")
+            .arg(&png),
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     for key in ["top", "middle", "bottom"] {
@@ -113,19 +111,14 @@ fn error_map_prints_the_json_keys_and_writes_a_png() {
 fn generate_writes_labels_and_shards_reproduce_the_whole() {
     let root = std::env::temp_dir().join(format!("bc-generate-{}", std::process::id()));
     let run = |out: &std::path::Path, extra: &[&str]| {
-        let status = Command::new(example("generate"))
-            .arg("--out")
-            .arg(out)
-            .args([
-                "--count", "7", "--width", "64", "--height", "48", "--seed", "9",
-            ])
-            .args(extra)
-            .output()
-            .expect("runs");
-        assert!(
-            status.status.success(),
-            "{}",
-            String::from_utf8_lossy(&status.stderr)
+        let status = succeeds(
+            Command::new(example("generate"))
+                .arg("--out")
+                .arg(out)
+                .args([
+                    "--count", "7", "--width", "64", "--height", "48", "--seed", "9",
+                ])
+                .args(extra),
         );
         std::fs::read_to_string(out.join("labels.jsonl")).unwrap()
     };
@@ -182,17 +175,12 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
     std::fs::create_dir_all(&dir).unwrap();
     let photo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/chelsea.png");
     let out_png = dir.join("undistorted.png");
-    let out = Command::new(example("calibrate"))
-        .arg(&photo)
-        .arg("--json")
-        .arg("--undistorted")
-        .arg(&out_png)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeds(
+        Command::new(example("calibrate"))
+            .arg(&photo)
+            .arg("--json")
+            .arg("--undistorted")
+            .arg(&out_png),
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
@@ -210,18 +198,13 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
     // The JSON is a camera file of the error_map example.
     let camera_file = dir.join("estimate.json");
     std::fs::write(&camera_file, out.stdout).unwrap();
-    let map = Command::new(example("error_map"))
-        .arg("--truth")
-        .arg(&camera_file)
-        .arg("--estimate")
-        .arg(&camera_file)
-        .arg("--json")
-        .output()
-        .expect("runs");
-    assert!(
-        map.status.success(),
-        "{}",
-        String::from_utf8_lossy(&map.stderr)
+    let map = succeeds(
+        Command::new(example("error_map"))
+            .arg("--truth")
+            .arg(&camera_file)
+            .arg("--estimate")
+            .arg(&camera_file)
+            .arg("--json"),
     );
 
     // Without an image: a synthetic street, compared with its true camera.

@@ -59,6 +59,17 @@ fn library_dir() -> &'static Path {
     })
 }
 
+/// Runs `command`, fails the test with its stderr unless it succeeds, and returns its output.
+fn succeeds(command: &mut Command) -> std::process::Output {
+    let out = command.output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn static_library() -> PathBuf {
     let lib = library_dir().join("libbrown_conrady_ffi.a");
     assert!(lib.exists(), "{} is missing after the build", lib.display());
@@ -245,15 +256,7 @@ fn pkg_config_file_links_a_program_in_two_lines() {
         "{}",
         String::from_utf8_lossy(&status.stderr)
     );
-    let out = Command::new(&exe)
-        .env("LD_LIBRARY_PATH", library_dir())
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(Command::new(&exe).env("LD_LIBRARY_PATH", library_dir()));
 }
 
 /// A binary PPM of `w × h` RGB pixels with a texture, and its pixel bytes.
@@ -288,15 +291,10 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
     let (input, output) = (dir.join("in.ppm"), dir.join("out.ppm"));
     let (w, h) = (160u32, 120u32);
     let pixels = write_ppm(&input, w, h);
-    let out = Command::new(&exe)
-        .args([&input, &output])
-        .args(["80", "-0.25", "0.06", "0", "0.001", "0"])
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeds(
+        Command::new(&exe)
+            .args([&input, &output])
+            .args(["80", "-0.25", "0.06", "0", "0.001", "0"]),
     );
     let written = std::fs::read(&output).expect("output file");
     let header = format!("P6\n{w} {h}\n255\n");
@@ -348,15 +346,10 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         &cpp,
     );
     let cpp_output = dir.join("out-cpp.ppm");
-    let out = Command::new(&cpp)
-        .args([&input, &cpp_output])
-        .args(["80", "-0.25", "0.06", "0", "0.001", "0"])
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeds(
+        Command::new(&cpp)
+            .args([&input, &cpp_output])
+            .args(["80", "-0.25", "0.06", "0", "0.001", "0"]),
     );
     assert!(
         std::fs::read(&cpp_output).unwrap() == written,
@@ -392,16 +385,7 @@ fn c_calibrate_example_prints_the_camera_file_of_a_photo() {
     let input = dir.join("photo.ppm");
     write_ppm(&input, 96, 64);
     let tiny = repo().join("tests/data/models/tiny.onnx");
-    let out = Command::new(&exe)
-        .arg(&input)
-        .arg(&tiny)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeds(Command::new(&exe).arg(&input).arg(&tiny));
     let text = String::from_utf8(out.stdout).unwrap();
     for key in [
         "\"width\": 96",
