@@ -111,7 +111,7 @@ fn error_map_prints_the_json_keys_and_writes_a_png() {
 fn generate_writes_labels_and_shards_reproduce_the_whole() {
     let root = std::env::temp_dir().join(format!("bc-generate-{}", std::process::id()));
     let run = |out: &std::path::Path, extra: &[&str]| {
-        let status = succeeds(
+        succeeds(
             Command::new(example("generate"))
                 .arg("--out")
                 .arg(out)
@@ -198,7 +198,7 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
     // The JSON is a camera file of the error_map example.
     let camera_file = dir.join("estimate.json");
     std::fs::write(&camera_file, out.stdout).unwrap();
-    let map = succeeds(
+    succeeds(
         Command::new(example("error_map"))
             .arg("--truth")
             .arg(&camera_file)
