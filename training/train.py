@@ -266,7 +266,9 @@ def main():
     start = time.time()
     for epoch in range(args.epochs):
         net.train()
-        plan = batches_by_size(list(train), sizes, args.batch, rng)[rank::world]
+        plan = batches_by_size(list(train), sizes, args.batch, rng)
+        # Every process takes the same number of batches (DDP synchronizes each step).
+        plan = plan[: len(plan) // world * world][rank::world]
         total, count = 0.0, 0
         for idx in plan:
             x, s, y, _ = to_tensor(idx)
