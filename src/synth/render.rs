@@ -98,8 +98,8 @@ impl Scene {
         Scene { city, pose, look }
     }
 
-    /// A random scene for `seed` (the generator's own per-image streams are derived the
-    /// same way; see [`super::DatasetConfig::sample`]).
+    /// A random scene for `seed`. (Datasets draw theirs from a stream of the dataset seed
+    /// and the image index instead; see [`super::DatasetConfig::sample`].)
     #[must_use]
     pub fn from_seed(seed: u64) -> Scene {
         Scene::random(&mut Rng::new(seed))

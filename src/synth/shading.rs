@@ -64,6 +64,9 @@ impl Look {
     }
 }
 
+/// How much brighter road paint (albedo 0.7) is than the asphalt under it (0.12).
+const ROAD_PAINT_OVER_ASPHALT: f32 = 0.7 - 0.12;
+
 /// The colour of the plain walls of [`City::with_buildings`].
 const PLAIN_WALL_ALBEDO: Vec3 = Vec3::splat(0.05);
 
@@ -182,7 +185,7 @@ impl<'a> Shader<'a> {
         match hit.material {
             Material::Road => {
                 Vec3::splat(0.14) * grain(3.0, 0.5)
-                    + Vec3::splat(0.7 - 0.12) * self.road_paint(p.x, p.y, w)
+                    + Vec3::splat(ROAD_PAINT_OVER_ASPHALT) * self.road_paint(p.x, p.y, w)
             }
             Material::Sidewalk => {
                 let tile = 0.5 + hash2(0, 1, seed) * 0.7;
