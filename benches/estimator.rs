@@ -22,7 +22,7 @@ fn estimator(c: &mut Criterion) {
     let pixels = photo();
     let size = ImageSize::new(1920, 1080).expect("size");
     let info = estimator.info().clone();
-    let input = preprocess(&pixels, size, 1920 * 3, 3, &info);
+    let input = preprocess(&pixels, size, 1920 * 3, 3, &info).expect("a valid layout");
     let mut group = c.benchmark_group("estimator");
     group.sample_size(30);
     group.bench_function("estimate_1920x1080", |b| {

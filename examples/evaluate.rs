@@ -3,14 +3,16 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example evaluate -- --data DIR [--data DIR]...
-//!     [--split test] [--model MODEL.onnx] [--limit N] [--json]
+//!     [--split test] [--model MODEL.onnx] [--limit N] [--refine] [--json]
 //! ```
 //!
 //! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
 //! the chosen split (default `test`) are estimated as they are and after each transform
 //! (seeded by the image index). Yardsticks beside the model: for the MSE the constant guess
 //! of the training mean, for the line errors a pinhole guess (the mean H-FOV and principal
-//! point, no distortion).
+//! point, no distortion). With `--refine`, the untransformed images are also refined with
+//! their straight lines, and the refined cameras get a Table 2 of their own, beside how
+//! each refinement ended and how many images it made better (by their mean error map).
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -27,6 +29,7 @@ struct Options {
     split: String,
     model: Option<String>,
     limit: usize,
+    refine: bool,
     json: bool,
 }
 
@@ -36,6 +39,7 @@ fn parse() -> Result<Options, String> {
         split: "test".into(),
         model: None,
         limit: usize::MAX,
+        refine: false,
         json: false,
     };
     let mut args = std::env::args().skip(1);
@@ -51,11 +55,12 @@ fn parse() -> Result<Options, String> {
                     .ok_or("--limit needs a number")?
             }
             "--json" => o.json = true,
+            "--refine" => o.refine = true,
             other => return Err(format!("unknown argument {other}")),
         }
     }
     if o.data.is_empty() {
-        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--json]".into());
+        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--refine] [--json]".into());
     }
     Ok(o)
 }
@@ -95,6 +100,16 @@ const TRANSFORMS: [(&str, Option<TransformKind>); 5] = [
     ("dropout", Some(TransformKind::Dropout)),
 ];
 
+/// What `--refine` tallies.
+#[derive(Default)]
+struct RefineTally {
+    maps: BTreeMap<(u32, u32), MeanMap>,
+    outcomes: BTreeMap<&'static str, usize>,
+    better: usize,
+    worse: usize,
+    seconds: f64,
+}
+
 struct MeanMap {
     sum: Vec<f64>,
     count: usize,
@@ -114,6 +129,7 @@ fn run(o: &Options) -> Result<(), String> {
     let mut count = 0usize;
     let mut maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
     let mut pinhole_maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
+    let mut tally = RefineTally::default();
     let mut pinhole_guess = norm.mean;
     pinhole_guess[1..6].fill(0.0);
     let start = std::time::Instant::now();
@@ -150,21 +166,42 @@ fn run(o: &Options) -> Result<(), String> {
                     };
                     t.apply(&mut view, &mut rng).map_err(|e| e.to_string())?;
                 }
-                let estimate = estimator
-                    .estimate_u8(
-                        pixels.as_raw(),
-                        size.width,
-                        size.height,
-                        size.width as usize * 3,
-                        3,
-                    )
-                    .map_err(|e| format!("{file}: {e}"))?;
+                let (raw, stride) = (pixels.as_raw(), size.width as usize * 3);
+                let estimate = if o.refine && kind.is_none() {
+                    let clock = std::time::Instant::now();
+                    let r = estimator
+                        .estimate_refined_u8(
+                            raw,
+                            size.width,
+                            size.height,
+                            stride,
+                            3,
+                            &Default::default(),
+                        )
+                        .map_err(|e| format!("{file}: {e}"))?;
+                    tally.seconds += clock.elapsed().as_secs_f64();
+                    *tally
+                        .outcomes
+                        .entry(r.refinement.outcome.name())
+                        .or_default() += 1;
+                    let network = add_error_map(&mut maps, &truth, &r.network.camera, size)?;
+                    let refined = add_error_map(&mut tally.maps, &truth, r.camera(), size)?;
+                    tally.better += usize::from(refined < network);
+                    tally.worse += usize::from(refined > network);
+                    r.network
+                } else {
+                    estimator
+                        .estimate_u8(raw, size.width, size.height, stride, 3)
+                        .map_err(|e| format!("{file}: {e}"))?
+                };
                 *slot += norm
                     .mse(&truth_p, &estimate.parameters)
                     .map_err(|e| e.to_string())?;
                 if kind.is_none() {
                     scaled += usize::from(estimate.distortion_scale < 1.0);
-                    add_error_map(&mut maps, &truth, &estimate.camera, size)?;
+                    if !o.refine {
+                        add_error_map(&mut maps, &truth, &estimate.camera, size)?;
+                    }
                     let guess = CameraParameters(pinhole_guess)
                         .to_camera(size)
                         .map_err(|e| e.to_string())?;
@@ -186,12 +223,20 @@ fn run(o: &Options) -> Result<(), String> {
         .collect();
     let table2 = line_table(&maps)?;
     let pinhole_table2 = line_table(&pinhole_maps)?;
-    let report = json!({
+    let mut report = json!({
         "split": o.split, "images": count, "seconds": start.elapsed().as_secs_f64(),
         "normalized_mse": table1, "mean_guess_mse": baseline / n, "line_errors": table2,
         "scaled_into_domain_fraction": scaled as f64 / n,
         "pinhole_guess_line_errors": pinhole_table2,
     });
+    let refined_table2 = line_table(&tally.maps)?;
+    if o.refine {
+        report["refined_line_errors"] = json!(refined_table2);
+        report["refine_outcomes"] = json!(tally.outcomes);
+        report["refine_better_images"] = json!(tally.better);
+        report["refine_worse_images"] = json!(tally.worse);
+        report["estimate_refined_mean_seconds"] = json!(tally.seconds / n);
+    }
     if o.json {
         println!("{report}");
     } else {
@@ -212,7 +257,11 @@ fn run(o: &Options) -> Result<(), String> {
             100.0 * scaled as f64 / n
         );
         println!("line errors of the mean error map, fraction of the width (Table 2):");
-        for (who, table) in [("model", &table2), ("pinhole guess", &pinhole_table2)] {
+        let mut tables = vec![("model", &table2), ("pinhole guess", &pinhole_table2)];
+        if o.refine {
+            tables.insert(1, ("refined", &refined_table2));
+        }
+        for (who, table) in tables {
             for t in table {
                 println!(
                     "  {who:<13} {}x{} ({} images): top {} middle {} bottom {}",
@@ -221,18 +270,28 @@ fn run(o: &Options) -> Result<(), String> {
             }
         }
     }
+    if o.refine {
+        println!(
+            "refinement: {:?}; better on {} images, worse on {} (mean error map); {:.1} ms per estimate with refinement",
+            tally.outcomes,
+            tally.better,
+            tally.worse,
+            1e3 * tally.seconds / n
+        );
+    }
     Ok(())
 }
 
-/// Adds the error map of `estimate` against `truth` to the mean map of its size.
+/// Adds the error map of `estimate` against `truth` to the mean map of its size; returns
+/// the map's mean.
 fn add_error_map(
     maps: &mut BTreeMap<(u32, u32), MeanMap>,
     truth: &Camera<f64>,
     estimate: &Camera<f64>,
     size: ImageSize,
-) -> Result<(), String> {
+) -> Result<f64, String> {
     let mut errors = vec![0.0; size.pixel_count()];
-    error_map(truth, estimate, size, &mut errors).map_err(|e| e.to_string())?;
+    let summary = error_map(truth, estimate, size, &mut errors).map_err(|e| e.to_string())?;
     let entry = maps
         .entry((size.width, size.height))
         .or_insert_with(|| MeanMap {
@@ -241,7 +300,7 @@ fn add_error_map(
         });
     accumulate(&mut entry.sum, &errors).map_err(|e| e.to_string())?;
     entry.count += 1;
-    Ok(())
+    Ok(summary.mean)
 }
 
 /// Table 2: the line profiles of each size's mean map, `[min, max]` per row.

@@ -13,7 +13,8 @@ use std::sync::Arc;
 
 use tract_onnx::prelude::*;
 
-use crate::remap::check_layout;
+use crate::gray::luma_from_u8;
+use crate::refine::{refine_gray, RefineOptions, Refinement};
 use crate::{
     Camera, CameraParameters, Error, ImageSize, ParameterNormalization, PARAMETER_COUNT,
     PARAMETER_NAMES,
@@ -51,6 +52,23 @@ pub struct Estimate {
     /// factor in `[0, 1)` they were scaled by to make it so
     /// ([`Camera::scaled_into_domain`]).
     pub distortion_scale: f64,
+}
+
+/// A network prediction and its plumb-line refinement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefinedEstimate {
+    /// The network's prediction.
+    pub network: Estimate,
+    /// Its refinement; `refinement.camera` is the answer.
+    pub refinement: Refinement,
+}
+
+impl RefinedEstimate {
+    /// The refined camera (the network's where the lines did not suffice).
+    #[must_use]
+    pub fn camera(&self) -> &Camera<f64> {
+        &self.refinement.camera
+    }
 }
 
 type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn TypedOp>>>;
@@ -161,13 +179,46 @@ impl Estimator {
         stride: usize,
         channels: u32,
     ) -> Result<Estimate, Error> {
-        if !matches!(channels, 1 | 3 | 4) {
-            return Err(Error::invalid("channels", "must be 1, 3 or 4"));
-        }
-        check_layout(width, height, stride, channels, pixels.len())?;
-        let size = ImageSize::new(width, height)?;
-        let input = preprocess(pixels, size, stride, channels, &self.info);
-        self.run(&input, size)
+        let (gray, size) = luma_from_u8(pixels, width, height, stride, channels)?;
+        self.estimate_gray(&gray, size)
+    }
+
+    /// Predicts the camera of a photo as [`Estimator::estimate_u8`] does, then refines the
+    /// prediction with the photo's straight lines ([`crate::refine`]). Where the lines do
+    /// not suffice, the refined camera is the network's, and the refinement says why.
+    ///
+    /// # Errors
+    /// As [`Estimator::estimate_u8`]; [`Error::InvalidArgument`] for bad options.
+    pub fn estimate_refined_u8(
+        &self,
+        pixels: &[u8],
+        width: u32,
+        height: u32,
+        stride: usize,
+        channels: u32,
+        options: &RefineOptions,
+    ) -> Result<RefinedEstimate, Error> {
+        let (gray, size) = luma_from_u8(pixels, width, height, stride, channels)?;
+        let network = self.estimate_gray(&gray, size)?;
+        let refinement = refine_gray(&network.camera, &gray, size, options)?;
+        Ok(RefinedEstimate {
+            network,
+            refinement,
+        })
+    }
+
+    /// [`Estimator::estimate_refined_u8`] for an `image` crate image.
+    ///
+    /// # Errors
+    /// As [`Estimator::estimate_refined_u8`].
+    pub fn estimate_refined_image(
+        &self,
+        image: &image::DynamicImage,
+        options: &RefineOptions,
+    ) -> Result<RefinedEstimate, Error> {
+        let rgb = image.to_rgb8();
+        let (w, h) = rgb.dimensions();
+        self.estimate_refined_u8(rgb.as_raw(), w, h, w as usize * 3, 3, options)
     }
 
     /// Predicts the camera of a photo.
@@ -227,9 +278,14 @@ impl Estimator {
         Ok(out)
     }
 
-    fn run(&self, input: &[f32], size: ImageSize) -> Result<Estimate, Error> {
+    /// The estimate from a luma plane (`f32` grey levels in `[0, 255]`).
+    pub(crate) fn estimate_gray(&self, gray: &[f32], size: ImageSize) -> Result<Estimate, Error> {
+        let input = network_input(gray, size, &self.info);
         let s = self.info.size_scale;
-        let raw = self.run_network(input, [size.width as f32 / s[0], size.height as f32 / s[1]])?;
+        let raw = self.run_network(
+            &input,
+            [size.width as f32 / s[0], size.height as f32 / s[1]],
+        )?;
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
         let predicted = parameters
@@ -247,29 +303,23 @@ impl Estimator {
 
 /// The network's input: gray (ITU-R 601 luma, as PIL's `L`), area-averaged down to the
 /// model's input size, scaled to `[0, 1]`.
-#[must_use]
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a bad layout or too short a buffer.
 pub fn preprocess(
     pixels: &[u8],
     size: ImageSize,
     stride: usize,
     channels: u32,
     info: &ModelInfo,
-) -> Vec<f32> {
+) -> Result<Vec<f32>, Error> {
+    let (gray, size) = luma_from_u8(pixels, size.width, size.height, stride, channels)?;
+    Ok(network_input(&gray, size, info))
+}
+
+/// A luma plane area-averaged down to the model's input size, scaled to `[0, 1]`.
+fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     let (w, h) = (size.width as usize, size.height as usize);
-    let c = channels as usize;
-    let mut gray = vec![0f32; w * h];
-    for (y, row) in gray.chunks_exact_mut(w).enumerate() {
-        let src = &pixels[y * stride..y * stride + w * c];
-        for (g, px) in row.iter_mut().zip(src.chunks_exact(c)) {
-            *g = if c == 1 {
-                f32::from(px[0])
-            } else {
-                let l =
-                    u32::from(px[0]) * 19595 + u32::from(px[1]) * 38470 + u32::from(px[2]) * 7471;
-                ((l + 0x8000) >> 16) as f32
-            };
-        }
-    }
     let (ow, oh) = (info.input_width as usize, info.input_height as usize);
     let horizontal = box_weights(w, ow);
     let vertical = box_weights(h, oh);

@@ -72,6 +72,8 @@ mod error;
 #[cfg(feature = "onnx")]
 pub mod estimator;
 #[cfg(feature = "std")]
+mod gray;
+#[cfg(feature = "std")]
 mod image_io;
 mod inverse;
 mod maps;
@@ -82,6 +84,8 @@ mod optimal;
 mod parameters;
 mod ranges;
 mod real;
+#[cfg(feature = "std")]
+pub mod refine;
 mod remap;
 mod sampler;
 #[cfg(feature = "std")]

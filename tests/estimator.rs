@@ -119,7 +119,7 @@ fn preprocessing_is_luma_and_area_average() {
     let pixels: Vec<u8> = (0..36)
         .flat_map(|y| (0..64).map(move |x| if (x + y) % 2 == 0 { 255 } else { 0 }))
         .collect();
-    let out = preprocess(&pixels, size, 64, 1, info);
+    let out = preprocess(&pixels, size, 64, 1, info).unwrap();
     assert_eq!(out.len(), 32 * 18);
     assert!(
         out.iter().all(|v| (v - 0.5).abs() < 1e-6),
@@ -128,7 +128,7 @@ fn preprocessing_is_luma_and_area_average() {
     );
     // Pure red is PIL's luma 76.
     let red: Vec<u8> = (0..64 * 36).flat_map(|_| [255, 0, 0]).collect();
-    let out = preprocess(&red, size, 64 * 3, 3, info);
+    let out = preprocess(&red, size, 64 * 3, 3, info).unwrap();
     assert!(out.iter().all(|v| (v * 255.0 - 76.0).abs() < 1e-3));
 }
 

@@ -1,0 +1,128 @@
+//! Chaining edge points into curves: each point links to its best neighbour ahead along
+//! the edge (and behind), a link is kept when both ends choose each other, and the chains
+//! are read off the links. A chain is kept when its strongest point reaches the high
+//! threshold (Canny's hysteresis).
+
+use super::edges::{EdgeMap, EdgePoint};
+
+/// Neighbouring points whose gradient directions differ by more than this (cosine) do not
+/// link.
+const MIN_DIRECTION_COSINE: f32 = 0.8;
+/// Links longer than this (pixels) are not made.
+const MAX_LINK_PX: f32 = 2.0;
+
+/// A curve: indices into the edge map's points, in order along the edge.
+pub(crate) type Chain = Vec<usize>;
+
+/// Links the points of `edges` into chains of at least `min_points` points whose strongest
+/// point has a gradient magnitude of at least `high`.
+pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<Chain> {
+    let n = edges.points.len();
+    let ahead: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, 1.0)).collect();
+    let behind: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, -1.0)).collect();
+    let next: Vec<Option<usize>> = (0..n)
+        .map(|i| ahead[i].filter(|&j| behind[j] == Some(i)))
+        .collect();
+    let mut has_previous = vec![false; n];
+    for j in next.iter().flatten() {
+        has_previous[*j] = true;
+    }
+    let mut visited = vec![false; n];
+    let mut chains = Vec::new();
+    let mut walk = |start: usize, visited: &mut Vec<bool>| {
+        let mut chain = Vec::new();
+        let mut at = Some(start);
+        while let Some(i) = at {
+            if visited[i] {
+                break;
+            }
+            visited[i] = true;
+            chain.push(i);
+            at = next[i];
+        }
+        let strong = chain.iter().any(|&i| edges.points[i].magnitude >= high);
+        if chain.len() >= min_points && strong {
+            chains.push(chain);
+        }
+    };
+    // Open chains from their first points, then what is left (closed curves).
+    for start in 0..n {
+        if !has_previous[start] && !visited[start] {
+            walk(start, &mut visited);
+        }
+    }
+    for start in 0..n {
+        if !visited[start] {
+            walk(start, &mut visited);
+        }
+    }
+    chains
+}
+
+/// The nearest of the 8 neighbours of point `i` lying ahead (`side` 1) or behind (`side`
+/// -1) along its edge tangent, with a similar gradient direction.
+fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
+    let p = edges.points[i];
+    let (tx, ty) = (-p.ny * side, p.nx * side);
+    let (px, py) = (p.x.round() as i64, p.y.round() as i64);
+    let mut best: Option<(f32, usize)> = None;
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            if dx == 0 && dy == 0 {
+                continue;
+            }
+            let Some(j) = edges.at(px + dx, py + dy) else {
+                continue;
+            };
+            let q: EdgePoint = edges.points[j];
+            let (ox, oy) = (q.x - p.x, q.y - p.y);
+            let along = ox * tx + oy * ty;
+            let distance = (ox * ox + oy * oy).sqrt();
+            if along <= 0.0
+                || distance > MAX_LINK_PX
+                || p.nx * q.nx + p.ny * q.ny < MIN_DIRECTION_COSINE
+            {
+                continue;
+            }
+            if best.is_none_or(|(d, _)| distance < d) {
+                best = Some((distance, j));
+            }
+        }
+    }
+    best.map(|(_, j)| j)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::edges::detect_edges;
+    use super::*;
+    use crate::ImageSize;
+
+    #[test]
+    fn a_square_outline_chains_into_few_long_curves() {
+        let (w, h) = (64usize, 64usize);
+        let mut img = vec![30f32; w * h];
+        for y in 16..48 {
+            for x in 16..48 {
+                img[y * w + x] = 200.0;
+            }
+        }
+        let size = ImageSize::new(64, 64).unwrap();
+        let edges = detect_edges(&img, size, 1.0, 2.0);
+        let chains = chain_edges(&edges, 5.0, 8);
+        let linked: usize = chains.iter().map(Vec::len).sum();
+        assert!(
+            linked as f64 > 0.9 * edges.points.len() as f64,
+            "{linked} of {} points chained",
+            edges.points.len()
+        );
+        assert!(chains.len() <= 4, "{} chains", chains.len());
+        // Consecutive points are neighbours.
+        for chain in &chains {
+            for pair in chain.windows(2) {
+                let (a, b) = (edges.points[pair[0]], edges.points[pair[1]]);
+                assert!(((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt() <= MAX_LINK_PX);
+            }
+        }
+    }
+}

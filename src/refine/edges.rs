@@ -1,0 +1,213 @@
+//! Sub-pixel edge points: Gaussian smoothing, gradients, non-maximum suppression along the
+//! exact gradient direction, and a parabola through the three magnitudes there (as in
+//! Devernay, "A Non-Maxima Suppression Method for Edge Detection with Sub-Pixel Accuracy",
+//! 1995, but interpolating along the true direction rather than a quantized one).
+
+use crate::ImageSize;
+
+/// Radius of the smoothing kernel, in multiples of its sigma.
+const KERNEL_RADIUS_SIGMAS: f32 = 3.0;
+/// Sub-pixel offsets beyond this (in pixels along the gradient) are not a maximum at this
+/// pixel and are dropped.
+const MAX_SUBPIXEL_OFFSET: f32 = 0.5;
+
+/// One edge point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct EdgePoint {
+    /// Sub-pixel position, pixels (pixel centres at integers).
+    pub x: f32,
+    /// Sub-pixel position, pixels.
+    pub y: f32,
+    /// Unit gradient direction.
+    pub nx: f32,
+    /// Unit gradient direction.
+    pub ny: f32,
+    /// Gradient magnitude, grey levels per pixel.
+    pub magnitude: f32,
+}
+
+/// The edge points of an image, and for each pixel the index of its point (if any).
+pub(crate) struct EdgeMap {
+    pub points: Vec<EdgePoint>,
+    /// `index[y · width + x]` is the point's index plus one, 0 for none.
+    pub index: Vec<u32>,
+    pub size: ImageSize,
+}
+
+impl EdgeMap {
+    /// The point at pixel `(x, y)`, if any (coordinates outside the image have none).
+    pub fn at(&self, x: i64, y: i64) -> Option<usize> {
+        let (w, h) = (i64::from(self.size.width), i64::from(self.size.height));
+        if x < 0 || y < 0 || x >= w || y >= h {
+            return None;
+        }
+        let i = self.index[(y * w + x) as usize];
+        (i > 0).then(|| i as usize - 1)
+    }
+}
+
+/// Finds the edge points of a luma plane (grey levels) whose smoothed gradient magnitude is
+/// at least `low` and a local maximum along the gradient.
+pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) -> EdgeMap {
+    let (w, h) = (size.width as usize, size.height as usize);
+    let smooth = gaussian(gray, w, h, sigma);
+    let mut gx = vec![0f32; w * h];
+    let mut gy = vec![0f32; w * h];
+    let mut magnitude = vec![0f32; w * h];
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            let dx = 0.5 * (smooth[i + 1] - smooth[i - 1]);
+            let dy = 0.5 * (smooth[i + w] - smooth[i - w]);
+            gx[i] = dx;
+            gy[i] = dy;
+            magnitude[i] = (dx * dx + dy * dy).sqrt();
+        }
+    }
+    let sample = |x: f32, y: f32| bilinear(&magnitude, w, h, x, y);
+    let mut points = Vec::new();
+    let mut index = vec![0u32; w * h];
+    // Two pixels from the border: the gradients there see the clamped border.
+    for y in 2..h.saturating_sub(2) {
+        for x in 2..w.saturating_sub(2) {
+            let i = y * w + x;
+            let m = magnitude[i];
+            if m < low {
+                continue;
+            }
+            let (nx, ny) = (gx[i] / m, gy[i] / m);
+            let (fx, fy) = (x as f32, y as f32);
+            let before = sample(fx - nx, fy - ny);
+            let after = sample(fx + nx, fy + ny);
+            if !(m > before && m >= after) {
+                continue;
+            }
+            let curvature = before - 2.0 * m + after;
+            let offset = if curvature < 0.0 {
+                0.5 * (before - after) / curvature
+            } else {
+                0.0
+            };
+            if offset.abs() > MAX_SUBPIXEL_OFFSET {
+                continue;
+            }
+            points.push(EdgePoint {
+                x: fx + offset * nx,
+                y: fy + offset * ny,
+                nx,
+                ny,
+                magnitude: m,
+            });
+            index[i] = points.len() as u32;
+        }
+    }
+    EdgeMap {
+        points,
+        index,
+        size,
+    }
+}
+
+/// Separable Gaussian smoothing with clamped borders.
+fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
+    let radius = (KERNEL_RADIUS_SIGMAS * sigma).ceil().max(1.0) as usize;
+    let mut taps: Vec<f32> = (0..=2 * radius)
+        .map(|k| {
+            let d = k as f32 - radius as f32;
+            (-0.5 * d * d / (sigma * sigma)).exp()
+        })
+        .collect();
+    let total: f32 = taps.iter().sum();
+    taps.iter_mut().for_each(|t| *t /= total);
+    let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
+    let mut rows = vec![0f32; w * h];
+    for y in 0..h {
+        let src = &gray[y * w..(y + 1) * w];
+        let dst = &mut rows[y * w..(y + 1) * w];
+        for (x, out) in dst.iter_mut().enumerate() {
+            let interior = x >= radius && x + radius < w;
+            *out = if interior {
+                src[x - radius..=x + radius]
+                    .iter()
+                    .zip(&taps)
+                    .map(|(v, t)| v * t)
+                    .sum()
+            } else {
+                taps.iter()
+                    .enumerate()
+                    .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize, w)])
+                    .sum()
+            };
+        }
+    }
+    let mut out = vec![0f32; w * h];
+    for y in 0..h {
+        let dst = &mut out[y * w..(y + 1) * w];
+        for (k, t) in taps.iter().enumerate() {
+            let sy = clamp(y as isize + k as isize - radius as isize, h);
+            let src = &rows[sy * w..(sy + 1) * w];
+            for (o, v) in dst.iter_mut().zip(src) {
+                *o += t * v;
+            }
+        }
+    }
+    out
+}
+
+/// Bilinear sample of a plane at an interior position.
+fn bilinear(plane: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (ax, ay) = (x - x0, y - y0);
+    let (x0, y0) = (
+        (x0 as usize).min(w.saturating_sub(2)),
+        (y0 as usize).min(h.saturating_sub(2)),
+    );
+    let i = y0 * w + x0;
+    let top = plane[i] * (1.0 - ax) + plane[i + 1] * ax;
+    let bottom = plane[i + w] * (1.0 - ax) + plane[i + w + 1] * ax;
+    top * (1.0 - ay) + bottom * ay
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A vertical step edge between columns, anti-aliased at a known sub-pixel position.
+    fn step_image(w: usize, h: usize, edge_x: f32) -> Vec<f32> {
+        let mut img = vec![0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                // Coverage of the pixel [x - 0.5, x + 0.5] by the bright half x > edge_x.
+                let cover = (x as f32 + 0.5 - edge_x).clamp(0.0, 1.0);
+                img[y * w + x] = 40.0 + 160.0 * cover;
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn a_step_edge_is_found_to_a_tenth_of_a_pixel() {
+        for edge_x in [20.0f32, 20.25, 20.5, 20.8] {
+            let size = ImageSize::new(48, 24).unwrap();
+            let map = detect_edges(&step_image(48, 24, edge_x), size, 1.0, 2.0);
+            let row: Vec<_> = map
+                .points
+                .iter()
+                .filter(|p| (p.y - 12.0).abs() < 0.1)
+                .collect();
+            assert_eq!(row.len(), 1, "one edge point per row at x = {edge_x}");
+            assert!(
+                (row[0].x - edge_x).abs() < 0.1,
+                "found {} for an edge at {edge_x}",
+                row[0].x
+            );
+            assert!(row[0].nx > 0.99);
+        }
+    }
+
+    #[test]
+    fn a_flat_image_has_no_edges() {
+        let size = ImageSize::new(16, 16).unwrap();
+        assert!(detect_edges(&[77.0; 256], size, 1.0, 0.5).points.is_empty());
+    }
+}

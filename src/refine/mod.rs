@@ -1,0 +1,395 @@
+//! Plumb-line refinement (feature `std`): the straight lines of the scene, seen through the
+//! lens, make a first estimate of the camera (the network's, say) exact.
+//!
+//! 1. Edge points with sub-pixel positions ([`edges`](self)), chained into curves.
+//! 2. The curves are undistorted with the current camera and cut into straight pieces
+//!    whose points lie within a tolerance of a line; pieces long enough are the evidence.
+//! 3. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
+//!    pieces straight, with a Gaussian prior around the first estimate so that weak
+//!    evidence cannot run away (a parameter the lines do not determine stays near its first
+//!    value), never leaving the valid domain of the whole image. As in Devernay and
+//!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance.
+//!
+//! Focal length is not refined: straightness cannot tell it from the distortion scale.
+//! Without enough evidence the first estimate comes back unchanged, with the reason
+//! ([`RefineOutcome`]).
+
+mod chains;
+mod edges;
+mod segments;
+mod solve;
+
+use glam::DVec2;
+
+use crate::gray::luma_from_u8;
+use crate::{Camera, Criteria, Error, ImageSize};
+use segments::{straight_segments, SegmentRule};
+use solve::{Problem, ALL, PARAMETERS};
+
+/// Names of the parameters the solve may free, in its order.
+const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx", "cy"];
+/// Fewest points in an edge curve.
+const MIN_CURVE_POINTS: usize = 12;
+/// Most points a straight piece contributes to the solve.
+const MAX_SEGMENT_POINTS: usize = 48;
+/// The first cutting tolerance, as a fraction of the image diagonal; it halves at each
+/// round down to [`MIN_TOLERANCE_PX`].
+const FIRST_TOLERANCE_FRACTION: f64 = 1e-2;
+/// Rounds of cutting and solving.
+const ROUNDS: usize = 6;
+/// The tolerance never goes below this, pixels: edge points are not that exact.
+const MIN_TOLERANCE_PX: f64 = 0.5;
+/// Assumed standard deviation of a sub-pixel edge point, pixels.
+const EDGE_NOISE_PX: f64 = 0.5;
+/// Cauchy loss scale, in multiples of the edge noise.
+const CAUCHY_SCALE: f64 = 2.0;
+/// Tangential terms displace the corners less than radial ones in practice: their prior
+/// is this fraction of the radial one.
+const TANGENTIAL_PRIOR_SHARE: f64 = 0.3;
+/// A refinement that leaves the line residual above this fraction of the first
+/// estimate's has not found anything.
+const MIN_IMPROVEMENT: f64 = 0.95;
+/// A parameter whose posterior standard deviation is at most this fraction of its prior's
+/// counts as determined by the lines.
+const DETERMINED_SD: f64 = 0.5;
+
+/// A refined parameter this many prior standard deviations from the first estimate is not
+/// believed ([`RefineOutcome::Inconsistent`]).
+pub const MAX_PRIOR_SIGMAS: f64 = 5.0;
+
+/// How [`refine_u8`] looks for lines and how far it trusts them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineOptions {
+    /// Standard deviation of the Gaussian smoothing before edge detection, pixels.
+    pub edge_sigma: f64,
+    /// Smoothed gradient magnitude (grey levels per pixel) a curve must reach somewhere;
+    /// curves continue down to half of it.
+    pub edge_threshold: f64,
+    /// Fewest straight pieces for a refinement.
+    pub min_lines: usize,
+    /// Shortest straight piece, as a fraction of the image diagonal.
+    pub min_line_length: f64,
+    /// Standard deviation of the prior: how far the first estimate may have the image
+    /// corners wrong, as a fraction of the width (network estimates are off by about 0.03).
+    pub prior_sigma: f64,
+    /// Below this confidence the first estimate is returned.
+    pub min_confidence: f64,
+    /// Most Levenberg-Marquardt iterations per round.
+    pub max_iterations: u32,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        RefineOptions {
+            edge_sigma: 1.0,
+            edge_threshold: 6.0,
+            min_lines: 4,
+            min_line_length: 0.05,
+            prior_sigma: 0.03,
+            min_confidence: 0.3,
+            max_iterations: 30,
+        }
+    }
+}
+
+impl RefineOptions {
+    fn validate(&self) -> Result<(), Error> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.edge_sigma) || self.edge_sigma > 10.0 {
+            return Err(Error::invalid("edge_sigma", "must be in (0, 10]"));
+        }
+        if !positive(self.edge_threshold) {
+            return Err(Error::invalid("edge_threshold", "must be finite and > 0"));
+        }
+        if self.min_lines == 0 {
+            return Err(Error::invalid("min_lines", "must be at least 1"));
+        }
+        if !positive(self.min_line_length) || self.min_line_length > 1.0 {
+            return Err(Error::invalid("min_line_length", "must be in (0, 1]"));
+        }
+        if !positive(self.prior_sigma) {
+            return Err(Error::invalid("prior_sigma", "must be finite and > 0"));
+        }
+        if !(0.0..=1.0).contains(&self.min_confidence) {
+            return Err(Error::invalid("min_confidence", "must be in [0, 1]"));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::invalid("max_iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// How a refinement ended.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RefineOutcome {
+    /// The lines moved the camera.
+    Refined,
+    /// Fewer straight pieces than [`RefineOptions::min_lines`]: the first estimate stands.
+    TooFewLines,
+    /// The lines did not pin the camera down ([`RefineOptions::min_confidence`]): the first
+    /// estimate stands.
+    WeakEvidence,
+    /// Straightening barely lowered the line residual: the first estimate stands.
+    NoImprovement,
+    /// The lines disagree with the first estimate: the refined camera lies more than
+    /// [`MAX_PRIOR_SIGMAS`] prior deviations from it, or does not straighten the pieces the
+    /// first estimate found straight. The first estimate stands.
+    Inconsistent,
+}
+
+impl RefineOutcome {
+    /// A short snake-case name (`refined`, `too_few_lines`, `weak_evidence`,
+    /// `no_improvement`, `inconsistent`), as the `calibrate` example's JSON writes it.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            RefineOutcome::Refined => "refined",
+            RefineOutcome::TooFewLines => "too_few_lines",
+            RefineOutcome::WeakEvidence => "weak_evidence",
+            RefineOutcome::NoImprovement => "no_improvement",
+            RefineOutcome::Inconsistent => "inconsistent",
+        }
+    }
+}
+
+/// The lines a refinement used.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LineEvidence {
+    /// Edge curves found.
+    pub curves: usize,
+    /// Straight pieces of them used in the last round.
+    pub lines: usize,
+    /// Edge points of those pieces in the solve.
+    pub points: usize,
+    /// Robust RMS distance of the undistorted points from their lines through the first
+    /// estimate, pixels.
+    pub rms_before_px: f64,
+    /// The same through the refined camera.
+    pub rms_after_px: f64,
+}
+
+/// A refinement's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refinement {
+    /// The refined camera, or the first estimate when the outcome is not
+    /// [`RefineOutcome::Refined`]. The whole image lies in its valid domain.
+    pub camera: Camera<f64>,
+    /// How it ended.
+    pub outcome: RefineOutcome,
+    /// The lines used (filled as far as the refinement got).
+    pub evidence: LineEvidence,
+    /// How much the lines narrowed the image corners' uncertainty, in `[0, 1]`: 0 when the
+    /// answer is all prior, near 1 when the lines alone decide it.
+    pub confidence: f64,
+    /// The parameters the lines determined (of `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy`):
+    /// those whose posterior standard deviation is at most half the prior's. All seven are
+    /// refined; the others stay close to the first estimate. Empty when the first estimate
+    /// stands.
+    pub determined_parameters: Vec<&'static str>,
+    /// Levenberg-Marquardt iterations, all rounds.
+    pub iterations: u32,
+}
+
+impl Refinement {
+    /// Whether the lines moved the camera.
+    #[must_use]
+    pub fn refined(&self) -> bool {
+        self.outcome == RefineOutcome::Refined
+    }
+}
+
+/// Refines `initial`, a first estimate of the camera that took an 8-bit photo (`channels`
+/// 1, 3 or 4, rows `stride` samples apart), from the photo's straight lines.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a bad layout, bad options, or an `initial` camera in
+/// whose valid domain the image does not lie.
+pub fn refine_u8(
+    initial: &Camera<f64>,
+    pixels: &[u8],
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    options: &RefineOptions,
+) -> Result<Refinement, Error> {
+    let (gray, size) = luma_from_u8(pixels, width, height, stride, channels)?;
+    refine_gray(initial, &gray, size, options)
+}
+
+/// [`refine_u8`] for an `image` crate image.
+///
+/// # Errors
+/// As [`refine_u8`].
+pub fn refine_image(
+    initial: &Camera<f64>,
+    image: &image::DynamicImage,
+    options: &RefineOptions,
+) -> Result<Refinement, Error> {
+    let rgb = image.to_rgb8();
+    let (w, h) = rgb.dimensions();
+    refine_u8(initial, rgb.as_raw(), w, h, w as usize * 3, 3, options)
+}
+
+/// [`refine_u8`] on a luma plane (grey levels in `[0, 255]`, row-major).
+pub(crate) fn refine_gray(
+    initial: &Camera<f64>,
+    gray: &[f32],
+    size: ImageSize,
+    options: &RefineOptions,
+) -> Result<Refinement, Error> {
+    options.validate()?;
+    if !initial.image_in_domain(size) {
+        return Err(Error::invalid(
+            "initial",
+            "the image must lie in the camera's valid domain",
+        ));
+    }
+    let threshold = options.edge_threshold as f32;
+    let edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
+    let curves: Vec<Vec<DVec2>> = chains::chain_edges(&edges, threshold, MIN_CURVE_POINTS)
+        .iter()
+        .map(|chain| {
+            chain
+                .iter()
+                .map(|&i| {
+                    let p = edges.points[i];
+                    DVec2::new(f64::from(p.x), f64::from(p.y))
+                })
+                .collect()
+        })
+        .collect();
+    let mut result = Refinement {
+        camera: *initial,
+        outcome: RefineOutcome::TooFewLines,
+        evidence: LineEvidence {
+            curves: curves.len(),
+            ..LineEvidence::default()
+        },
+        confidence: 0.0,
+        determined_parameters: Vec::new(),
+        iterations: 0,
+    };
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let diagonal = w.hypot(h);
+    let sigma = prior_sigmas(initial, size, options.prior_sigma * w);
+    let mut rule = SegmentRule {
+        tolerance_px: (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX),
+        min_points: MIN_CURVE_POINTS,
+        min_length_px: options.min_line_length * diagonal,
+        max_points: MAX_SEGMENT_POINTS,
+    };
+    let first = straight_segments(&curves, initial, &rule);
+    result.evidence.lines = first.len();
+    if first.len() < options.min_lines {
+        return Ok(result);
+    }
+    // Cut and solve, the tolerance shrinking as the camera improves.
+    let mut u = [0.0; PARAMETERS];
+    let mut segments = first.clone();
+    for _ in 0..ROUNDS {
+        if let Some(s) =
+            problem(&segments, size, initial, sigma).solve(&u, &ALL, options.max_iterations)
+        {
+            u = s.u;
+            result.iterations += s.iterations;
+        }
+        if rule.tolerance_px <= MIN_TOLERANCE_PX {
+            break;
+        }
+        rule.tolerance_px = (0.5 * rule.tolerance_px).max(MIN_TOLERANCE_PX);
+        let Some(camera) = problem(&segments, size, initial, sigma).camera(&u) else {
+            break;
+        };
+        let cut = straight_segments(&curves, &camera, &rule);
+        if cut.len() < options.min_lines {
+            break;
+        }
+        segments = cut;
+    }
+    let problem = problem(&segments, size, initial, sigma);
+    let Some(solution) = problem.solve(&u, &ALL, options.max_iterations) else {
+        result.outcome = RefineOutcome::NoImprovement;
+        return Ok(result);
+    };
+    result.iterations += solution.iterations;
+    result.evidence.lines = segments.len();
+    result.evidence.points = problem.points();
+    result.evidence.rms_before_px = problem.rms(initial).unwrap_or(f64::NAN);
+    result.evidence.rms_after_px = problem.rms(&solution.camera).unwrap_or(f64::NAN);
+    result.confidence = (1.0 - solution.posterior_ratio).clamp(0.0, 1.0);
+    let plausible = solution.u.iter().all(|v| v.abs() <= MAX_PRIOR_SIGMAS);
+    result.outcome = if result.confidence < options.min_confidence {
+        RefineOutcome::WeakEvidence
+    } else if !plausible {
+        RefineOutcome::Inconsistent
+    } else if result
+        .evidence
+        .rms_after_px
+        .partial_cmp(&(MIN_IMPROVEMENT * result.evidence.rms_before_px))
+        != Some(core::cmp::Ordering::Less)
+    {
+        RefineOutcome::NoImprovement
+    } else {
+        RefineOutcome::Refined
+    };
+    if result.refined() {
+        result.camera = solution.camera;
+        result.determined_parameters = PARAMETER_NAMES
+            .iter()
+            .zip(solution.posterior_sd)
+            .filter(|(_, sd)| *sd <= DETERMINED_SD)
+            .map(|(name, _)| *name)
+            .collect();
+    }
+    Ok(result)
+}
+
+fn problem<'a>(
+    segments: &'a [segments::Segment],
+    size: ImageSize,
+    prior: &'a Camera<f64>,
+    sigma: [f64; PARAMETERS],
+) -> Problem<'a> {
+    Problem {
+        segments,
+        size,
+        prior,
+        sigma,
+        edge_noise_px: EDGE_NOISE_PX,
+        cauchy_scale: CAUCHY_SCALE,
+    }
+}
+
+/// Prior standard deviations of k1, k2, k3, p1, p2, cx, cy for which each alone moves the
+/// farthest image corner by `corner_px`.
+fn prior_sigmas(camera: &Camera<f64>, size: ImageSize, corner_px: f64) -> [f64; PARAMETERS] {
+    let k = camera.intrinsics();
+    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
+    let criteria = Criteria::default();
+    let radius = [
+        DVec2::ZERO,
+        DVec2::new(w, 0.0),
+        DVec2::new(0.0, h),
+        DVec2::new(w, h),
+    ]
+    .iter()
+    .filter_map(|&corner| camera.undistort_pixel(corner, &criteria).ok())
+    .map(|s| camera.to_normalized(s.point).length())
+    .fold(0.0f64, f64::max)
+    .max(1e-3);
+    let f = k.fx.max(k.fy);
+    let radial = |power: i32| corner_px / (f * radius.powi(power));
+    let tangential = TANGENTIAL_PRIOR_SHARE * corner_px / (3.0 * f * radius * radius);
+    [
+        radial(3),
+        radial(5),
+        radial(7),
+        tangential,
+        tangential,
+        corner_px,
+        corner_px,
+    ]
+}

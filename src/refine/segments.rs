@@ -1,0 +1,187 @@
+//! Straight pieces of curves: each chain is undistorted with the current camera and split
+//! (at the point farthest from its chord, as Douglas-Peucker splits) until every piece fits
+//! a line within a tolerance; long enough pieces are the line evidence.
+
+use glam::DVec2;
+
+use crate::{Camera, Criteria};
+
+/// A straight piece of an edge curve: its distorted edge points, pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Segment {
+    pub points: Vec<DVec2>,
+}
+
+/// How curves are cut into straight pieces.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SegmentRule {
+    /// Largest distance of an undistorted point from the piece's fitted line, pixels.
+    pub tolerance_px: f64,
+    /// Fewest edge points in a piece.
+    pub min_points: usize,
+    /// Shortest piece, end to end after undistortion, pixels.
+    pub min_length_px: f64,
+    /// Most points kept per piece (evenly spaced along it).
+    pub max_points: usize,
+}
+
+/// The straight pieces of `curves` (distorted edge points in order) seen through `camera`.
+pub(crate) fn straight_segments(
+    curves: &[Vec<DVec2>],
+    camera: &Camera<f64>,
+    rule: &SegmentRule,
+) -> Vec<Segment> {
+    let criteria = Criteria::default();
+    let distorted: Vec<DVec2> = curves.iter().flatten().copied().collect();
+    let mut ideal = vec![DVec2::ZERO; distorted.len()];
+    // Points that cannot be undistorted come back as NaN (and cut their curves below).
+    let _ = camera.undistort_pixels(&distorted, &mut ideal, &criteria);
+    let mut segments = Vec::new();
+    let mut start = 0;
+    for curve in curves {
+        let mut run: Vec<(DVec2, DVec2)> = Vec::new();
+        for (&q, &p) in curve.iter().zip(&ideal[start..]) {
+            if p.is_finite() {
+                run.push((q, p));
+            } else {
+                split_run(&run, rule, &mut segments);
+                run.clear();
+            }
+        }
+        split_run(&run, rule, &mut segments);
+        start += curve.len();
+    }
+    segments
+}
+
+/// Splits one run of `(distorted, ideal)` points into straight pieces.
+fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>) {
+    let mut stack = vec![(0usize, run.len())];
+    while let Some((lo, hi)) = stack.pop() {
+        if hi - lo < rule.min_points {
+            continue;
+        }
+        let ideal: Vec<DVec2> = run[lo..hi].iter().map(|p| p.1).collect();
+        let (first, last) = (ideal[0], ideal[ideal.len() - 1]);
+        if (last - first).length() < rule.min_length_px {
+            continue;
+        }
+        let line = fit_line(&ideal);
+        let worst = ideal
+            .iter()
+            .map(|&p| line.distance(p).abs())
+            .fold(0.0, f64::max);
+        if worst <= rule.tolerance_px {
+            let step = (hi - lo).div_ceil(rule.max_points).max(1);
+            out.push(Segment {
+                points: run[lo..hi].iter().step_by(step).map(|p| p.0).collect(),
+            });
+            continue;
+        }
+        let cut = lo + farthest_from_chord(&ideal).clamp(1, ideal.len() - 2);
+        stack.push((lo, cut + 1));
+        stack.push((cut, hi));
+    }
+}
+
+/// Index of the point farthest from the line through the first and last points.
+fn farthest_from_chord(points: &[DVec2]) -> usize {
+    let (a, b) = (points[0], points[points.len() - 1]);
+    let chord = b - a;
+    let length = chord.length();
+    if length == 0.0 {
+        return points.len() / 2;
+    }
+    let normal = DVec2::new(-chord.y, chord.x) / length;
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| (i, (p - a).dot(normal).abs()))
+        .fold((points.len() / 2, -1.0), |best, (i, d)| {
+            if d > best.1 {
+                (i, d)
+            } else {
+                best
+            }
+        })
+        .0
+}
+
+/// A line `normal · p = normal · centroid` fitted by total least squares.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Line {
+    pub centroid: DVec2,
+    /// Unit normal.
+    pub normal: DVec2,
+}
+
+impl Line {
+    /// Signed distance of `p` from the line.
+    pub fn distance(&self, p: DVec2) -> f64 {
+        (p - self.centroid).dot(self.normal)
+    }
+}
+
+/// The total-least-squares line through `points` (the normal is the scatter matrix's
+/// eigenvector of the smaller eigenvalue).
+pub(crate) fn fit_line(points: &[DVec2]) -> Line {
+    let n = points.len().max(1) as f64;
+    let centroid = points.iter().copied().sum::<DVec2>() / n;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for &p in points {
+        let d = p - centroid;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    // Direction of the larger eigenvalue: angle θ with tan 2θ = 2 sxy / (sxx - syy).
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let normal = DVec2::new(-angle.sin(), angle.cos());
+    Line { centroid, normal }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Distortion, ImageSize};
+
+    #[test]
+    fn the_fitted_line_holds_its_points() {
+        let points: Vec<DVec2> = (0..20)
+            .map(|i| DVec2::new(3.0 + 0.6 * f64::from(i), 1.0 - 0.8 * f64::from(i)))
+            .collect();
+        let line = fit_line(&points);
+        assert!(points.iter().all(|&p| line.distance(p).abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_distorted_line_is_one_piece_through_its_own_camera_and_several_through_a_pinhole() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(90.0, size, 319.5, 239.5).unwrap();
+        let camera = pinhole
+            .with_distortion(Distortion {
+                k1: -0.3,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        // A scene line near the top, seen through the lens.
+        let curve: Vec<DVec2> = (0..=600)
+            .map(|i| camera.distort_pixel(DVec2::new(20.0 + f64::from(i), 60.0)))
+            .collect();
+        let rule = SegmentRule {
+            tolerance_px: 0.5,
+            min_points: 10,
+            min_length_px: 20.0,
+            max_points: 64,
+        };
+        let own = straight_segments(std::slice::from_ref(&curve), &camera, &rule);
+        assert_eq!(own.len(), 1);
+        assert!(own[0].points.len() <= 64);
+        let through_pinhole = straight_segments(&[curve], &pinhole, &rule);
+        assert!(
+            through_pinhole.len() > 2,
+            "{} pieces",
+            through_pinhole.len()
+        );
+    }
+}

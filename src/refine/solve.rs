@@ -1,0 +1,571 @@
+//! The plumb-line solve: Levenberg-Marquardt over a subset of (k1, k2, k3, p1, p2, cx, cy)
+//! minimizing the distances of undistorted edge points to their segments' fitted lines
+//! (Devernay and Faugeras, "Straight lines have to be straight", 2001), robustly (Cauchy
+//! loss), with a Gaussian prior around the starting camera, and never leaving the valid
+//! domain of the whole image.
+//!
+//! Parameters are solved for in whitened units: `θ = θ₀ + σ ⊙ u`, where `θ₀` is the prior
+//! (the network's camera) and `σ` the prior's standard deviations, so the prior's residuals
+//! are `u` itself. Derivatives of an undistorted point `x` (solving `d(x; k) = y`,
+//! `y = (q - c) / f`) follow from the implicit function theorem:
+//! `∂x/∂k = -J⁻¹ ∂d/∂k`, `∂x/∂c = -J⁻¹ / f`.
+
+use glam::{DMat2, DVec2};
+
+use super::segments::{fit_line, Segment};
+use crate::{Camera, Criteria, Distortion, ImageSize, Intrinsics};
+
+/// Number of parameters the solve can free.
+pub(crate) const PARAMETERS: usize = 7;
+
+/// Which parameters a solve frees, in the order k1, k2, k3, p1, p2, cx, cy.
+pub(crate) type Free = [bool; PARAMETERS];
+
+/// All seven.
+pub(crate) const ALL: Free = [true; PARAMETERS];
+
+/// Marquardt's damping bounds and steps.
+const INITIAL_DAMPING: f64 = 1e-3;
+const MAX_DAMPING: f64 = 1e10;
+const DAMPING_FACTOR: f64 = 10.0;
+/// A step that lowers the cost by less than this (relative) ends the solve.
+const RELATIVE_DECREASE: f64 = 1e-7;
+
+/// What the solve works with.
+pub(crate) struct Problem<'a> {
+    pub segments: &'a [Segment],
+    pub size: ImageSize,
+    /// The prior mean and starting camera's fx, fy.
+    pub prior: &'a Camera<f64>,
+    /// Prior standard deviations of the seven parameters.
+    pub sigma: [f64; PARAMETERS],
+    /// Assumed noise of an edge point, pixels.
+    pub edge_noise_px: f64,
+    /// Cauchy scale, in multiples of the edge noise.
+    pub cauchy_scale: f64,
+}
+
+/// A solve's result.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Solution {
+    pub camera: Camera<f64>,
+    /// Whitened offsets from the prior.
+    pub u: [f64; PARAMETERS],
+    pub iterations: u32,
+    /// Standard deviation of the corner positions after the solve, relative to the prior's.
+    pub posterior_ratio: f64,
+    /// Posterior standard deviation of each parameter, relative to its prior's (1 for a
+    /// parameter held fixed).
+    pub posterior_sd: [f64; PARAMETERS],
+}
+
+/// Line residuals and their derivatives with respect to `u`, for one camera.
+struct Linearization {
+    residuals: Vec<f64>,
+    jacobian: Vec<[f64; PARAMETERS]>,
+}
+
+impl Problem<'_> {
+    /// The prior's seven values.
+    fn theta0(&self) -> [f64; PARAMETERS] {
+        let d = self.prior.distortion();
+        let k = self.prior.intrinsics();
+        [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy]
+    }
+
+    /// The camera at whitened offsets `u`.
+    pub fn camera(&self, u: &[f64; PARAMETERS]) -> Option<Camera<f64>> {
+        let t0 = self.theta0();
+        let t: [f64; PARAMETERS] = core::array::from_fn(|j| t0[j] + self.sigma[j] * u[j]);
+        let k = self.prior.intrinsics();
+        Camera::new(
+            Intrinsics {
+                fx: k.fx,
+                fy: k.fy,
+                cx: t[5],
+                cy: t[6],
+            },
+            Distortion {
+                k1: t[0],
+                k2: t[1],
+                k3: t[2],
+                p1: t[3],
+                p2: t[4],
+            },
+        )
+        .ok()
+    }
+
+    /// Residuals (pixels) of every segment point, and their derivatives; `None` when a point
+    /// cannot be undistorted.
+    fn linearize(&self, camera: &Camera<f64>, with_jacobian: bool) -> Option<Linearization> {
+        let criteria = Criteria::default();
+        let k = camera.intrinsics();
+        let mut residuals = Vec::new();
+        let mut jacobian = Vec::new();
+        let mut ideal = Vec::new();
+        let mut derivatives: Vec<[DVec2; PARAMETERS]> = Vec::new();
+        for segment in self.segments {
+            ideal.clear();
+            derivatives.clear();
+            for &q in &segment.points {
+                let target = camera.to_normalized(q);
+                let s = camera.undistort_normalized(target, &criteria).ok()?;
+                if !s.converged {
+                    return None;
+                }
+                let x = s.point;
+                ideal.push(DVec2::new(k.fx * x.x, k.fy * x.y));
+                if with_jacobian {
+                    derivatives.push(self.point_derivatives(camera, x));
+                }
+            }
+            let line = fit_line(&ideal);
+            let first = residuals.len();
+            residuals.extend(ideal.iter().map(|&p| line.distance(p)));
+            if with_jacobian {
+                self.line_jacobian(
+                    &line,
+                    &ideal,
+                    &residuals[first..],
+                    &derivatives,
+                    &mut jacobian,
+                );
+            }
+        }
+        Some(Linearization {
+            residuals,
+            jacobian,
+        })
+    }
+
+    /// Derivatives of the residuals `rᵢ = n·(Pᵢ - P̄)` of one segment, the line refitted as
+    /// the points move: with `sᵢ = t·(Pᵢ - P̄)` along the line and `dQᵢ = dPᵢ - dP̄`, the
+    /// line turns by `dφ = Σ(sᵢ n·dQᵢ + rᵢ t·dQᵢ) / Σ(sᵢ² - rᵢ²)` and
+    /// `drᵢ = n·dQᵢ - sᵢ dφ`.
+    fn line_jacobian(
+        &self,
+        line: &super::segments::Line,
+        ideal: &[DVec2],
+        residuals: &[f64],
+        derivatives: &[[DVec2; PARAMETERS]],
+        out: &mut Vec<[f64; PARAMETERS]>,
+    ) {
+        let (n, t) = (line.normal, line.normal.perp());
+        let count = derivatives.len() as f64;
+        let mean: [DVec2; PARAMETERS] =
+            core::array::from_fn(|j| derivatives.iter().map(|d| d[j]).sum::<DVec2>() / count);
+        let along: Vec<f64> = ideal.iter().map(|&p| t.dot(p - line.centroid)).collect();
+        let spread: f64 = along
+            .iter()
+            .zip(residuals)
+            .map(|(s, r)| s * s - r * r)
+            .sum();
+        let turn: [f64; PARAMETERS] = core::array::from_fn(|j| {
+            let numerator: f64 = derivatives
+                .iter()
+                .zip(along.iter().zip(residuals))
+                .map(|(d, (s, r))| {
+                    let dq = d[j] - mean[j];
+                    s * n.dot(dq) + r * t.dot(dq)
+                })
+                .sum();
+            if spread > 0.0 {
+                numerator / spread
+            } else {
+                0.0
+            }
+        });
+        out.extend(
+            derivatives
+                .iter()
+                .zip(&along)
+                .map(|(d, s)| core::array::from_fn(|j| n.dot(d[j] - mean[j]) - s * turn[j])),
+        );
+    }
+
+    /// `∂(f ⊙ x)/∂u` of an undistorted normalized point `x`.
+    fn point_derivatives(&self, camera: &Camera<f64>, x: DVec2) -> [DVec2; PARAMETERS] {
+        let k = camera.intrinsics();
+        let inverse: DMat2 = camera.distortion().jacobian(x).inverse();
+        let (xx, yy, xy) = (x.x * x.x, x.y * x.y, x.x * x.y);
+        let r2 = xx + yy;
+        let model = [
+            x * r2,
+            x * (r2 * r2),
+            x * (r2 * r2 * r2),
+            DVec2::new(2.0 * xy, r2 + 2.0 * yy),
+            DVec2::new(r2 + 2.0 * xx, 2.0 * xy),
+            DVec2::new(1.0 / k.fx, 0.0),
+            DVec2::new(0.0, 1.0 / k.fy),
+        ];
+        core::array::from_fn(|j| {
+            let dx = -(inverse * model[j]) * self.sigma[j];
+            DVec2::new(k.fx * dx.x, k.fy * dx.y)
+        })
+    }
+
+    fn robust(&self, r: f64) -> (f64, f64) {
+        let z = r / self.edge_noise_px;
+        let c2 = self.cauchy_scale * self.cauchy_scale;
+        let cost = c2 * (z * z / c2).ln_1p();
+        let weight = 1.0 / (1.0 + z * z / c2);
+        (cost, weight)
+    }
+
+    /// The robust cost at `u`, or `None` outside the valid domain.
+    fn cost(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
+        let camera = self.camera(u)?;
+        if !camera.image_in_domain(self.size) {
+            return None;
+        }
+        let lin = self.linearize(&camera, false)?;
+        let lines: f64 = lin.residuals.iter().map(|&r| self.robust(r).0).sum();
+        Some((lines + u.iter().map(|v| v * v).sum::<f64>(), camera))
+    }
+
+    /// The robust root-mean-square line residual through `camera`, pixels (the Cauchy
+    /// loss's equivalent), or `None` when a point cannot be undistorted.
+    pub fn rms(&self, camera: &Camera<f64>) -> Option<f64> {
+        let lin = self.linearize(camera, false)?;
+        let n = lin.residuals.len().max(1) as f64;
+        let cost: f64 = lin.residuals.iter().map(|&r| self.robust(r).0).sum();
+        Some((cost / n).sqrt() * self.edge_noise_px)
+    }
+
+    /// Number of line residuals.
+    pub fn points(&self) -> usize {
+        self.segments.iter().map(|s| s.points.len()).sum()
+    }
+
+    /// Solves over the `free` parameters, starting from the camera at `start`.
+    pub fn solve(
+        &self,
+        start: &[f64; PARAMETERS],
+        free: &Free,
+        max_iterations: u32,
+    ) -> Option<Solution> {
+        // The parameters held fixed keep their starting values.
+        let mut u = *start;
+        let (mut cost, mut camera) = self.cost(&u)?;
+        let mut damping = INITIAL_DAMPING;
+        let mut iterations = 0;
+        let mut normal = self.normal_equations(&camera, &u, free)?;
+        while iterations < max_iterations && damping < MAX_DAMPING {
+            iterations += 1;
+            let (a, g) = &normal;
+            let mut damped = *a;
+            for j in 0..PARAMETERS {
+                damped[j][j] += damping * a[j][j].max(1e-12);
+            }
+            let step = solve_symmetric(&damped, &g.map(|v| -v), free);
+            let candidate: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
+            match self.cost(&candidate) {
+                Some((c, cam)) if c < cost => {
+                    let decrease = (cost - c) / cost.max(f64::MIN_POSITIVE);
+                    u = candidate;
+                    cost = c;
+                    camera = cam;
+                    damping = (damping / DAMPING_FACTOR).max(1e-12);
+                    normal = self.normal_equations(&camera, &u, free)?;
+                    if decrease < RELATIVE_DECREASE {
+                        break;
+                    }
+                }
+                _ => damping *= DAMPING_FACTOR,
+            }
+        }
+        let posterior_ratio = self.posterior_ratio(&normal.0, free, &camera);
+        let posterior_sd = core::array::from_fn(|j| {
+            if !free[j] {
+                return 1.0;
+            }
+            let mut unit = [0.0; PARAMETERS];
+            unit[j] = 1.0;
+            solve_symmetric(&normal.0, &unit, free)[j].max(0.0).sqrt()
+        });
+        Some(Solution {
+            camera,
+            u,
+            iterations,
+            posterior_ratio,
+            posterior_sd,
+        })
+    }
+
+    /// Gauss-Newton normal equations `(JᵀWJ + I, JᵀWr + u)` over the free parameters.
+    fn normal_equations(
+        &self,
+        camera: &Camera<f64>,
+        u: &[f64; PARAMETERS],
+        free: &Free,
+    ) -> Option<([[f64; PARAMETERS]; PARAMETERS], [f64; PARAMETERS])> {
+        let lin = self.linearize(camera, true)?;
+        let mut a = [[0.0; PARAMETERS]; PARAMETERS];
+        let mut g = [0.0; PARAMETERS];
+        let inv_noise = 1.0 / self.edge_noise_px;
+        for (r, row) in lin.residuals.iter().zip(&lin.jacobian) {
+            let (_, w) = self.robust(*r);
+            let z = r * inv_noise;
+            for i in 0..PARAMETERS {
+                if !free[i] {
+                    continue;
+                }
+                let ji = row[i] * inv_noise;
+                g[i] += w * z * ji;
+                for j in i..PARAMETERS {
+                    if free[j] {
+                        a[i][j] += w * ji * row[j] * inv_noise;
+                    }
+                }
+            }
+        }
+        let upper = a;
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate().take(i) {
+                *v = upper[j][i];
+            }
+        }
+        for i in 0..PARAMETERS {
+            if free[i] {
+                a[i][i] += 1.0;
+                g[i] += u[i];
+            }
+        }
+        Some((a, g))
+    }
+
+    /// How much the lines narrowed the corners' positions: the root of the trace of their
+    /// posterior covariance over that of their prior covariance.
+    fn posterior_ratio(
+        &self,
+        information: &[[f64; PARAMETERS]; PARAMETERS],
+        free: &Free,
+        camera: &Camera<f64>,
+    ) -> f64 {
+        let criteria = Criteria::default();
+        let (w, h) = (
+            f64::from(self.size.width - 1),
+            f64::from(self.size.height - 1),
+        );
+        let (mut prior, mut posterior) = (0.0, 0.0);
+        for corner in [
+            DVec2::ZERO,
+            DVec2::new(w, 0.0),
+            DVec2::new(0.0, h),
+            DVec2::new(w, h),
+        ] {
+            let Ok(s) = camera.undistort_normalized(camera.to_normalized(corner), &criteria) else {
+                continue;
+            };
+            let d = self.point_derivatives(camera, s.point);
+            for axis in 0..2 {
+                let gradient: [f64; PARAMETERS] =
+                    core::array::from_fn(|j| if free[j] { d[j].to_array()[axis] } else { 0.0 });
+                let spread = solve_symmetric(information, &gradient, free);
+                prior += gradient.iter().map(|v| v * v).sum::<f64>();
+                posterior += gradient
+                    .iter()
+                    .zip(&spread)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>();
+            }
+        }
+        if prior > 0.0 {
+            (posterior.max(0.0) / prior).sqrt()
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Solves `a x = b` over the free indices by Cholesky (the others are 0). A matrix that is
+/// not positive definite gives a zero step.
+fn solve_symmetric(
+    a: &[[f64; PARAMETERS]; PARAMETERS],
+    b: &[f64; PARAMETERS],
+    free: &Free,
+) -> [f64; PARAMETERS] {
+    let index: Vec<usize> = (0..PARAMETERS).filter(|&j| free[j]).collect();
+    let m = index.len();
+    let mut l = [[0.0; PARAMETERS]; PARAMETERS];
+    for i in 0..m {
+        for j in 0..=i {
+            let sum = a[index[i]][index[j]]
+                - l[i][..j]
+                    .iter()
+                    .zip(&l[j][..j])
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
+            if i == j {
+                if sum <= 0.0 {
+                    return [0.0; PARAMETERS];
+                }
+                l[i][i] = sum.sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0; PARAMETERS];
+    for i in 0..m {
+        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
+        y[i] = (b[index[i]] - s) / l[i][i];
+    }
+    let mut x = [0.0; PARAMETERS];
+    for i in (0..m).rev() {
+        let s: f64 = (i + 1..m).map(|k| l[k][i] * x[k]).sum();
+        x[i] = (y[i] - s) / l[i][i];
+    }
+    let mut out = [0.0; PARAMETERS];
+    for (i, &j) in index.iter().enumerate() {
+        out[j] = x[i];
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Distortion;
+
+    /// k1 and k2 only.
+    const RADIAL_PAIR: Free = [true, true, false, false, false, false, false];
+
+    /// Points of straight scene lines seen through `camera`, one segment per line.
+    fn line_segments(camera: &Camera<f64>, size: ImageSize) -> Vec<Segment> {
+        let (w, h) = (f64::from(size.width), f64::from(size.height));
+        let mut segments = Vec::new();
+        for i in 0..6 {
+            let t = (f64::from(i) + 0.5) / 6.0;
+            for (a, b) in [
+                (DVec2::new(0.05 * w, t * h), DVec2::new(0.95 * w, t * h)),
+                (DVec2::new(t * w, 0.05 * h), DVec2::new(t * w, 0.95 * h)),
+            ] {
+                let points = (0..40)
+                    .map(|k| camera.distort_pixel(a + (b - a) * (f64::from(k) / 39.0)))
+                    .collect();
+                segments.push(Segment { points });
+            }
+        }
+        segments
+    }
+
+    #[test]
+    fn exact_lines_lead_back_to_the_true_distortion() {
+        let size = ImageSize::new(640, 360).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 325.0, 176.0).unwrap();
+        let truth = pinhole
+            .with_distortion(Distortion {
+                k1: -0.21,
+                k2: 0.06,
+                p1: 0.004,
+                p2: -0.003,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        let segments = line_segments(&truth, size);
+        let sigma = [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0];
+        let prior = pinhole
+            .with_distortion(Distortion {
+                k1: -0.1,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        let problem = Problem {
+            segments: &segments,
+            size,
+            prior: &prior,
+            sigma,
+            edge_noise_px: 0.01,
+            cauchy_scale: 100.0,
+        };
+        let before = problem.rms(&prior).unwrap();
+        let pair = problem.solve(&[0.0; PARAMETERS], &RADIAL_PAIR, 50).unwrap();
+        let all = problem.solve(&pair.u, &ALL, 100).unwrap();
+        let after = problem.rms(&all.camera).unwrap();
+        let d = all.camera.distortion();
+        assert!(before > 0.5, "{before}");
+        assert!(after < 0.05, "{before} -> {after} px, {d:?}");
+        assert!(
+            (d.k1 + 0.21).abs() < 0.01 && (d.k2 - 0.06).abs() < 0.01,
+            "{d:?}"
+        );
+        assert!(all.posterior_ratio < 0.5);
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let size = ImageSize::new(640, 360).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 325.0, 176.0).unwrap();
+        let truth = pinhole
+            .with_distortion(Distortion {
+                k1: -0.21,
+                k2: 0.06,
+                k3: 0.01,
+                p1: 0.004,
+                p2: -0.003,
+            })
+            .unwrap();
+        let segments = line_segments(&truth, size);
+        let prior = pinhole
+            .with_distortion(Distortion {
+                k1: -0.15,
+                k2: 0.02,
+                p1: 0.001,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        let problem = Problem {
+            segments: &segments,
+            size,
+            prior: &prior,
+            sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0],
+            edge_noise_px: 0.5,
+            cauchy_scale: 2.0,
+        };
+        let u = [0.1, -0.2, 0.05, 0.1, -0.1, 0.2, 0.3];
+        let at = problem
+            .linearize(&problem.camera(&u).unwrap(), true)
+            .unwrap();
+        let h = 1e-6;
+        for j in 0..PARAMETERS {
+            let mut v = u;
+            v[j] += h;
+            let moved = problem
+                .linearize(&problem.camera(&v).unwrap(), false)
+                .unwrap();
+            let worst = at
+                .residuals
+                .iter()
+                .zip(&moved.residuals)
+                .zip(&at.jacobian)
+                .map(|((a, b), row)| ((b - a) / h - row[j]).abs())
+                .fold(0.0, f64::max);
+            let scale = at
+                .jacobian
+                .iter()
+                .map(|row| row[j].abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-3 * scale.max(1e-6),
+                "parameter {j}: {worst} against {scale}"
+            );
+        }
+    }
+
+    #[test]
+    fn cholesky_solves_a_free_subsystem() {
+        let mut a = [[0.0; PARAMETERS]; PARAMETERS];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = 2.0 + i as f64;
+        }
+        a[0][1] = 0.5;
+        a[1][0] = 0.5;
+        let b = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        let x = solve_symmetric(&a, &b, &RADIAL_PAIR);
+        assert!((2.0 * x[0] + 0.5 * x[1] - 1.0).abs() < 1e-12);
+        assert!((0.5 * x[0] + 3.0 * x[1] - 2.0).abs() < 1e-12);
+        assert!(x[2..].iter().all(|&v| v == 0.0));
+    }
+}
