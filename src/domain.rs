@@ -164,10 +164,26 @@ impl<T: Real> Camera<T> {
             return false;
         }
         let criteria = crate::Criteria::default();
-        border_pixels::<T>(size).all(|p| {
-            self.undistort_pixel(p, &criteria)
-                .is_ok_and(|solution| solution.converged)
-        })
+        // The batch inverse, in stack-sized blocks: it answers as `undistort_pixel` does.
+        let mut block = [T::vec2(T::ZERO, T::ZERO); DOMAIN_BLOCK];
+        let mut border = border_pixels::<T>(size);
+        loop {
+            let mut len = 0;
+            for (slot, p) in block.iter_mut().zip(border.by_ref()) {
+                *slot = p;
+                len += 1;
+            }
+            if len == 0 {
+                return true;
+            }
+            if self
+                .undistort_pixels_in_place(&mut block[..len], &criteria)
+                .status()
+                .is_err()
+            {
+                return false;
+            }
+        }
     }
 
     /// This camera with its five coefficients scaled by the largest factor `s` in `[0, 1]`
@@ -206,6 +222,9 @@ impl<T: Real> Camera<T> {
         Ok((scaled(lo)?, lo))
     }
 }
+
+/// Border pixels [`Camera::image_in_domain`] solves at a time, in a stack buffer.
+const DOMAIN_BLOCK: usize = 64;
 
 /// How close [`Camera::scaled_into_domain`] brings its factor to the largest valid one.
 pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;

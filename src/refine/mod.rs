@@ -24,7 +24,7 @@ use glam::DVec2;
 use crate::gray::luma_from_u8;
 use crate::{Camera, Criteria, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
-use solve::{Problem, ALL, PARAMETERS};
+use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
 
 /// Names of the parameters the solve may free, in its order.
 const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx", "cy"];
@@ -32,9 +32,16 @@ const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx",
 const MIN_CURVE_POINTS: usize = 12;
 /// Most points a straight piece contributes to the solve.
 const MAX_SEGMENT_POINTS: usize = 48;
+/// Edge points are undistorted to a millionth of a pixel: far below their own precision.
+const SOLVE_CRITERIA: Criteria = Criteria {
+    max_iterations: 100,
+    tolerance_px: 1e-6,
+};
+/// Most straight pieces in the solve (the longest are kept).
+const MAX_SEGMENTS: usize = 100;
 /// The first cutting tolerance, as a fraction of the image diagonal; it halves at each
 /// round down to [`MIN_TOLERANCE_PX`].
-const FIRST_TOLERANCE_FRACTION: f64 = 1e-2;
+const FIRST_TOLERANCE_FRACTION: f64 = 5e-3;
 /// Rounds of cutting and solving.
 const ROUNDS: usize = 6;
 /// The tolerance never goes below this, pixels: edge points are not that exact.
@@ -134,8 +141,7 @@ pub enum RefineOutcome {
     /// Straightening barely lowered the line residual: the first estimate stands.
     NoImprovement,
     /// The lines disagree with the first estimate: the refined camera lies more than
-    /// [`MAX_PRIOR_SIGMAS`] prior deviations from it, or does not straighten the pieces the
-    /// first estimate found straight. The first estimate stands.
+    /// [`MAX_PRIOR_SIGMAS`] prior deviations from it. The first estimate stands.
     Inconsistent,
 }
 
@@ -280,41 +286,43 @@ pub(crate) fn refine_gray(
         min_points: MIN_CURVE_POINTS,
         min_length_px: options.min_line_length * diagonal,
         max_points: MAX_SEGMENT_POINTS,
+        max_segments: MAX_SEGMENTS,
     };
     let first = straight_segments(&curves, initial, &rule);
     result.evidence.lines = first.len();
     if first.len() < options.min_lines {
         return Ok(result);
     }
-    // Cut and solve, the tolerance shrinking as the camera improves.
-    let mut u = [0.0; PARAMETERS];
-    let mut segments = first.clone();
-    for _ in 0..ROUNDS {
-        if let Some(s) =
-            problem(&segments, size, initial, sigma).solve(&u, &ALL, options.max_iterations)
-        {
-            u = s.u;
-            result.iterations += s.iterations;
-        }
+    // Cut and solve, the tolerance shrinking as the camera improves; the last solve is on
+    // the last cut.
+    let mut segments = first;
+    let mut last = None;
+    for round in 0..ROUNDS {
+        // The first, loosest cut still holds curves that are not lines: only k1 and k2 move.
+        let free = if round == 0 { RADIAL_PAIR } else { ALL };
+        let start = last.map_or([0.0; PARAMETERS], |s: solve::Solution| s.u);
+        let Some(solution) =
+            problem(&segments, size, initial, sigma).solve(&start, &free, options.max_iterations)
+        else {
+            break;
+        };
+        result.iterations += solution.iterations;
+        last = Some(solution);
         if rule.tolerance_px <= MIN_TOLERANCE_PX {
             break;
         }
         rule.tolerance_px = (0.5 * rule.tolerance_px).max(MIN_TOLERANCE_PX);
-        let Some(camera) = problem(&segments, size, initial, sigma).camera(&u) else {
-            break;
-        };
-        let cut = straight_segments(&curves, &camera, &rule);
+        let cut = straight_segments(&curves, &solution.camera, &rule);
         if cut.len() < options.min_lines {
             break;
         }
         segments = cut;
     }
     let problem = problem(&segments, size, initial, sigma);
-    let Some(solution) = problem.solve(&u, &ALL, options.max_iterations) else {
+    let Some(solution) = last else {
         result.outcome = RefineOutcome::NoImprovement;
         return Ok(result);
     };
-    result.iterations += solution.iterations;
     result.evidence.lines = segments.len();
     result.evidence.points = problem.points();
     result.evidence.rms_before_px = problem.rms(initial).unwrap_or(f64::NAN);

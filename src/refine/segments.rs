@@ -4,12 +4,14 @@
 
 use glam::DVec2;
 
-use crate::{Camera, Criteria};
+use crate::Camera;
 
 /// A straight piece of an edge curve: its distorted edge points, pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Segment {
     pub points: Vec<DVec2>,
+    /// End-to-end length after undistortion, pixels.
+    pub length_px: f64,
 }
 
 /// How curves are cut into straight pieces.
@@ -23,6 +25,8 @@ pub(crate) struct SegmentRule {
     pub min_length_px: f64,
     /// Most points kept per piece (evenly spaced along it).
     pub max_points: usize,
+    /// Most pieces kept (the longest).
+    pub max_segments: usize,
 }
 
 /// The straight pieces of `curves` (distorted edge points in order) seen through `camera`.
@@ -31,7 +35,7 @@ pub(crate) fn straight_segments(
     camera: &Camera<f64>,
     rule: &SegmentRule,
 ) -> Vec<Segment> {
-    let criteria = Criteria::default();
+    let criteria = super::SOLVE_CRITERIA;
     let distorted: Vec<DVec2> = curves.iter().flatten().copied().collect();
     let mut ideal = vec![DVec2::ZERO; distorted.len()];
     // Points that cannot be undistorted come back as NaN (and cut their curves below).
@@ -51,6 +55,9 @@ pub(crate) fn straight_segments(
         split_run(&run, rule, &mut segments);
         start += curve.len();
     }
+    // The longest pieces carry the most curvature.
+    segments.sort_by(|a, b| b.length_px.total_cmp(&a.length_px));
+    segments.truncate(rule.max_segments);
     segments
 }
 
@@ -63,7 +70,8 @@ fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>)
         }
         let ideal: Vec<DVec2> = run[lo..hi].iter().map(|p| p.1).collect();
         let (first, last) = (ideal[0], ideal[ideal.len() - 1]);
-        if (last - first).length() < rule.min_length_px {
+        let length_px = (last - first).length();
+        if length_px < rule.min_length_px {
             continue;
         }
         let line = fit_line(&ideal);
@@ -75,6 +83,7 @@ fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>)
             let step = (hi - lo).div_ceil(rule.max_points).max(1);
             out.push(Segment {
                 points: run[lo..hi].iter().step_by(step).map(|p| p.0).collect(),
+                length_px,
             });
             continue;
         }
@@ -173,6 +182,7 @@ mod tests {
             min_points: 10,
             min_length_px: 20.0,
             max_points: 64,
+            max_segments: 100,
         };
         let own = straight_segments(std::slice::from_ref(&curve), &camera, &rule);
         assert_eq!(own.len(), 1);

@@ -21,6 +21,8 @@ pub(crate) const PARAMETERS: usize = 7;
 /// Which parameters a solve frees, in the order k1, k2, k3, p1, p2, cx, cy.
 pub(crate) type Free = [bool; PARAMETERS];
 
+/// k1 and k2 only.
+pub(crate) const RADIAL_PAIR: Free = [true, true, false, false, false, false, false];
 /// All seven.
 pub(crate) const ALL: Free = [true; PARAMETERS];
 
@@ -99,27 +101,34 @@ impl Problem<'_> {
     /// Residuals (pixels) of every segment point, and their derivatives; `None` when a point
     /// cannot be undistorted.
     fn linearize(&self, camera: &Camera<f64>, with_jacobian: bool) -> Option<Linearization> {
-        let criteria = Criteria::default();
+        let criteria = super::SOLVE_CRITERIA;
         let k = camera.intrinsics();
-        let mut residuals = Vec::new();
-        let mut jacobian = Vec::new();
+        // Every point at once through the vectorized inverse (ideal pixels).
+        let mut solved: Vec<DVec2> = self
+            .segments
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .collect();
+        camera
+            .undistort_pixels_in_place(&mut solved, &criteria)
+            .status()
+            .ok()?;
+        let mut residuals = Vec::with_capacity(solved.len());
+        let mut jacobian = Vec::with_capacity(if with_jacobian { solved.len() } else { 0 });
         let mut ideal = Vec::new();
         let mut derivatives: Vec<[DVec2; PARAMETERS]> = Vec::new();
+        let mut start = 0;
         for segment in self.segments {
             ideal.clear();
             derivatives.clear();
-            for &q in &segment.points {
-                let target = camera.to_normalized(q);
-                let s = camera.undistort_normalized(target, &criteria).ok()?;
-                if !s.converged {
-                    return None;
-                }
-                let x = s.point;
+            for &p in &solved[start..start + segment.points.len()] {
+                let x = camera.to_normalized(p);
                 ideal.push(DVec2::new(k.fx * x.x, k.fy * x.y));
                 if with_jacobian {
                     derivatives.push(self.point_derivatives(camera, x));
                 }
             }
+            start += segment.points.len();
             let line = fit_line(&ideal);
             let first = residuals.len();
             residuals.extend(ideal.iter().map(|&p| line.distance(p)));
@@ -358,7 +367,10 @@ impl Problem<'_> {
             let Ok(s) = camera.undistort_normalized(camera.to_normalized(corner), &criteria) else {
                 continue;
             };
-            let d = self.point_derivatives(camera, s.point);
+            // The ideal pixel is `f ⊙ x + c`: the principal point moves it too.
+            let mut d = self.point_derivatives(camera, s.point);
+            d[5].x += self.sigma[5];
+            d[6].y += self.sigma[6];
             for axis in 0..2 {
                 let gradient: [f64; PARAMETERS] =
                     core::array::from_fn(|j| if free[j] { d[j].to_array()[axis] } else { 0.0 });
@@ -429,9 +441,6 @@ mod tests {
     use super::*;
     use crate::Distortion;
 
-    /// k1 and k2 only.
-    const RADIAL_PAIR: Free = [true, true, false, false, false, false, false];
-
     /// Points of straight scene lines seen through `camera`, one segment per line.
     fn line_segments(camera: &Camera<f64>, size: ImageSize) -> Vec<Segment> {
         let (w, h) = (f64::from(size.width), f64::from(size.height));
@@ -445,7 +454,10 @@ mod tests {
                 let points = (0..40)
                     .map(|k| camera.distort_pixel(a + (b - a) * (f64::from(k) / 39.0)))
                     .collect();
-                segments.push(Segment { points });
+                segments.push(Segment {
+                    points,
+                    length_px: (b - a).length(),
+                });
             }
         }
         segments
