@@ -4,8 +4,9 @@
 #![cfg(feature = "onnx")]
 
 use brown_conrady::estimator::{preprocess, Estimator, SHIPPED_MODEL};
+use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::{DatasetConfig, Split};
-use brown_conrady::{CameraParameters, Error, ImageSize};
+use brown_conrady::{accumulate, error_map, line_profiles, CameraParameters, Error, ImageSize};
 
 fn models_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models")
@@ -175,5 +176,53 @@ fn the_shipped_model_beats_the_mean_on_held_out_synthetic_images() {
     assert!(
         model_mse < 0.8 * mean_mse,
         "model {model_mse:.3} vs constant mean {mean_mse:.3}"
+    );
+}
+
+#[test]
+fn refinement_lowers_the_line_error_of_the_network_on_generated_streets() {
+    // The paper's Table 2 metric (the rows of the mean error map) over test-split streets
+    // of an unseen seed, network alone against network plus plumb-line refinement.
+    let estimator = Estimator::shipped().unwrap();
+    let size = ImageSize::new(640, 360).unwrap();
+    let config = DatasetConfig::new(size, 99);
+    let test: Vec<u64> = (0..400)
+        .filter(|&i| config.split_of(i) == Split::Test)
+        .take(24)
+        .collect();
+    let mut network_sum = vec![0.0; size.pixel_count()];
+    let mut refined_sum = vec![0.0; size.pixel_count()];
+    let mut errors = vec![0.0; size.pixel_count()];
+    let mut refined = 0;
+    for &i in &test {
+        let sample = config.sample(i, &[]).unwrap();
+        let r = estimator
+            .estimate_refined_u8(
+                sample.image.as_raw(),
+                640,
+                360,
+                640 * 3,
+                3,
+                &RefineOptions::default(),
+            )
+            .unwrap();
+        refined += usize::from(r.refinement.refined());
+        error_map(&sample.camera, &r.network.camera, size, &mut errors).unwrap();
+        accumulate(&mut network_sum, &errors).unwrap();
+        error_map(&sample.camera, r.camera(), size, &mut errors).unwrap();
+        accumulate(&mut refined_sum, &errors).unwrap();
+    }
+    // The largest of the three rows' maxima, and the mean of the whole mean map.
+    let table2 = |sum: &[f64]| {
+        let mean: Vec<f64> = sum.iter().map(|s| s / test.len() as f64).collect();
+        let p = line_profiles(&mean, size).unwrap();
+        let overall = mean.iter().sum::<f64>() / mean.len() as f64;
+        (p.top.max.max(p.middle.max).max(p.bottom.max), overall)
+    };
+    let (network, with_lines) = (table2(&network_sum), table2(&refined_sum));
+    assert!(refined > 0, "no image refined");
+    assert!(
+        with_lines.0 < network.0 && with_lines.1 < network.1,
+        "worst row, mean: network {network:?}, refined {with_lines:?}"
     );
 }

@@ -37,6 +37,9 @@ const SOLVE_CRITERIA: Criteria = Criteria {
     max_iterations: 100,
     tolerance_px: 1e-6,
 };
+/// The margins of valid domain around the image (fractions of its width) that a refined
+/// camera keeps: the widest the first estimate has.
+const DOMAIN_MARGIN_FRACTIONS: [f64; 4] = [0.25, 0.12, 0.05, 0.0];
 /// Most straight pieces in the solve (the longest are kept).
 const MAX_SEGMENTS: usize = 100;
 /// The first cutting tolerance, as a fraction of the image diagonal; it halves at each
@@ -48,6 +51,9 @@ const ROUNDS: usize = 6;
 const MIN_TOLERANCE_PX: f64 = 0.5;
 /// Assumed standard deviation of a sub-pixel edge point, pixels.
 const EDGE_NOISE_PX: f64 = 0.5;
+/// Independent edge points a straight piece counts as, at most (see
+/// `solve::Problem::points_per_segment`).
+const POINTS_PER_SEGMENT: f64 = 16.0;
 /// Cauchy loss scale, in multiples of the edge noise.
 const CAUCHY_SCALE: f64 = 2.0;
 /// Tangential terms displace the corners less than radial ones in practice: their prior
@@ -281,6 +287,14 @@ pub(crate) fn refine_gray(
     let (w, h) = (f64::from(size.width), f64::from(size.height));
     let diagonal = w.hypot(h);
     let sigma = prior_sigmas(initial, size, options.prior_sigma * w);
+    // The refined camera keeps a margin of valid domain around the image (points just
+    // outside it are undistorted too, by remaps and error maps), as far as the first
+    // estimate has one.
+    let margin = DOMAIN_MARGIN_FRACTIONS
+        .iter()
+        .map(|f| (f * w).round() as u32)
+        .find(|&m| solve::covers_with_margin(initial, size, m))
+        .unwrap_or(0);
     let mut rule = SegmentRule {
         tolerance_px: (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX),
         min_points: MIN_CURVE_POINTS,
@@ -301,9 +315,11 @@ pub(crate) fn refine_gray(
         // The first, loosest cut still holds curves that are not lines: only k1 and k2 move.
         let free = if round == 0 { RADIAL_PAIR } else { ALL };
         let start = last.map_or([0.0; PARAMETERS], |s: solve::Solution| s.u);
-        let Some(solution) =
-            problem(&segments, size, initial, sigma).solve(&start, &free, options.max_iterations)
-        else {
+        let Some(solution) = problem(&segments, size, margin, initial, sigma).solve(
+            &start,
+            &free,
+            options.max_iterations,
+        ) else {
             break;
         };
         result.iterations += solution.iterations;
@@ -318,7 +334,7 @@ pub(crate) fn refine_gray(
         }
         segments = cut;
     }
-    let problem = problem(&segments, size, initial, sigma);
+    let problem = problem(&segments, size, margin, initial, sigma);
     let Some(solution) = last else {
         result.outcome = RefineOutcome::NoImprovement;
         return Ok(result);
@@ -358,16 +374,19 @@ pub(crate) fn refine_gray(
 fn problem<'a>(
     segments: &'a [segments::Segment],
     size: ImageSize,
+    margin: u32,
     prior: &'a Camera<f64>,
     sigma: [f64; PARAMETERS],
 ) -> Problem<'a> {
     Problem {
         segments,
         size,
+        domain_margin_px: margin,
         prior,
         sigma,
         edge_noise_px: EDGE_NOISE_PX,
         cauchy_scale: CAUCHY_SCALE,
+        points_per_segment: POINTS_PER_SEGMENT,
     }
 }
 

@@ -37,6 +37,9 @@ const RELATIVE_DECREASE: f64 = 1e-7;
 pub(crate) struct Problem<'a> {
     pub segments: &'a [Segment],
     pub size: ImageSize,
+    /// The solution's valid domain must cover the image grown by this many pixels on
+    /// each side.
+    pub domain_margin_px: u32,
     /// The prior mean and starting camera's fx, fy.
     pub prior: &'a Camera<f64>,
     /// Prior standard deviations of the seven parameters.
@@ -45,6 +48,10 @@ pub(crate) struct Problem<'a> {
     pub edge_noise_px: f64,
     /// Cauchy scale, in multiples of the edge noise.
     pub cauchy_scale: f64,
+    /// Independent points a segment counts as, at most: the errors of neighbouring edge
+    /// points are correlated (blur, texture, rendering), so a long segment knows less
+    /// than its point count suggests.
+    pub points_per_segment: f64,
 }
 
 /// A solve's result.
@@ -64,6 +71,9 @@ pub(crate) struct Solution {
 /// Line residuals and their derivatives with respect to `u`, for one camera.
 struct Linearization {
     residuals: Vec<f64>,
+    /// Weight of each residual: a segment counts as at most
+    /// `Problem::points_per_segment` independent points.
+    weights: Vec<f64>,
     jacobian: Vec<[f64; PARAMETERS]>,
 }
 
@@ -114,6 +124,7 @@ impl Problem<'_> {
             .status()
             .ok()?;
         let mut residuals = Vec::with_capacity(solved.len());
+        let mut weights = Vec::with_capacity(solved.len());
         let mut jacobian = Vec::with_capacity(if with_jacobian { solved.len() } else { 0 });
         let mut ideal = Vec::new();
         let mut derivatives: Vec<[DVec2; PARAMETERS]> = Vec::new();
@@ -132,6 +143,8 @@ impl Problem<'_> {
             let line = fit_line(&ideal);
             let first = residuals.len();
             residuals.extend(ideal.iter().map(|&p| line.distance(p)));
+            let weight = (self.points_per_segment / ideal.len().max(1) as f64).min(1.0);
+            weights.extend(core::iter::repeat_n(weight, ideal.len()));
             if with_jacobian {
                 self.line_jacobian(
                     &line,
@@ -144,6 +157,7 @@ impl Problem<'_> {
         }
         Some(Linearization {
             residuals,
+            weights,
             jacobian,
         })
     }
@@ -225,11 +239,16 @@ impl Problem<'_> {
     /// The robust cost at `u`, or `None` outside the valid domain.
     fn cost(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
         let camera = self.camera(u)?;
-        if !camera.image_in_domain(self.size) {
+        if !covers_with_margin(&camera, self.size, self.domain_margin_px) {
             return None;
         }
         let lin = self.linearize(&camera, false)?;
-        let lines: f64 = lin.residuals.iter().map(|&r| self.robust(r).0).sum();
+        let lines: f64 = lin
+            .residuals
+            .iter()
+            .zip(&lin.weights)
+            .map(|(&r, w)| w * self.robust(r).0)
+            .sum();
         Some((lines + u.iter().map(|v| v * v).sum::<f64>(), camera))
     }
 
@@ -313,8 +332,8 @@ impl Problem<'_> {
         let mut a = [[0.0; PARAMETERS]; PARAMETERS];
         let mut g = [0.0; PARAMETERS];
         let inv_noise = 1.0 / self.edge_noise_px;
-        for (r, row) in lin.residuals.iter().zip(&lin.jacobian) {
-            let (_, w) = self.robust(*r);
+        for ((r, row), weight) in lin.residuals.iter().zip(&lin.jacobian).zip(&lin.weights) {
+            let w = weight * self.robust(*r).1;
             let z = r * inv_noise;
             for i in 0..PARAMETERS {
                 if !free[i] {
@@ -389,6 +408,30 @@ impl Problem<'_> {
             1.0
         }
     }
+}
+
+/// Whether the valid domain of `camera` covers the image of `size` grown by `margin`
+/// pixels on each side: the same camera, its principal point moved by the margin, over
+/// the larger image.
+pub(crate) fn covers_with_margin(camera: &Camera<f64>, size: ImageSize, margin: u32) -> bool {
+    if margin == 0 {
+        return camera.image_in_domain(size);
+    }
+    let k = camera.intrinsics();
+    let m = f64::from(margin);
+    let shifted = Camera::new(
+        Intrinsics {
+            cx: k.cx + m,
+            cy: k.cy + m,
+            ..*k
+        },
+        *camera.distortion(),
+    );
+    let grown = ImageSize::new(
+        size.width.saturating_add(2 * margin),
+        size.height.saturating_add(2 * margin),
+    );
+    matches!((shifted, grown), (Ok(c), Ok(g)) if c.image_in_domain(g))
 }
 
 /// Solves `a x = b` over the free indices by Cholesky (the others are 0). A matrix that is
@@ -487,10 +530,12 @@ mod tests {
         let problem = Problem {
             segments: &segments,
             size,
+            domain_margin_px: 0,
             prior: &prior,
             sigma,
             edge_noise_px: 0.01,
             cauchy_scale: 100.0,
+            points_per_segment: 1e9,
         };
         let before = problem.rms(&prior).unwrap();
         let pair = problem.solve(&[0.0; PARAMETERS], &RADIAL_PAIR, 50).unwrap();
@@ -531,10 +576,12 @@ mod tests {
         let problem = Problem {
             segments: &segments,
             size,
+            domain_margin_px: 0,
             prior: &prior,
             sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0],
             edge_noise_px: 0.5,
             cauchy_scale: 2.0,
+            points_per_segment: 8.0,
         };
         let u = [0.1, -0.2, 0.05, 0.1, -0.1, 0.2, 0.3];
         let at = problem

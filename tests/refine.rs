@@ -1,0 +1,263 @@
+//! Plumb-line refinement: lines pull a rough camera to the true one, images without
+//! straight lines leave the first estimate as it was, and bad input is an error.
+
+use brown_conrady::image::{DynamicImage, RgbImage};
+use brown_conrady::refine::{refine_image, refine_u8, RefineOptions, RefineOutcome};
+use brown_conrady::synth::DatasetConfig;
+use brown_conrady::{
+    distort_image, error_map, Camera, Distortion, Error, ImageSize, Intrinsics, OutputCamera,
+};
+
+/// Mean of the paper's error map (fraction of the width) of `estimate` against `truth`.
+fn mean_error(truth: &Camera<f64>, estimate: &Camera<f64>, size: ImageSize) -> f64 {
+    let mut errors = vec![0.0; size.pixel_count()];
+    error_map(truth, estimate, size, &mut errors).unwrap().mean
+}
+
+/// `camera` with its coefficients replaced.
+fn with(camera: &Camera<f64>, distortion: Distortion) -> Camera<f64> {
+    camera.with_distortion(distortion).unwrap()
+}
+
+#[test]
+fn lines_pull_a_rough_guess_to_the_true_camera() {
+    // Generated streets through lenses with real distortion, refined from a guess that has
+    // the true focal length and principal point but the distortion off by a third.
+    let size = ImageSize::new(480, 270).unwrap();
+    let config = DatasetConfig::new(size, 41);
+    let (mut before, mut after, mut refined_count, mut tried) = (0.0, 0.0, 0, 0);
+    for index in 0..40 {
+        let sample = config.sample(index, &[]).unwrap();
+        let d = *sample.camera.distortion();
+        if d.k1.abs() < 0.05 {
+            continue;
+        }
+        let guess = with(
+            &sample.camera,
+            Distortion {
+                k1: d.k1 * 0.67,
+                k2: d.k2 * 0.67,
+                k3: d.k3 * 0.67,
+                ..d
+            },
+        );
+        if !guess.image_in_domain(size) {
+            continue;
+        }
+        let refined = refine_image(
+            &guess,
+            &DynamicImage::ImageRgb8(sample.image),
+            &RefineOptions::default(),
+        )
+        .unwrap();
+        let (b, a) = (
+            mean_error(&sample.camera, &guess, size),
+            mean_error(&sample.camera, &refined.camera, size),
+        );
+        eprintln!(
+            "image {index}: {b:.4} -> {a:.4} {:?} conf {:.2} lines {}",
+            refined.outcome, refined.confidence, refined.evidence.lines
+        );
+        before += b;
+        after += a;
+        tried += 1;
+        if refined.refined() {
+            refined_count += 1;
+            assert!(refined.evidence.rms_after_px < refined.evidence.rms_before_px);
+            assert!(refined.confidence > 0.3 && refined.confidence <= 1.0);
+            assert!(refined.camera.image_in_domain(size));
+        } else {
+            assert_eq!(refined.camera, guess);
+        }
+    }
+    assert!(
+        tried >= 8,
+        "only {tried} distorted streets among the first 40 images"
+    );
+    // Streets at this size are often too plain to be sure of: those keep the guess.
+    assert!(
+        4 * refined_count >= tried,
+        "{refined_count} of {tried} refined"
+    );
+    assert!(
+        after < 0.85 * before,
+        "mean error {before:.4} -> {after:.4} over {tried} images"
+    );
+}
+
+/// Smooth value noise: clouds, without edges.
+fn clouds(w: u32, h: u32) -> RgbImage {
+    let lattice = |i: i64, j: i64| ((i * 73_856_093 ^ j * 19_349_663) & 0xff) as f64;
+    RgbImage::from_fn(w, h, |x, y| {
+        let (u, v) = (f64::from(x) / 23.0, f64::from(y) / 23.0);
+        let (i, j) = (u.floor() as i64, v.floor() as i64);
+        let (a, b) = (u - u.floor(), v - v.floor());
+        let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
+        let top = lattice(i, j) * (1.0 - a) + lattice(i + 1, j) * a;
+        let bottom = lattice(i, j + 1) * (1.0 - a) + lattice(i + 1, j + 1) * a;
+        let g = (top * (1.0 - b) + bottom * b) as u8;
+        brown_conrady::image::Rgb([g, g / 2 + 60, 255 - g])
+    })
+}
+
+/// Discs of many sizes: strong edges, all curved.
+fn discs(w: u32, h: u32) -> RgbImage {
+    let mut image = RgbImage::from_pixel(w, h, brown_conrady::image::Rgb([40, 90, 40]));
+    let mut state = 12345u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        (state >> 33) as f64 / f64::from(1u32 << 31)
+    };
+    for _ in 0..60 {
+        let (cx, cy, r) = (
+            next() * f64::from(w),
+            next() * f64::from(h),
+            5.0 + next() * 60.0,
+        );
+        let shade = (60.0 + next() * 190.0) as u8;
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = (f64::from(x) - cx, f64::from(y) - cy);
+                if dx * dx + dy * dy < r * r {
+                    image.put_pixel(x, y, brown_conrady::image::Rgb([shade, shade, 200]));
+                }
+            }
+        }
+    }
+    image
+}
+
+#[test]
+fn images_without_straight_lines_keep_the_first_estimate() {
+    let cat = brown_conrady::image::open(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/chelsea.png"),
+    )
+    .unwrap()
+    .to_rgb8();
+    for (name, scene) in [
+        ("clouds", clouds(480, 300)),
+        ("discs", discs(480, 300)),
+        ("cat photo", cat),
+    ] {
+        let (w, h) = scene.dimensions();
+        let size = ImageSize::new(w, h).unwrap();
+        let pinhole = Camera::from_hfov(
+            70.0,
+            size,
+            f64::from(w) / 2.0 - 3.0,
+            f64::from(h) / 2.0 + 2.0,
+        )
+        .unwrap();
+        let truth = with(
+            &pinhole,
+            Distortion {
+                k1: -0.2,
+                k2: 0.05,
+                ..Distortion::NONE
+            },
+        );
+        // The scene seen through the lens, then a first estimate that is a little off.
+        // A wider source view, so that the image's own border (a straight line) stays
+        // outside the photo.
+        let k = *truth.intrinsics();
+        let view = OutputCamera::new(Intrinsics {
+            fx: 0.7 * k.fx,
+            fy: 0.7 * k.fy,
+            ..k
+        });
+        let (photo, _) = distort_image(&truth, &DynamicImage::ImageRgb8(scene), &view).unwrap();
+        let first = with(
+            &pinhole,
+            Distortion {
+                k1: -0.15,
+                k2: 0.02,
+                ..Distortion::NONE
+            },
+        );
+        let refined = refine_image(&first, &photo, &RefineOptions::default()).unwrap();
+        let (before, after) = (
+            mean_error(&truth, &first, size),
+            mean_error(&truth, &refined.camera, size),
+        );
+        assert!(
+            refined.outcome != RefineOutcome::Refined && refined.camera == first,
+            "{name}: {refined:?}, error {before:.4} -> {after:.4}"
+        );
+        assert!(refined.determined_parameters.is_empty());
+    }
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let size = ImageSize::new(64, 48).unwrap();
+    let camera = Camera::from_hfov(60.0, size, 31.5, 23.5).unwrap();
+    let pixels = vec![128u8; 64 * 48 * 3];
+    let options = RefineOptions::default();
+    let refine = |pixels: &[u8], w, h, stride, channels, options: &RefineOptions| {
+        refine_u8(&camera, pixels, w, h, stride, channels, options)
+    };
+    assert!(refine(&pixels, 64, 48, 64 * 3, 3, &options).is_ok());
+    assert!(matches!(
+        refine(&pixels, 0, 48, 64 * 3, 3, &options),
+        Err(Error::InvalidArgument { .. })
+    ));
+    assert!(refine(&pixels[..100], 64, 48, 64 * 3, 3, &options).is_err());
+    assert!(refine(&pixels, 64, 48, 64, 3, &options).is_err());
+    assert!(refine(&pixels, 64, 48, 64 * 3, 2, &options).is_err());
+    for bad in [
+        RefineOptions {
+            edge_sigma: f64::NAN,
+            ..options
+        },
+        RefineOptions {
+            edge_threshold: -1.0,
+            ..options
+        },
+        RefineOptions {
+            min_lines: 0,
+            ..options
+        },
+        RefineOptions {
+            min_line_length: f64::INFINITY,
+            ..options
+        },
+        RefineOptions {
+            prior_sigma: 0.0,
+            ..options
+        },
+        RefineOptions {
+            min_confidence: 2.0,
+            ..options
+        },
+        RefineOptions {
+            max_iterations: 0,
+            ..options
+        },
+    ] {
+        assert!(
+            matches!(
+                refine(&pixels, 64, 48, 64 * 3, 3, &bad),
+                Err(Error::InvalidArgument { .. })
+            ),
+            "{bad:?}"
+        );
+    }
+    // A first estimate in whose domain the image does not lie.
+    let folding = with(
+        &camera,
+        Distortion {
+            k1: -3.0,
+            ..Distortion::NONE
+        },
+    );
+    assert!(!folding.image_in_domain(size));
+    assert!(matches!(
+        refine_u8(&folding, &pixels, 64, 48, 64 * 3, 3, &options),
+        Err(Error::InvalidArgument {
+            name: "initial",
+            ..
+        })
+    ));
+}
