@@ -87,7 +87,7 @@ fn lines_pull_a_rough_guess_to_the_true_camera() {
 
 /// Smooth value noise: clouds, without edges.
 fn clouds(w: u32, h: u32) -> RgbImage {
-    let lattice = |i: i64, j: i64| ((i * 73_856_093 ^ j * 19_349_663) & 0xff) as f64;
+    let lattice = |i: i64, j: i64| (((i * 73_856_093) ^ (j * 19_349_663)) & 0xff) as f64;
     RgbImage::from_fn(w, h, |x, y| {
         let (u, v) = (f64::from(x) / 23.0, f64::from(y) / 23.0);
         let (i, j) = (u.floor() as i64, v.floor() as i64);
