@@ -1,7 +1,7 @@
 //! Single-image calibration with the shipped network.
 //!
 //! ```text
-//! cargo run --release --features onnx --example calibrate -- [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx]
+//! cargo run --release --features onnx --example calibrate -- [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx] [--refine | --no-refine]
 //! ```
 //!
 //! Predicts H-FOV, principal point and k1, k2, k3, p1, p2 of the camera that took IMAGE and
@@ -9,11 +9,20 @@
 //! `hfov_deg`, `fx`, `fy`, `cx`, `cy`, `k1`, `k2`, `k3`, `p1`, `p2` (the camera file of the
 //! `error_map` example). `--undistorted` writes the photo undistorted with the prediction.
 //! Without IMAGE it renders a synthetic street through a known camera and compares.
+//!
+//! The network's prediction is then refined with the photo's straight lines (`--refine`,
+//! the default; `--no-refine` skips it). Where the lines do not suffice the network's
+//! camera stands. The JSON then also holds `refined` (whether the lines moved the camera),
+//! `refine_outcome` (`refined`, `too_few_lines`, `weak_evidence`, `no_improvement`,
+//! `inconsistent`), `refine_confidence`, the evidence `line_curves`, `line_segments`,
+//! `line_points`, `line_rms_before_px`, `line_rms_after_px`, `determined_parameters`, and
+//! `network`: the network's own camera (same keys) with its `distortion_scale`.
 
 use std::process::ExitCode;
 
 use brown_conrady::estimator::Estimator;
 use brown_conrady::image::DynamicImage;
+use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::DatasetConfig;
 use brown_conrady::{error_map, line_profiles, undistort_image, Camera, ImageSize, OutputCamera};
 use serde_json::json;
@@ -23,6 +32,7 @@ struct Options {
     undistorted: Option<String>,
     json: bool,
     model: Option<String>,
+    refine: bool,
 }
 
 fn parse() -> Result<Options, String> {
@@ -31,6 +41,7 @@ fn parse() -> Result<Options, String> {
         undistorted: None,
         json: false,
         model: None,
+        refine: true,
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -38,9 +49,11 @@ fn parse() -> Result<Options, String> {
             "--undistorted" => o.undistorted = Some(args.next().ok_or("--undistorted needs a file")?),
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             "--json" => o.json = true,
+            "--refine" => o.refine = true,
+            "--no-refine" => o.refine = false,
             flag if flag.starts_with("--") => {
                 return Err(format!(
-                    "unknown flag {flag}\nusage: calibrate [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx]"
+                    "unknown flag {flag}\nusage: calibrate [IMAGE] [--undistorted OUT.png] [--json] [--model MODEL.onnx] [--refine | --no-refine]"
                 ))
             }
             _ if o.image.is_none() => o.image = Some(a),
@@ -88,48 +101,106 @@ fn run(o: &Options) -> Result<(), String> {
             None,
         ),
         None => {
-            let size = ImageSize::new(480, 270).map_err(|e| e.to_string())?;
+            let size = ImageSize::new(960, 540).map_err(|e| e.to_string())?;
             let sample = DatasetConfig::new(size, 7)
                 .sample(3, &[])
                 .map_err(|e| e.to_string())?;
             (DynamicImage::ImageRgb8(sample.image), Some(sample.camera))
         }
     };
-    let estimate = estimator
-        .estimate_image(&image)
-        .map_err(|e| e.to_string())?;
+    let (estimate, refinement) = if o.refine {
+        let r = estimator
+            .estimate_refined_image(&image, &RefineOptions::default())
+            .map_err(|e| e.to_string())?;
+        (r.network, Some(r.refinement))
+    } else {
+        let e = estimator
+            .estimate_image(&image)
+            .map_err(|e| e.to_string())?;
+        (e, None)
+    };
+    let camera = refinement.as_ref().map_or(estimate.camera, |r| r.camera);
+    let size = estimate.size;
     if o.json {
-        let mut v = camera_json(&estimate.camera, estimate.size);
+        let mut v = camera_json(&camera, size);
+        let mut network = camera_json(&estimate.camera, size);
+        network["distortion_scale"] = json!(estimate.distortion_scale);
+        match &refinement {
+            Some(r) => {
+                let e = &r.evidence;
+                v["refined"] = json!(r.refined());
+                v["refine_outcome"] = json!(r.outcome.name());
+                v["refine_confidence"] = json!(r.confidence);
+                v["line_curves"] = json!(e.curves);
+                v["line_segments"] = json!(e.lines);
+                v["line_points"] = json!(e.points);
+                v["line_rms_before_px"] = json!(e.rms_before_px);
+                v["line_rms_after_px"] = json!(e.rms_after_px);
+                v["determined_parameters"] = json!(r.determined_parameters);
+            }
+            None => v["refined"] = json!(false),
+        }
+        v["network"] = network;
         v["distortion_scale"] = json!(estimate.distortion_scale);
         println!("{v}");
     } else {
         if o.image.is_none() {
             println!("no IMAGE given: a synthetic street rendered through a known camera");
         }
-        describe("estimated camera", &estimate.camera, estimate.size);
+        describe("network estimate", &estimate.camera, size);
         if estimate.distortion_scale < 1.0 {
             println!(
                 "  (the predicted coefficients folded inside the image; scaled by {:.3} to keep it invertible)",
                 estimate.distortion_scale
             );
         }
+        if let Some(r) = &refinement {
+            let e = &r.evidence;
+            println!(
+                "straight lines: {} curves, {} straight pieces, {} points; residual {:.3} px -> {:.3} px",
+                e.curves, e.lines, e.points, e.rms_before_px, e.rms_after_px
+            );
+            if r.refined() {
+                describe("refined with the lines", &r.camera, size);
+                let determined = if r.determined_parameters.is_empty() {
+                    "none alone (a combination)".to_owned()
+                } else {
+                    r.determined_parameters.join(", ")
+                };
+                println!(
+                    "  confidence {:.2}; parameters the lines determined: {determined}",
+                    r.confidence
+                );
+            } else {
+                println!(
+                    "  not refined ({}): the network's estimate stands",
+                    r.outcome.name()
+                );
+            }
+        }
         if let Some(truth) = &truth {
-            describe("true camera", truth, estimate.size);
-            let mut errors = vec![0.0; estimate.size.pixel_count()];
-            error_map(truth, &estimate.camera, estimate.size, &mut errors)
-                .and_then(|_| line_profiles(&errors, estimate.size))
-                .map(|p| {
-                    println!(
-                        "  line error (fraction of the width): top {:.4}, middle {:.4}, bottom {:.4} (max)",
-                        p.top.max, p.middle.max, p.bottom.max
-                    )
-                })
-                .map_err(|e| e.to_string())?;
+            describe("true camera", truth, size);
+            let mut errors = vec![0.0; size.pixel_count()];
+            let mut report = |label: &str, estimate: &Camera<f64>| {
+                error_map(truth, estimate, size, &mut errors)
+                    .and_then(|_| line_profiles(&errors, size))
+                    .map(|p| {
+                        println!(
+                            "  line error of the {label} (fraction of the width): top {:.4}, middle {:.4}, bottom {:.4} (max)",
+                            p.top.max, p.middle.max, p.bottom.max
+                        )
+                    })
+                    .map_err(|e| e.to_string())
+            };
+            report("network estimate", &estimate.camera)?;
+            if refinement.as_ref().is_some_and(|r| r.refined()) {
+                report("refined estimate", &camera)?;
+            }
         }
     }
     if let Some(out) = &o.undistorted {
-        let view = OutputCamera::new(*estimate.camera.intrinsics());
-        undistort_image(&estimate.camera, &image, &view)
+        let view = OutputCamera::new(*camera.intrinsics());
+        undistort_image(&camera, &image, &view)
             .map_err(|e| e.to_string())?
             .save(out)
             .map_err(|e| format!("{out}: {e}"))?;

@@ -188,6 +188,32 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
     ] {
         assert!(v[key].is_number(), "{key} missing in {v}");
     }
+    // Refinement (on by default) reports its evidence, beside the network's own camera.
+    assert!(v["refined"].is_boolean(), "{v}");
+    assert!(v["refine_outcome"].is_string() && v["refine_confidence"].is_number());
+    for key in [
+        "line_curves",
+        "line_segments",
+        "line_points",
+        "line_rms_before_px",
+        "line_rms_after_px",
+    ] {
+        assert!(v[key].is_number(), "{key} missing in {v}");
+    }
+    assert!(v["determined_parameters"].is_array());
+    assert!(v["network"]["k1"].is_number() && v["network"]["distortion_scale"].is_number());
+    if v["refined"] == false {
+        assert_eq!(v["k1"], v["network"]["k1"]);
+    }
+    let plain = succeeds(
+        Command::new(example("calibrate"))
+            .arg(&photo)
+            .args(["--json", "--no-refine"]),
+    );
+    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert_eq!(plain["refined"], false);
+    assert!(plain["line_points"].is_null());
+    assert_eq!(plain["k1"], v["network"]["k1"]);
     let input = brown_conrady::image::open(&photo).unwrap();
     assert_eq!(v["width"], input.width());
     let written = brown_conrady::image::open(&out_png).unwrap();

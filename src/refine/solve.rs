@@ -236,6 +236,37 @@ impl Problem<'_> {
         (cost, weight)
     }
 
+    /// `u` itself when its camera covers the image (with the margin); otherwise its
+    /// coefficients scaled down until it does ([`Camera::scaled_into_domain`]); `None` when
+    /// there is no camera at `u`.
+    fn into_domain(&self, u: &[f64; PARAMETERS]) -> Option<[f64; PARAMETERS]> {
+        let camera = self.camera(u)?;
+        let m = f64::from(self.domain_margin_px);
+        let k = *camera.intrinsics();
+        let shifted = Camera::new(
+            Intrinsics {
+                cx: k.cx + m,
+                cy: k.cy + m,
+                ..k
+            },
+            *camera.distortion(),
+        )
+        .ok()?;
+        let grown = ImageSize::new(
+            self.size.width.saturating_add(2 * self.domain_margin_px),
+            self.size.height.saturating_add(2 * self.domain_margin_px),
+        )
+        .ok()?;
+        let (scaled, factor) = shifted.scaled_into_domain(grown).ok()?;
+        if factor == 1.0 {
+            return Some(*u);
+        }
+        let d = scaled.distortion();
+        let t0 = self.theta0();
+        let theta = [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy];
+        Some(core::array::from_fn(|j| (theta[j] - t0[j]) / self.sigma[j]))
+    }
+
     /// The robust cost at `u`, or `None` outside the valid domain.
     fn cost(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
         let camera = self.camera(u)?;
@@ -287,7 +318,9 @@ impl Problem<'_> {
                 damped[j][j] += damping * a[j][j].max(1e-12);
             }
             let step = solve_symmetric(&damped, &g.map(|v| -v), free);
-            let candidate: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
+            let step: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
+            // A step out of the valid domain is pulled back to its edge.
+            let candidate = self.into_domain(&step).unwrap_or(step);
             match self.cost(&candidate) {
                 Some((c, cam)) if c < cost => {
                     let decrease = (cost - c) / cost.max(f64::MIN_POSITIVE);
