@@ -239,29 +239,15 @@ impl Problem<'_> {
     /// `u` itself when its camera covers the image (with the margin); otherwise its
     /// coefficients scaled down until it does ([`Camera::scaled_into_domain`]); `None` when
     /// there is no camera at `u`.
-    fn into_domain(&self, u: &[f64; PARAMETERS]) -> Option<[f64; PARAMETERS]> {
+    fn pulled_into_domain(&self, u: &[f64; PARAMETERS]) -> Option<[f64; PARAMETERS]> {
         let camera = self.camera(u)?;
-        let m = f64::from(self.domain_margin_px);
-        let k = *camera.intrinsics();
-        let shifted = Camera::new(
-            Intrinsics {
-                cx: k.cx + m,
-                cy: k.cy + m,
-                ..k
-            },
-            *camera.distortion(),
-        )
-        .ok()?;
-        let grown = ImageSize::new(
-            self.size.width.saturating_add(2 * self.domain_margin_px),
-            self.size.height.saturating_add(2 * self.domain_margin_px),
-        )
-        .ok()?;
+        let (shifted, grown) = with_margin(&camera, self.size, self.domain_margin_px)?;
         let (scaled, factor) = shifted.scaled_into_domain(grown).ok()?;
         if factor == 1.0 {
             return Some(*u);
         }
         let d = scaled.distortion();
+        let k = camera.intrinsics();
         let t0 = self.theta0();
         let theta = [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy];
         Some(core::array::from_fn(|j| (theta[j] - t0[j]) / self.sigma[j]))
@@ -320,7 +306,7 @@ impl Problem<'_> {
             let step = solve_symmetric(&damped, &g.map(|v| -v), free);
             let step: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
             // A step out of the valid domain is pulled back to its edge.
-            let candidate = self.into_domain(&step).unwrap_or(step);
+            let candidate = self.pulled_into_domain(&step).unwrap_or(step);
             match self.cost(&candidate) {
                 Some((c, cam)) if c < cost => {
                     let decrease = (cost - c) / cost.max(f64::MIN_POSITIVE);
@@ -447,9 +433,15 @@ impl Problem<'_> {
 /// pixels on each side: the same camera, its principal point moved by the margin, over
 /// the larger image.
 pub(crate) fn covers_with_margin(camera: &Camera<f64>, size: ImageSize, margin: u32) -> bool {
-    if margin == 0 {
-        return camera.image_in_domain(size);
-    }
+    with_margin(camera, size, margin).is_some_and(|(c, grown)| c.image_in_domain(grown))
+}
+
+/// The image grown by `margin` pixels on each side, and the camera of that larger image.
+fn with_margin(
+    camera: &Camera<f64>,
+    size: ImageSize,
+    margin: u32,
+) -> Option<(Camera<f64>, ImageSize)> {
     let k = camera.intrinsics();
     let m = f64::from(margin);
     let shifted = Camera::new(
@@ -459,12 +451,14 @@ pub(crate) fn covers_with_margin(camera: &Camera<f64>, size: ImageSize, margin: 
             ..*k
         },
         *camera.distortion(),
-    );
+    )
+    .ok()?;
     let grown = ImageSize::new(
-        size.width.saturating_add(2 * margin),
-        size.height.saturating_add(2 * margin),
-    );
-    matches!((shifted, grown), (Ok(c), Ok(g)) if c.image_in_domain(g))
+        size.width.checked_add(2 * margin)?,
+        size.height.checked_add(2 * margin)?,
+    )
+    .ok()?;
+    Some((shifted, grown))
 }
 
 /// Solves `a x = b` over the free indices by Cholesky (the others are 0). A matrix that is
