@@ -33,6 +33,20 @@ typedef enum bc_status {
   BC_INVALID_MODEL = 7,
 } bc_status;
 
+// How a refinement ended. The numbers are part of the ABI.
+typedef enum bc_refine_outcome {
+  // The lines moved the camera.
+  BC_REFINE_APPLIED = 0,
+  // Too few straight pieces: the first estimate stands.
+  BC_REFINE_TOO_FEW_LINES = 1,
+  // The lines did not pin the camera down: the first estimate stands.
+  BC_REFINE_WEAK_EVIDENCE = 2,
+  // Straightening barely lowered the line residual: the first estimate stands.
+  BC_REFINE_NO_IMPROVEMENT = 3,
+  // The lines disagree with the first estimate beyond its prior: it stands.
+  BC_REFINE_INCONSISTENT = 4,
+} bc_refine_outcome;
+
 // One of the five coefficients, for [`bc_coefficient_interval`].
 typedef enum bc_coefficient {
   // Radial r².
@@ -86,6 +100,49 @@ typedef struct bc_camera {
   // Second tangential coefficient.
   double p2;
 } bc_camera;
+
+// How [`bc_refine_u8`] and `bc_estimator_estimate_refined_u8` look for lines and how far
+// they trust them. Start from `bc_refine_options_default`; every field is validated.
+typedef struct bc_refine_options {
+  // Standard deviation of the smoothing before edge detection, pixels (0, 10].
+  double edge_sigma;
+  // Gradient magnitude, grey levels per pixel, an edge curve must reach (curves continue
+  // down to half of it).
+  double edge_threshold;
+  // Fewest straight pieces for a refinement (at least 1).
+  uint32_t min_lines;
+  // Shortest straight piece, as a fraction of the image diagonal, (0, 1].
+  double min_line_length;
+  // How far the first estimate may have the image corners wrong, as a fraction of the
+  // width: the prior's standard deviation.
+  double prior_sigma;
+  // Below this confidence, in [0, 1], the first estimate is returned.
+  double min_confidence;
+  // Most Levenberg-Marquardt iterations per round (at least 1).
+  uint32_t max_iterations;
+} bc_refine_options;
+
+// What a refinement used and how it ended.
+typedef struct bc_refine_report {
+  // How it ended; the camera written is the first estimate unless `BC_REFINE_APPLIED`.
+  enum bc_refine_outcome outcome;
+  // Edge curves found.
+  uint32_t curves;
+  // Straight pieces used.
+  uint32_t lines;
+  // Edge points in the solve.
+  uint32_t points;
+  // Robust RMS distance of the undistorted points from their lines through the first
+  // estimate, pixels.
+  double rms_before_px;
+  // The same through the answer.
+  double rms_after_px;
+  // How much the lines narrowed the corners' uncertainty, in [0, 1].
+  double confidence;
+  // The first estimate: the network's camera for `bc_estimator_estimate_refined_u8`,
+  // the caller's `initial` for `bc_refine_u8`.
+  struct bc_camera first_estimate;
+} bc_refine_report;
 
 // A pixel rectangle: top-left pixel and size.
 typedef struct bc_roi {
@@ -179,6 +236,19 @@ enum bc_status bc_estimator_new(const char *model_path, struct bc_estimator **ou
 // `est` comes from `bc_estimator_new` and is not freed; `pixels` points to at least
 // `(height - 1) · stride + width · channels` bytes; `out` to a writable `bc_camera`.
 enum bc_status bc_estimator_estimate_u8(const struct bc_estimator *est, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, struct bc_camera *out);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does, then refines
+// the prediction with the photo's straight lines (`bc_refine_u8`), into `*out`. `options`
+// NULL means the defaults; `report` may be NULL, and otherwise also receives the
+// network's own camera (`first_estimate`). Where the lines do not suffice `*out` is the
+// network's camera and the report says why. Nothing is written on failure.
+//
+// # Safety
+// As `bc_estimator_estimate_u8`; `options` is NULL or points to a `bc_refine_options`;
+// `report` is NULL or points to a writable `bc_refine_report`.
+enum bc_status bc_estimator_estimate_refined_u8(const struct bc_estimator *est, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, const struct bc_refine_options *options, struct bc_camera *out, struct bc_refine_report *report);
 #endif
 
 #if defined(BC_FEATURE_ONNX)
@@ -332,6 +402,25 @@ enum bc_status bc_sample_distortion(struct bc_camera *cam, uint32_t width, uint3
 // # Safety
 // `cam` points to a `bc_camera`; `scale` to a writable double.
 enum bc_status bc_focal_scale_without_black_pixels(const struct bc_camera *cam, uint32_t width, uint32_t height, double *scale);
+
+// Writes the default refinement options into `*out`.
+//
+// # Safety
+// `out` points to a writable `bc_refine_options`.
+enum bc_status bc_refine_options_default(struct bc_refine_options *out);
+
+// Refines `*initial`, a first estimate of the camera that took an 8-bit photo of
+// `width × height` pixels (`channels` 1, 3 or 4 interleaved samples, rows `stride` bytes
+// apart), with the photo's straight lines, into `*out`. `options` NULL means the defaults;
+// `report` may be NULL. Where the lines do not suffice `*out` is `*initial` and the
+// report says why. Nothing is written on failure: `BC_INVALID_ARGUMENT` for bad options,
+// a bad layout, or an `initial` camera in whose valid domain the image does not lie.
+//
+// # Safety
+// `initial` points to a `bc_camera`; `pixels` to at least
+// `(height - 1) · stride + width · channels` bytes; `options` is NULL or points to a
+// `bc_refine_options`; `out` to a writable `bc_camera`; `report` is NULL or writable.
+enum bc_status bc_refine_u8(const struct bc_camera *initial, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, const struct bc_refine_options *options, struct bc_camera *out, struct bc_refine_report *report);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -1,6 +1,7 @@
 /*
  * Single-image calibration from C: predict the camera of an 8-bit binary PPM (P6) or PGM
- * (P5) photo with the network built into the library (or a model file), and print it.
+ * (P5) photo with the network built into the library (or a model file), refine it with
+ * the photo's straight lines, and print it (with how the refinement went).
  *
  *   calibrate IMAGE.ppm [MODEL.onnx]
  *
@@ -32,9 +33,12 @@ int main(int argc, char **argv) {
         return 1;
     }
     bc_camera cam;
-    s = bc_estimator_estimate_u8(est, pixels, w, h, (size_t)w * channels, channels, &cam);
+    bc_refine_report report;
+    s = bc_estimator_estimate_refined_u8(est, pixels, w, h, (size_t)w * channels, channels, NULL, &cam,
+                                         &report);
     if (s != BC_OK) {
-        fprintf(stderr, "bc_estimator_estimate_u8: %s (%s)\n", bc_status_string(s), bc_last_error_message());
+        fprintf(stderr, "bc_estimator_estimate_refined_u8: %s (%s)\n", bc_status_string(s),
+                bc_last_error_message());
         bc_estimator_free(est);
         free(pixels);
         return 1;
@@ -42,8 +46,11 @@ int main(int argc, char **argv) {
     double hfov = 0.0;
     bc_camera_hfov(&cam, w, &hfov);
     printf("{\"width\": %u, \"height\": %u, \"hfov_deg\": %.6f, \"fx\": %.6f, \"fy\": %.6f, \"cx\": %.6f, "
-           "\"cy\": %.6f, \"k1\": %.9g, \"k2\": %.9g, \"k3\": %.9g, \"p1\": %.9g, \"p2\": %.9g}\n",
-           w, h, hfov, cam.fx, cam.fy, cam.cx, cam.cy, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2);
+           "\"cy\": %.6f, \"k1\": %.9g, \"k2\": %.9g, \"k3\": %.9g, \"p1\": %.9g, \"p2\": %.9g, "
+           "\"refined\": %s, \"refine_confidence\": %.6f, \"line_segments\": %u, \"line_points\": %u}\n",
+           w, h, hfov, cam.fx, cam.fy, cam.cx, cam.cy, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2,
+           report.outcome == BC_REFINE_APPLIED ? "true" : "false", report.confidence, report.lines,
+           report.points);
     bc_estimator_free(est);
     free(pixels);
     return 0;

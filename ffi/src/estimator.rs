@@ -5,7 +5,8 @@ use std::ffi::{c_char, CStr};
 use brown_conrady::estimator::Estimator;
 
 use crate::guard::{boundary, image_extent, output, slice, Failure};
-use crate::{bc_camera, bc_status};
+use crate::refine::{options_or_default, write_report};
+use crate::{bc_camera, bc_refine_options, bc_refine_report, bc_status};
 
 /// A loaded network (opaque). One estimator may be used from many threads at once.
 pub struct bc_estimator {
@@ -72,6 +73,48 @@ pub unsafe extern "C" fn bc_estimator_estimate_u8(
         let data = unsafe { slice(pixels, len, "pixels")? };
         let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
         *out = bc_camera::from_camera(&estimate.camera);
+        Ok(())
+    })
+}
+
+/// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does, then refines
+/// the prediction with the photo's straight lines (`bc_refine_u8`), into `*out`. `options`
+/// NULL means the defaults; `report` may be NULL, and otherwise also receives the
+/// network's own camera (`first_estimate`). Where the lines do not suffice `*out` is the
+/// network's camera and the report says why. Nothing is written on failure.
+///
+/// # Safety
+/// As `bc_estimator_estimate_u8`; `options` is NULL or points to a `bc_refine_options`;
+/// `report` is NULL or points to a writable `bc_refine_report`.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_estimate_refined_u8(
+    est: *const bc_estimator,
+    pixels: *const u8,
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    options: *const bc_refine_options,
+    out: *mut bc_camera,
+    report: *mut bc_refine_report,
+) -> bc_status {
+    boundary(|| {
+        crate::guard::check_pointer(est, "est")?;
+        // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+        let estimator = unsafe { &(*est).inner };
+        let options = options_or_default(options)?;
+        let out = output!(out);
+        if !matches!(channels, 1 | 3 | 4) {
+            return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
+        }
+        let len = image_extent(width, height, stride, channels, "pixels")?;
+        // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
+        let data = unsafe { slice(pixels, len, "pixels")? };
+        let result =
+            estimator.estimate_refined_u8(data, width, height, stride, channels, &options)?;
+        let network = bc_camera::from_camera(&result.network.camera);
+        write_report(report, bc_refine_report::new(&result.refinement, &network))?;
+        *out = bc_camera::from_camera(result.camera());
         Ok(())
     })
 }

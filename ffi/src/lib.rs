@@ -19,6 +19,7 @@ mod maps;
 mod mesh;
 mod points;
 mod ranges;
+mod refine;
 
 use brown_conrady::{Camera, Distortion, Error, Intrinsics};
 
@@ -29,6 +30,7 @@ pub use maps::*;
 pub use mesh::*;
 pub use points::*;
 pub use ranges::*;
+pub use refine::*;
 
 /// A camera: pinhole intrinsics in pixels (pixel centres at integer coordinates) and the
 /// five Brown-Conrady coefficients in OpenCV's convention (barrel distortion is `k1 < 0`).

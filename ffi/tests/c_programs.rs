@@ -400,6 +400,9 @@ fn c_calibrate_example_prints_the_camera_file_of_a_photo() {
         "\"k3\"",
         "\"p1\"",
         "\"p2\"",
+        "\"refined\"",
+        "\"refine_confidence\"",
+        "\"line_segments\"",
     ] {
         assert!(text.contains(key), "{key} missing in {text}");
     }

@@ -290,6 +290,63 @@ static void meshes_and_new_camera(void) {
     EXPECT_STATUS(bc_optimal_new_camera(&cam, 640, 480, 0.0, 640, 480, NULL, NULL), BC_NULL_POINTER);
 }
 
+/* Bars drawn straight in a 320x240 gray image (horizontal in the top half, vertical in the
+ * bottom half): the lines of a camera without distortion. */
+static uint8_t bars[240 * 320];
+static void draw_bars(void) {
+    for (int y = 0; y < 240; ++y)
+        for (int x = 0; x < 320; ++x) {
+            int v = y < 120 ? y : x;
+            bars[y * 320 + x] = (v % 40 >= 17 && v % 40 < 23) ? 190 : 60;
+        }
+}
+
+static void refinement(void) {
+    draw_bars();
+    bc_refine_options options;
+    EXPECT_STATUS(bc_refine_options_default(NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_refine_options_default(&options), BC_OK);
+    EXPECT(options.edge_sigma > 0 && options.min_lines >= 1 && options.max_iterations >= 1);
+    /* A first estimate with barrel distortion the straight bars do not have. */
+    bc_camera first = {0}, out = {0}, untouched = {0};
+    EXPECT_STATUS(bc_camera_from_hfov(70.0, 320, 240, 159.5, 119.5, &first), BC_OK);
+    first.k1 = -0.1;
+    bc_refine_report report;
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 1, &options, &out, &report), BC_OK);
+    EXPECT(report.outcome == BC_REFINE_APPLIED);
+    EXPECT(report.lines >= 4 && report.points > 0 && report.curves >= report.lines / 2);
+    EXPECT(report.rms_after_px < report.rms_before_px);
+    EXPECT(report.confidence > 0.0 && report.confidence <= 1.0);
+    EXPECT(report.first_estimate.k1 == first.k1);
+    EXPECT(fabs(out.k1) < 0.07 && out.fx == first.fx);
+    /* NULL options mean the defaults; the report may be NULL. */
+    bc_camera again = {0};
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 1, NULL, &again, NULL), BC_OK);
+    EXPECT(again.k1 == out.k1 && again.cx == out.cx);
+    /* A flat image has no lines: the first estimate stands. */
+    static uint8_t flat[240 * 320];
+    memset(flat, 128, sizeof flat);
+    EXPECT_STATUS(bc_refine_u8(&first, flat, 320, 240, 320, 1, NULL, &out, &report), BC_OK);
+    EXPECT(report.outcome == BC_REFINE_TOO_FEW_LINES && out.k1 == first.k1 && out.cx == first.cx);
+    /* Bad input. */
+    EXPECT_STATUS(bc_refine_u8(NULL, bars, 320, 240, 320, 1, NULL, &out, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_refine_u8(&first, NULL, 320, 240, 320, 1, NULL, &out, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 1, NULL, NULL, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 100, 1, NULL, &untouched, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 0, 240, 320, 1, NULL, &untouched, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 2, NULL, &untouched, NULL), BC_INVALID_ARGUMENT);
+    bc_refine_options bad = options;
+    bad.edge_sigma = NAN;
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 1, &bad, &untouched, NULL), BC_INVALID_ARGUMENT);
+    bad = options;
+    bad.min_lines = 0;
+    EXPECT_STATUS(bc_refine_u8(&first, bars, 320, 240, 320, 1, &bad, &untouched, NULL), BC_INVALID_ARGUMENT);
+    bc_camera folding = first;
+    folding.k1 = -3.0;
+    EXPECT_STATUS(bc_refine_u8(&folding, bars, 320, 240, 320, 1, NULL, &untouched, NULL), BC_INVALID_ARGUMENT);
+    EXPECT(untouched.fx == 0.0);
+}
+
 #if defined(BC_FEATURE_ONNX)
 /* The estimator, on the tiny test model named by BC_TINY_MODEL (the Rust test sets it). */
 static void estimator(void) {
@@ -313,6 +370,21 @@ static void estimator(void) {
     EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 64, 48, 10, 3, &untouched), BC_INVALID_ARGUMENT);
     EXPECT_STATUS(bc_estimator_estimate_u8(est, pixels, 0, 48, 64 * 3, 3, &untouched), BC_INVALID_ARGUMENT);
     EXPECT(untouched.fx == 0.0);
+    /* The refined variant: its report carries the network's own camera. */
+    bc_camera refined = {0};
+    bc_refine_report report;
+    EXPECT_STATUS(bc_estimator_estimate_refined_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, &refined, &report), BC_OK);
+    EXPECT(report.first_estimate.fx == cam.fx && report.first_estimate.k1 == cam.k1);
+    EXPECT(refined.fx == cam.fx);
+    if (report.outcome != BC_REFINE_APPLIED) EXPECT(refined.k1 == cam.k1 && refined.cx == cam.cx);
+    EXPECT_STATUS(bc_estimator_estimate_refined_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, &refined, NULL), BC_OK);
+    EXPECT_STATUS(bc_estimator_estimate_refined_u8(NULL, pixels, 64, 48, 64 * 3, 3, NULL, &refined, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_estimate_refined_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, NULL, NULL), BC_NULL_POINTER);
+    bc_refine_options bad;
+    bc_refine_options_default(&bad);
+    bad.prior_sigma = -1.0;
+    EXPECT_STATUS(bc_estimator_estimate_refined_u8(est, pixels, 64, 48, 64 * 3, 3, &bad, &untouched, NULL), BC_INVALID_ARGUMENT);
+    EXPECT(untouched.fx == 0.0);
     bc_estimator_free(est);
     bc_estimator_free(NULL);
 }
@@ -320,6 +392,7 @@ static void estimator(void) {
 
 int main(void) {
     camera_construction();
+    refinement();
 #if defined(BC_FEATURE_ONNX)
     estimator();
 #endif
