@@ -190,6 +190,27 @@ fn images_without_straight_lines_keep_the_first_estimate() {
 }
 
 #[test]
+fn tiny_and_gray_images_are_handled() {
+    for (w, h) in [(1, 1), (2, 3), (7, 5), (1, 300), (300, 2)] {
+        let size = ImageSize::new(w, h).unwrap();
+        let camera = Camera::from_hfov(60.0, size, f64::from(w) / 2.0, f64::from(h) / 2.0).unwrap();
+        let pixels: Vec<u8> = (0..w * h).map(|i| (i * 37 % 256) as u8).collect();
+        let r = refine_u8(
+            &camera,
+            &pixels,
+            w,
+            h,
+            w as usize,
+            1,
+            &RefineOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(r.outcome, RefineOutcome::TooFewLines, "{w}x{h}");
+        assert_eq!(r.camera, camera);
+    }
+}
+
+#[test]
 fn bad_input_is_an_error() {
     let size = ImageSize::new(64, 48).unwrap();
     let camera = Camera::from_hfov(60.0, size, 31.5, 23.5).unwrap();

@@ -124,20 +124,24 @@ fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     for y in 0..h {
         let src = &gray[y * w..(y + 1) * w];
         let dst = &mut rows[y * w..(y + 1) * w];
-        for (x, out) in dst.iter_mut().enumerate() {
-            let interior = x >= radius && x + radius < w;
-            *out = if interior {
-                src[x - radius..=x + radius]
-                    .iter()
-                    .zip(&taps)
-                    .map(|(v, t)| v * t)
-                    .sum()
-            } else {
-                taps.iter()
-                    .enumerate()
-                    .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize, w)])
-                    .sum()
-            };
+        if w > 2 * radius {
+            // Interior: one pass per tap over the whole row (vectorizes).
+            let inner = w - 2 * radius;
+            for (k, t) in taps.iter().enumerate() {
+                for (o, v) in dst[radius..radius + inner]
+                    .iter_mut()
+                    .zip(&src[k..k + inner])
+                {
+                    *o += t * v;
+                }
+            }
+        }
+        for x in (0..w).filter(|&x| x < radius || x + radius >= w) {
+            dst[x] = taps
+                .iter()
+                .enumerate()
+                .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize, w)])
+                .sum();
         }
     }
     let mut out = vec![0f32; w * h];

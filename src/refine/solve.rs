@@ -259,6 +259,12 @@ impl Problem<'_> {
         if !covers_with_margin(&camera, self.size, self.domain_margin_px) {
             return None;
         }
+        self.cost_inside(u)
+    }
+
+    /// The robust cost at `u`, whose camera is known to cover the image.
+    fn cost_inside(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
+        let camera = self.camera(u)?;
         let lin = self.linearize(&camera, false)?;
         let lines: f64 = lin
             .residuals
@@ -306,9 +312,9 @@ impl Problem<'_> {
             let step = solve_symmetric(&damped, &g.map(|v| -v), free);
             let step: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
             // A step out of the valid domain is pulled back to its edge.
-            let candidate = self.pulled_into_domain(&step).unwrap_or(step);
-            match self.cost(&candidate) {
-                Some((c, cam)) if c < cost => {
+            let candidate = self.pulled_into_domain(&step);
+            match candidate.and_then(|c| self.cost_inside(&c).map(|cost| (c, cost))) {
+                Some((candidate, (c, cam))) if c < cost => {
                     let decrease = (cost - c) / cost.max(f64::MIN_POSITIVE);
                     u = candidate;
                     cost = c;
