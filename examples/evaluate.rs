@@ -270,7 +270,7 @@ fn run(o: &Options) -> Result<(), String> {
             }
         }
     }
-    if o.refine {
+    if o.refine && !o.json {
         println!(
             "refinement: {:?}; better on {} images, worse on {} (mean error map); {:.1} ms per estimate with refinement",
             tally.outcomes,

@@ -21,8 +21,9 @@
 //!
 //! | feature | default | what it brings |
 //! |---------|---------|----------------|
-//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]) |
+//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]); synthetic data ([`synth`]); plumb-line refinement ([`refine`]) |
 //! | `libm`  | no      | float functions from `libm`, for `#![no_std]` builds |
+//! | `onnx`  | no      | single-image calibration with the shipped network, run by tract (`estimator`; implies `std`) |
 //!
 //! With `--no-default-features --features libm` the crate is `#![no_std]` and allocates
 //! nothing: batch functions write into caller-provided slices.
