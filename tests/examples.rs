@@ -105,6 +105,7 @@ fn error_map_prints_the_json_keys_and_writes_a_png() {
         "{}",
         String::from_utf8_lossy(&bad.stderr)
     );
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -247,5 +248,52 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
         .output()
         .expect("runs");
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("model_path"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(feature = "onnx")]
+#[test]
+fn evaluate_reports_both_tables_with_and_without_refinement() {
+    let dir = std::env::temp_dir().join(format!("bc-evaluate-{}", std::process::id()));
+    succeeds(
+        Command::new(example("generate"))
+            .arg("--out")
+            .arg(&dir)
+            .args([
+                "--count", "40", "--width", "160", "--height", "90", "--seed", "5",
+            ])
+            .arg("--quiet"),
+    );
+    let out = succeeds(
+        Command::new(example("evaluate"))
+            .arg("--data")
+            .arg(&dir)
+            .args(["--refine", "--json"]),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let images = v["images"].as_u64().unwrap();
+    assert!(images > 0, "{v}");
+    for transform in ["none", "gaussian_blur", "motion_blur", "gamma", "dropout"] {
+        assert!(
+            v["normalized_mse"][transform].is_number(),
+            "{transform} in {v}"
+        );
+    }
+    for table in [
+        "line_errors",
+        "refined_line_errors",
+        "pinhole_guess_line_errors",
+    ] {
+        let row = &v[table][0];
+        assert_eq!(row["images"], images, "{table} in {v}");
+        assert!(row["top"][1].as_f64().unwrap() >= row["top"][0].as_f64().unwrap());
+    }
+    let outcomes: u64 = v["refine_outcomes"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert_eq!(outcomes, images);
     std::fs::remove_dir_all(&dir).ok();
 }
