@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use tract_onnx::prelude::*;
 
-use crate::gray::luma_from_u8;
+use crate::gray::{luma_from_image, luma_from_u8};
 use crate::refine::{refine_gray, RefineOptions, Refinement};
 use crate::{
     Camera, CameraParameters, Error, ImageSize, ParameterNormalization, PARAMETER_COUNT,
@@ -199,8 +199,17 @@ impl Estimator {
         options: &RefineOptions,
     ) -> Result<RefinedEstimate, Error> {
         let (gray, size) = luma_from_u8(pixels, width, height, stride, channels)?;
-        let network = self.estimate_gray(&gray, size)?;
-        let refinement = refine_gray(&network.camera, &gray, size, options)?;
+        self.refined_from_gray(&gray, size, options)
+    }
+
+    fn refined_from_gray(
+        &self,
+        gray: &[f32],
+        size: ImageSize,
+        options: &RefineOptions,
+    ) -> Result<RefinedEstimate, Error> {
+        let network = self.estimate_gray(gray, size)?;
+        let refinement = refine_gray(&network.camera, gray, size, options)?;
         Ok(RefinedEstimate {
             network,
             refinement,
@@ -216,9 +225,8 @@ impl Estimator {
         image: &image::DynamicImage,
         options: &RefineOptions,
     ) -> Result<RefinedEstimate, Error> {
-        let rgb = image.to_rgb8();
-        let (w, h) = rgb.dimensions();
-        self.estimate_refined_u8(rgb.as_raw(), w, h, w as usize * 3, 3, options)
+        let (gray, size) = luma_from_image(image)?;
+        self.refined_from_gray(&gray, size, options)
     }
 
     /// Predicts the camera of a photo.
@@ -226,9 +234,8 @@ impl Estimator {
     /// # Errors
     /// As [`Estimator::estimate_u8`].
     pub fn estimate_image(&self, image: &image::DynamicImage) -> Result<Estimate, Error> {
-        let rgb = image.to_rgb8();
-        let (w, h) = rgb.dimensions();
-        self.estimate_u8(rgb.as_raw(), w, h, w as usize * 3, 3)
+        let (gray, size) = luma_from_image(image)?;
+        self.estimate_gray(&gray, size)
     }
 
     /// Runs the network on a prepared input: `image` is the model's

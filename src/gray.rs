@@ -38,3 +38,10 @@ pub(crate) fn luma_from_u8(
     }
     Ok((gray, size))
 }
+
+/// [`luma_from_u8`] for an `image` crate image (any colour type, via 8-bit RGB).
+pub(crate) fn luma_from_image(image: &image::DynamicImage) -> Result<(Vec<f32>, ImageSize), Error> {
+    let rgb = image.to_rgb8();
+    let (w, h) = rgb.dimensions();
+    luma_from_u8(rgb.as_raw(), w, h, w as usize * 3, 3)
+}

@@ -4,7 +4,7 @@ use std::ffi::{c_char, CStr};
 
 use brown_conrady::estimator::Estimator;
 
-use crate::guard::{boundary, image_extent, output, slice, Failure};
+use crate::guard::{boundary, output, photo, Failure};
 use crate::refine::{options_or_default, write_report};
 use crate::{bc_camera, bc_refine_options, bc_refine_report, bc_status};
 
@@ -65,12 +65,8 @@ pub unsafe extern "C" fn bc_estimator_estimate_u8(
         // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
         let estimator = unsafe { &(*est).inner };
         let out = output!(out);
-        if !matches!(channels, 1 | 3 | 4) {
-            return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
-        }
-        let len = image_extent(width, height, stride, channels, "pixels")?;
-        // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
-        let data = unsafe { slice(pixels, len, "pixels")? };
+        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
+        let data = unsafe { photo(pixels, width, height, stride, channels)? };
         let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
         *out = bc_camera::from_camera(&estimate.camera);
         Ok(())
@@ -104,12 +100,8 @@ pub unsafe extern "C" fn bc_estimator_estimate_refined_u8(
         let estimator = unsafe { &(*est).inner };
         let options = options_or_default(options)?;
         let out = output!(out);
-        if !matches!(channels, 1 | 3 | 4) {
-            return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
-        }
-        let len = image_extent(width, height, stride, channels, "pixels")?;
-        // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
-        let data = unsafe { slice(pixels, len, "pixels")? };
+        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
+        let data = unsafe { photo(pixels, width, height, stride, channels)? };
         let result =
             estimator.estimate_refined_u8(data, width, height, stride, channels, &options)?;
         let network = bc_camera::from_camera(&result.network.camera);

@@ -149,6 +149,27 @@ pub(crate) fn image_extent(
         .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
 }
 
+/// The bytes of an 8-bit photo of `channels` 1 (gray), 3 (RGB) or 4 (RGBA) interleaved
+/// samples at `pixels`, after checking the channels, the layout and the pointer.
+///
+/// # Safety
+/// A non-null `pixels` must point to `(height - 1) · stride + width · channels` readable
+/// bytes that nothing writes while the slice lives.
+pub(crate) unsafe fn photo<'a>(
+    pixels: *const u8,
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+) -> Result<&'a [u8], Failure> {
+    if !matches!(channels, 1 | 3 | 4) {
+        return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
+    }
+    let len = image_extent(width, height, stride, channels, "pixels")?;
+    // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
+    unsafe { slice(pixels, len, "pixels") }
+}
+
 /// The size in bytes of `len` elements, if it fits an `isize`.
 pub(crate) fn checked_bytes<T>(len: usize, name: &str) -> Result<usize, Failure> {
     len.checked_mul(size_of::<T>())

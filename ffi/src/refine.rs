@@ -3,7 +3,7 @@
 
 use brown_conrady::refine::{refine_u8, RefineOptions, RefineOutcome, Refinement};
 
-use crate::guard::{boundary, check_pointer, image_extent, input, output, slice, Failure};
+use crate::guard::{boundary, check_pointer, input, output, photo, Failure};
 use crate::{bc_camera, bc_status};
 
 /// How [`bc_refine_u8`] and `bc_estimator_estimate_refined_u8` look for lines and how far
@@ -184,12 +184,8 @@ pub unsafe extern "C" fn bc_refine_u8(
         let camera = first.to_camera()?;
         let options = options_or_default(options)?;
         let out = output!(out);
-        if !matches!(channels, 1 | 3 | 4) {
-            return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
-        }
-        let len = image_extent(width, height, stride, channels, "pixels")?;
-        // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
-        let data = unsafe { slice(pixels, len, "pixels")? };
+        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
+        let data = unsafe { photo(pixels, width, height, stride, channels)? };
         let refinement = refine_u8(&camera, data, width, height, stride, channels, &options)?;
         write_report(report, bc_refine_report::new(&refinement, &first))?;
         *out = bc_camera::from_camera(&refinement.camera);

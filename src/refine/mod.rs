@@ -21,7 +21,7 @@ mod solve;
 
 use glam::DVec2;
 
-use crate::gray::luma_from_u8;
+use crate::gray::{luma_from_image, luma_from_u8};
 use crate::{Camera, Criteria, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
 use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
@@ -240,9 +240,8 @@ pub fn refine_image(
     image: &image::DynamicImage,
     options: &RefineOptions,
 ) -> Result<Refinement, Error> {
-    let rgb = image.to_rgb8();
-    let (w, h) = rgb.dimensions();
-    refine_u8(initial, rgb.as_raw(), w, h, w as usize * 3, 3, options)
+    let (gray, size) = luma_from_image(image)?;
+    refine_gray(initial, &gray, size, options)
 }
 
 /// [`refine_u8`] on a luma plane (grey levels in `[0, 255]`, row-major).

@@ -539,38 +539,59 @@ mod tests {
         segments
     }
 
+    /// A 640×360 camera, the segments of straight lines seen through it with
+    /// distortion `truth`, and a prior camera with distortion `prior`.
+    struct Fixture {
+        size: ImageSize,
+        segments: Vec<Segment>,
+        prior: Camera<f64>,
+    }
+
+    impl Fixture {
+        fn new(truth: Distortion, prior: Distortion) -> Fixture {
+            let size = ImageSize::new(640, 360).unwrap();
+            let pinhole = Camera::from_hfov(80.0, size, 325.0, 176.0).unwrap();
+            let segments = line_segments(&pinhole.with_distortion(truth).unwrap(), size);
+            let prior = pinhole.with_distortion(prior).unwrap();
+            Fixture {
+                size,
+                segments,
+                prior,
+            }
+        }
+
+        /// The problem with edge noise `noise` px and a Cauchy scale of `cauchy` noises.
+        fn problem(&self, noise: f64, cauchy: f64, points_per_segment: f64) -> Problem<'_> {
+            Problem {
+                segments: &self.segments,
+                size: self.size,
+                domain_margin_px: 0,
+                prior: &self.prior,
+                sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0],
+                edge_noise_px: noise,
+                cauchy_scale: cauchy,
+                points_per_segment,
+            }
+        }
+    }
+
     #[test]
     fn exact_lines_lead_back_to_the_true_distortion() {
-        let size = ImageSize::new(640, 360).unwrap();
-        let pinhole = Camera::from_hfov(80.0, size, 325.0, 176.0).unwrap();
-        let truth = pinhole
-            .with_distortion(Distortion {
-                k1: -0.21,
-                k2: 0.06,
-                p1: 0.004,
-                p2: -0.003,
-                ..Distortion::NONE
-            })
-            .unwrap();
-        let segments = line_segments(&truth, size);
-        let sigma = [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0];
-        let prior = pinhole
-            .with_distortion(Distortion {
-                k1: -0.1,
-                ..Distortion::NONE
-            })
-            .unwrap();
-        let problem = Problem {
-            segments: &segments,
-            size,
-            domain_margin_px: 0,
-            prior: &prior,
-            sigma,
-            edge_noise_px: 0.01,
-            cauchy_scale: 100.0,
-            points_per_segment: 1e9,
+        let truth = Distortion {
+            k1: -0.21,
+            k2: 0.06,
+            p1: 0.004,
+            p2: -0.003,
+            ..Distortion::NONE
         };
-        let before = problem.rms(&prior).unwrap();
+        let prior = Distortion {
+            k1: -0.1,
+            ..Distortion::NONE
+        };
+        let fixture = Fixture::new(truth, prior);
+        // Exact points: tiny noise, no robust down-weighting, every point counts.
+        let problem = fixture.problem(0.01, 100.0, 1e9);
+        let before = problem.rms(&fixture.prior).unwrap();
         let pair = problem.solve(&[0.0; PARAMETERS], &RADIAL_PAIR, 50).unwrap();
         let all = problem.solve(&pair.u, &ALL, 100).unwrap();
         let after = problem.rms(&all.camera).unwrap();
@@ -586,36 +607,21 @@ mod tests {
 
     #[test]
     fn derivatives_match_finite_differences() {
-        let size = ImageSize::new(640, 360).unwrap();
-        let pinhole = Camera::from_hfov(80.0, size, 325.0, 176.0).unwrap();
-        let truth = pinhole
-            .with_distortion(Distortion {
-                k1: -0.21,
-                k2: 0.06,
-                k3: 0.01,
-                p1: 0.004,
-                p2: -0.003,
-            })
-            .unwrap();
-        let segments = line_segments(&truth, size);
-        let prior = pinhole
-            .with_distortion(Distortion {
-                k1: -0.15,
-                k2: 0.02,
-                p1: 0.001,
-                ..Distortion::NONE
-            })
-            .unwrap();
-        let problem = Problem {
-            segments: &segments,
-            size,
-            domain_margin_px: 0,
-            prior: &prior,
-            sigma: [0.1, 0.1, 0.1, 0.01, 0.01, 20.0, 20.0],
-            edge_noise_px: 0.5,
-            cauchy_scale: 2.0,
-            points_per_segment: 8.0,
+        let truth = Distortion {
+            k1: -0.21,
+            k2: 0.06,
+            k3: 0.01,
+            p1: 0.004,
+            p2: -0.003,
         };
+        let prior = Distortion {
+            k1: -0.15,
+            k2: 0.02,
+            p1: 0.001,
+            ..Distortion::NONE
+        };
+        let fixture = Fixture::new(truth, prior);
+        let problem = fixture.problem(0.5, 2.0, 8.0);
         let u = [0.1, -0.2, 0.05, 0.1, -0.1, 0.2, 0.3];
         let at = problem
             .linearize(&problem.camera(&u).unwrap(), true)
