@@ -152,55 +152,81 @@ impl Mesh<'_> {
         ensure_capacity(self.grid().table_len(format), len)
     }
 
-    /// The source position stored at vertex `(col, row)`, decoded to pixels.
-    #[inline(always)]
-    fn vertex(&self, col: usize, row: usize) -> (f32, f32) {
+    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`. The table's
+    /// format is matched once here, so that each loop decodes its vertices inline.
+    fn row_sources(&self, v: usize, u0: usize, xs: &mut [f32], ys: &mut [f32]) {
         match *self {
             Mesh::F32(g, t) => {
-                let i = row * g.row_len(MeshFormat::F32) + 2 * col;
-                (t[i], t[i + 1])
+                let len = g.row_len(MeshFormat::F32);
+                fill_row(g, v, u0, xs, ys, |col, row| {
+                    let i = row * len + 2 * col;
+                    (t[i], t[i + 1])
+                })
             }
             Mesh::TiLdc(g, t) => {
-                let i = row * g.row_len(MeshFormat::TiLdc) + 2 * col;
+                let len = g.row_len(MeshFormat::TiLdc);
                 let step = (1u32 << g.step_log2) as f32;
-                (
-                    col as f32 * step + f32::from(t[i]) / 8.0,
-                    row as f32 * step + f32::from(t[i + 1]) / 8.0,
-                )
+                fill_row(g, v, u0, xs, ys, |col, row| {
+                    let i = row * len + 2 * col;
+                    (
+                        col as f32 * step + f32::from(t[i]) / 8.0,
+                        row as f32 * step + f32::from(t[i + 1]) / 8.0,
+                    )
+                })
             }
             Mesh::Dw100(g, t) => {
-                let e = t[row * g.row_len(MeshFormat::Dw100) + col];
-                ((e & 0xFFFF) as f32 / 16.0, (e >> 16) as f32 / 16.0)
+                let len = g.row_len(MeshFormat::Dw100);
+                fill_row(g, v, u0, xs, ys, |col, row| {
+                    let e = t[row * len + col];
+                    ((e & 0xFFFF) as f32 / 16.0, (e >> 16) as f32 / 16.0)
+                })
             }
         }
     }
+}
 
-    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the two vertex
-    /// rows around `v` are blended once per vertex column, then stepped along the row.
-    fn row_sources(&self, v: usize, u0: usize, xs: &mut [f32], ys: &mut [f32]) {
-        let m = self.grid().step_log2;
-        let step = 1usize << m;
-        let scale = 1.0 / step as f32;
-        let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
-        let column = |col: usize| {
-            let (a, c) = (self.vertex(col, row), self.vertex(col, row + 1));
-            (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
-        };
-        // Block by block: within a block the position moves by a constant step per pixel.
-        let end = u0 + xs.len();
-        let mut u = u0;
-        while u < end {
-            let col = u >> m;
-            let (left, right) = (column(col), column(col + 1));
-            let block_end = ((col + 1) << m).min(end);
-            let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
-            for k in u..block_end {
-                let t = (k & (step - 1)) as u32 as f32; // u32 converts in one instruction
-                xs[k - u0] = left.0 + dx * t;
-                ys[k - u0] = left.1 + dy * t;
-            }
-            u = block_end;
+/// [`Mesh::row_sources`] with `vertex(col, row)` decoding a vertex to pixels: the two
+/// vertex rows around `v` are blended once per vertex column, then stepped along the row.
+#[inline(always)]
+fn fill_row(
+    grid: MeshGrid,
+    v: usize,
+    u0: usize,
+    xs: &mut [f32],
+    ys: &mut [f32],
+    vertex: impl Fn(usize, usize) -> (f32, f32),
+) {
+    let m = grid.step_log2;
+    let step = 1usize << m;
+    let scale = 1.0 / step as f32;
+    let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
+    let column = |col: usize| {
+        let (a, c) = (vertex(col, row), vertex(col, row + 1));
+        (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
+    };
+    // Block by block: within a block the position moves by a constant step per pixel.
+    // A block's right column is the next one's left.
+    let end = u0 + xs.len();
+    let mut u = u0;
+    let mut left = column(u0 >> m);
+    while u < end {
+        let col = u >> m;
+        let right = column(col + 1);
+        let block_end = ((col + 1) << m).min(end);
+        let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
+        let first = u & (step - 1);
+        let (bx, by) = (
+            &mut xs[u - u0..block_end - u0],
+            &mut ys[u - u0..block_end - u0],
+        );
+        for (j, (x, y)) in bx.iter_mut().zip(by.iter_mut()).enumerate() {
+            // i32 converts to f32 in one (vector) instruction.
+            let t = (first + j) as i32 as f32;
+            *x = left.0 + dx * t;
+            *y = left.1 + dy * t;
         }
+        left = right;
+        u = block_end;
     }
 }
 

@@ -28,13 +28,9 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
 const WEIGHT_BITS: u32 = 11;
 /// `1 << WEIGHT_BITS`.
 const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
-
-/// The fixed-point weights of fractions `ax, ay` in `[0, 1)`.
-#[inline(always)]
-pub(crate) fn weights(ax: f32, ay: f32) -> (u32, u32) {
-    let w = |a: f32| (a * WEIGHT_ONE as f32 + 0.5) as i32 as u32; // in [0, 2048]
-    (w(ax), w(ay))
-}
+/// Positions up to this take the fast path, whose fixed-point coordinates
+/// (`position · 2^WEIGHT_BITS`) must fit an `i32`; beyond it, the general path.
+const FAST_PATH_LIMIT: u32 = (1 << (31 - WEIGHT_BITS)) - 1;
 
 /// Fixed-point bilinear blend, rounded to nearest.
 #[inline(always)]
@@ -56,9 +52,20 @@ impl Sample for u8 {
         (v + 0.5) as u8 // `as` saturates, and maps NaN to 0
     }
     #[inline(always)]
-    fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), _: (f32, f32)) -> Self {
+    fn blend(
+        p00: Self,
+        p01: Self,
+        p10: Self,
+        p11: Self,
+        (wx, wy): (u32, u32),
+        _: (f32, f32),
+    ) -> Self {
+        // In u32: the four weights sum to 2²², so the sum is at most 255 · 2²² < 2³⁰. The
+        // weights do not depend on the channel: inlined, they are computed once per pixel.
         let [a, b, c, d] = [p00, p01, p10, p11].map(u32::from);
-        blend_fixed(a, b, c, d, w) as u8 // a convex combination: at most 255
+        let (vx, vy) = (WEIGHT_ONE - wx, WEIGHT_ONE - wy);
+        let sum = a * (vx * vy) + b * (wx * vy) + c * (vx * wy) + d * (wx * wy);
+        ((sum + (1 << (2 * WEIGHT_BITS - 1))) >> (2 * WEIGHT_BITS)) as u8 // at most 255
     }
 }
 
@@ -315,7 +322,8 @@ struct Sampler<'a, S> {
     src: &'a ImageRef<'a, S>,
     border: Border<S>,
     channels: usize,
-    /// `width - 1` and `height - 1`: positions below them have all four neighbours inside.
+    /// `width - 1` and `height - 1` (at most [`FAST_PATH_LIMIT`]): positions below them have
+    /// all four neighbours inside and take the fixed-point fast path.
     last_x: f32,
     last_y: f32,
 }
@@ -326,8 +334,8 @@ impl<'a, S: Sample> Sampler<'a, S> {
             src,
             border,
             channels: src.channels as usize,
-            last_x: (src.width - 1) as f32,
-            last_y: (src.height - 1) as f32,
+            last_x: (src.width - 1).min(FAST_PATH_LIMIT) as f32,
+            last_y: (src.height - 1).min(FAST_PATH_LIMIT) as f32,
         }
     }
 
@@ -373,18 +381,21 @@ impl<'a, S: Sample> Sampler<'a, S> {
     fn bilinear<const C: usize>(&self, x: f32, y: f32, out: &mut [S]) {
         // Fast path: all four neighbours inside (comparisons are false for NaN).
         if x >= 0.0 && y >= 0.0 && x < self.last_x && y < self.last_y {
-            // Truncation is floor here; i32 converts to and from f32 in one instruction.
-            let (xi, yi) = (x as i32, y as i32);
-            let (ax, ay) = (x - xi as f32, y - yi as f32);
-            let (xi, yi) = (xi as usize, yi as usize);
+            // Positions in fixed point (1/2048 px, truncated: x ≥ 0 so truncation is
+            // floor): the integer part and the weight from one conversion per axis.
+            // (`as i32` is one instruction on x86-64, `as u32` is not; both are exact here.)
+            let fixed = |v: f32| (v * WEIGHT_ONE as f32) as i32 as u32;
+            let (xf, yf) = (fixed(x), fixed(y));
+            let (xi, yi) = ((xf >> WEIGHT_BITS) as usize, (yf >> WEIGHT_BITS) as usize);
+            let w = (xf & (WEIGHT_ONE - 1), yf & (WEIGHT_ONE - 1));
+            let exact = (x - xi as f32, y - yi as f32);
             let stride = self.src.stride;
             let base = yi * stride + xi * C;
             // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
             let window = &self.src.data[base..base + stride + 2 * C];
             let (top, bottom) = window.split_at(stride);
-            let w = weights(ax, ay);
             for c in 0..C {
-                out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, (ax, ay));
+                out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
             }
             return;
         }
