@@ -152,81 +152,102 @@ impl Mesh<'_> {
         ensure_capacity(self.grid().table_len(format), len)
     }
 
-    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`. The table's
-    /// format is matched once here, so that each loop decodes its vertices inline.
-    fn row_sources(&self, v: usize, u0: usize, xs: &mut [f32], ys: &mut [f32]) {
+    /// The source position stored at vertex `(col, row)`, decoded to pixels.
+    #[inline(always)]
+    fn vertex(&self, col: usize, row: usize) -> (f32, f32) {
         match *self {
             Mesh::F32(g, t) => {
-                let len = g.row_len(MeshFormat::F32);
-                fill_row(g, v, u0, xs, ys, |col, row| {
-                    let i = row * len + 2 * col;
-                    (t[i], t[i + 1])
-                })
+                let i = row * g.row_len(MeshFormat::F32) + 2 * col;
+                (t[i], t[i + 1])
             }
             Mesh::TiLdc(g, t) => {
-                let len = g.row_len(MeshFormat::TiLdc);
+                let i = row * g.row_len(MeshFormat::TiLdc) + 2 * col;
                 let step = (1u32 << g.step_log2) as f32;
-                fill_row(g, v, u0, xs, ys, |col, row| {
-                    let i = row * len + 2 * col;
-                    (
-                        col as f32 * step + f32::from(t[i]) / 8.0,
-                        row as f32 * step + f32::from(t[i + 1]) / 8.0,
-                    )
-                })
+                (
+                    col as f32 * step + f32::from(t[i]) / 8.0,
+                    row as f32 * step + f32::from(t[i + 1]) / 8.0,
+                )
             }
             Mesh::Dw100(g, t) => {
-                let len = g.row_len(MeshFormat::Dw100);
-                fill_row(g, v, u0, xs, ys, |col, row| {
-                    let e = t[row * len + col];
-                    ((e & 0xFFFF) as f32 / 16.0, (e >> 16) as f32 / 16.0)
-                })
+                let e = t[row * g.row_len(MeshFormat::Dw100) + col];
+                ((e & 0xFFFF) as f32 / 16.0, (e >> 16) as f32 / 16.0)
             }
         }
     }
 }
 
-/// [`Mesh::row_sources`] with `vertex(col, row)` decoding a vertex to pixels: the two
-/// vertex rows around `v` are blended once per vertex column, then stepped along the row.
-#[inline(always)]
-fn fill_row(
-    grid: MeshGrid,
-    v: usize,
-    u0: usize,
-    xs: &mut [f32],
-    ys: &mut [f32],
-    vertex: impl Fn(usize, usize) -> (f32, f32),
-) {
-    let m = grid.step_log2;
-    let step = 1usize << m;
-    let scale = 1.0 / step as f32;
-    let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
-    let column = |col: usize| {
-        let (a, c) = (vertex(col, row), vertex(col, row + 1));
-        (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
-    };
-    // Block by block: within a block the position moves by a constant step per pixel.
-    // A block's right column is the next one's left.
-    let end = u0 + xs.len();
-    let mut u = u0;
-    let mut left = column(u0 >> m);
-    while u < end {
-        let col = u >> m;
-        let right = column(col + 1);
-        let block_end = ((col + 1) << m).min(end);
-        let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
-        let first = u & (step - 1);
-        let (bx, by) = (
-            &mut xs[u - u0..block_end - u0],
-            &mut ys[u - u0..block_end - u0],
-        );
-        for (j, (x, y)) in bx.iter_mut().zip(by.iter_mut()).enumerate() {
-            // i32 converts to f32 in one (vector) instruction.
-            let t = (first + j) as i32 as f32;
-            *x = left.0 + dx * t;
-            *y = left.1 + dy * t;
+/// Vertex columns a segment of [`SEGMENT`] pixels spans, at most (step 1).
+const SEGMENT_COLUMNS: usize = SEGMENT + 2;
+
+/// The vertices of one segment of one band of vertex rows, decoded once and reused for
+/// every output row of the band (`remap_with` visits rows band by band).
+struct SegmentVertices {
+    /// `(vertex row, first vertex column)` of what is decoded, if anything.
+    key: Option<(usize, usize)>,
+    /// The vertices of the band's top and bottom rows.
+    top: [(f32, f32); SEGMENT_COLUMNS],
+    bottom: [(f32, f32); SEGMENT_COLUMNS],
+}
+
+impl SegmentVertices {
+    fn new() -> Self {
+        SegmentVertices {
+            key: None,
+            top: [(0.0, 0.0); SEGMENT_COLUMNS],
+            bottom: [(0.0, 0.0); SEGMENT_COLUMNS],
         }
-        left = right;
-        u = block_end;
+    }
+
+    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the two vertex
+    /// rows around `v` are blended once per vertex column, then stepped along the row.
+    fn row_sources(
+        &mut self,
+        mesh: &Mesh<'_>,
+        v: usize,
+        u0: usize,
+        xs: &mut [f32],
+        ys: &mut [f32],
+    ) {
+        let m = mesh.grid().step_log2;
+        let step = 1usize << m;
+        let scale = 1.0 / step as f32;
+        let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
+        let (first_col, last_col) = (u0 >> m, (u0 + xs.len() - 1) >> m);
+        if self.key != Some((row, first_col)) {
+            for (k, col) in (first_col..=last_col + 1).enumerate() {
+                self.top[k] = mesh.vertex(col, row);
+                self.bottom[k] = mesh.vertex(col, row + 1);
+            }
+            self.key = Some((row, first_col));
+        }
+        let column = |k: usize| {
+            let (a, c) = (self.top[k], self.bottom[k]);
+            (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
+        };
+        // Block by block: within a block the position moves by a constant step per pixel.
+        // A block's right column is the next one's left.
+        let end = u0 + xs.len();
+        let mut u = u0;
+        let mut left = column(0);
+        while u < end {
+            let col = u >> m;
+            let right = column(col + 1 - first_col);
+            let block_end = ((col + 1) << m).min(end);
+            let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
+            let first = u & (step - 1);
+            let (bx, by) = (
+                &mut xs[u - u0..block_end - u0],
+                &mut ys[u - u0..block_end - u0],
+            );
+            for (j, (x, y)) in bx.iter_mut().zip(by.iter_mut()).enumerate() {
+                // i32 converts to f32 in one (vector) instruction.
+                let t = (first + j) as i32 as f32;
+                *x = left.0 + dx * t;
+                *y = left.1 + dy * t;
+            }
+            left = right;
+            u = block_end;
+        }
     }
 }
 
@@ -350,10 +371,11 @@ impl<T: Real> Camera<T> {
         let (mut max_px, mut sum) = (0.0f64, 0.0f64);
         let width = size.width as usize;
         let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
+        let mut vertices = SegmentVertices::new();
         for v in 0..size.height as usize {
             for u0 in (0..width).step_by(SEGMENT) {
                 let len = SEGMENT.min(width - u0);
-                mesh.row_sources(v, u0, &mut xs[..len], &mut ys[..len]);
+                vertices.row_sources(mesh, v, u0, &mut xs[..len], &mut ys[..len]);
                 for (k, (&mu, &mv)) in xs[..len].iter().zip(&ys[..len]).enumerate() {
                     let (eu, ev) =
                         self.source_of(&ray, T::from_f64((u0 + k) as f64), T::from_f64(v as f64));
@@ -402,7 +424,9 @@ pub fn remap_mesh<S: Sample>(
             "its grid does not match the destination size",
         ));
     }
-    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
-        mesh.row_sources(v, u0, xs, ys)
+    let mut vertices = SegmentVertices::new();
+    let band = 1usize << grid.step_log2;
+    remap_with(src, dst, interpolation, border, band, |v, u0, xs, ys| {
+        vertices.row_sources(mesh, v, u0, xs, ys)
     })
 }

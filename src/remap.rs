@@ -209,7 +209,7 @@ pub fn remap<S: Sample>(
     ensure_capacity(n, map_x.len())?;
     ensure_capacity(n, map_y.len())?;
     let width = dst.width as usize;
-    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
+    remap_with(src, dst, interpolation, border, 1, |v, u0, xs, ys| {
         let start = v * width + u0;
         xs.copy_from_slice(&map_x[start..start + xs.len()]);
         ys.copy_from_slice(&map_y[start..start + ys.len()]);
@@ -234,7 +234,7 @@ pub fn remap_fixed<S: Sample>(
     ensure_capacity(n, frac.len())?;
     let width = dst.width as usize;
     const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
-    remap_with(src, dst, interpolation, border, |v, u0, xs, ys| {
+    remap_with(src, dst, interpolation, border, 1, |v, u0, xs, ys| {
         for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
             let i = v * width + u0 + k;
             let f = frac[i] & 1023;
@@ -248,12 +248,15 @@ pub fn remap_fixed<S: Sample>(
 pub(crate) const SEGMENT: usize = 128;
 
 /// The remap loop. `positions(v, u0, xs, ys)` fills the source positions of destination
-/// pixels `u0..u0 + xs.len()` of row `v`, at most [`SEGMENT`] at a time.
+/// pixels `u0..u0 + xs.len()` of row `v`, at most [`SEGMENT`] at a time. Rows are visited
+/// in bands of `band` (at least 1): each segment's columns for all rows of a band, then the
+/// next segment, so that a mesh decodes a segment's vertices once per band.
 pub(crate) fn remap_with<S: Sample>(
     src: &ImageRef<'_, S>,
     dst: &mut ImageMut<'_, S>,
     interpolation: Interpolation,
     border: Border<S>,
+    band: usize,
     positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
 ) -> Result<(), Error> {
     check_layout(
@@ -278,39 +281,39 @@ pub(crate) fn remap_with<S: Sample>(
     }
     let sampler = Sampler::new(src, border);
     match dst.channels {
-        1 => rows::<S, 1>(&sampler, dst, interpolation, positions),
-        3 => rows::<S, 3>(&sampler, dst, interpolation, positions),
-        _ => rows::<S, 4>(&sampler, dst, interpolation, positions),
+        1 => rows::<S, 1>(&sampler, dst, interpolation, band, positions),
+        3 => rows::<S, 3>(&sampler, dst, interpolation, band, positions),
+        _ => rows::<S, 4>(&sampler, dst, interpolation, band, positions),
     }
     Ok(())
 }
 
-/// The row loop for `C` channels.
+/// The row loop for `C` channels (see [`remap_with`]).
 fn rows<S: Sample, const C: usize>(
     sampler: &Sampler<'_, S>,
     dst: &mut ImageMut<'_, S>,
     interpolation: Interpolation,
+    band: usize,
     mut positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
 ) {
-    let width = dst.width as usize;
+    let (width, height, stride) = (dst.width as usize, dst.height as usize, dst.stride);
+    let band = band.max(1);
     let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
-    for (v, out_row) in dst
-        .data
-        .chunks_mut(dst.stride)
-        .take(dst.height as usize)
-        .enumerate()
-    {
+    for v0 in (0..height).step_by(band) {
         for u0 in (0..width).step_by(SEGMENT) {
             let len = SEGMENT.min(width - u0);
-            positions(v, u0, &mut xs[..len], &mut ys[..len]);
-            let out = &mut out_row[u0 * C..(u0 + len) * C];
-            let pixels = out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]);
-            match interpolation {
-                Interpolation::Bilinear => {
-                    pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
-                }
-                Interpolation::Nearest => {
-                    pixels.for_each(|((px, &x), &y)| sampler.nearest(x, y, px))
+            for v in v0..(v0 + band).min(height) {
+                positions(v, u0, &mut xs[..len], &mut ys[..len]);
+                let start = v * stride + u0 * C;
+                let out = &mut dst.data[start..start + len * C];
+                let pixels = out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]);
+                match interpolation {
+                    Interpolation::Bilinear => {
+                        pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
+                    }
+                    Interpolation::Nearest => {
+                        pixels.for_each(|((px, &x), &y)| sampler.nearest(x, y, px))
+                    }
                 }
             }
         }
