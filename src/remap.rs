@@ -60,12 +60,15 @@ impl Sample for u8 {
         (wx, wy): (u32, u32),
         _: (f32, f32),
     ) -> Self {
-        // In u32: the four weights sum to 2²², so the sum is at most 255 · 2²² < 2³⁰. The
-        // weights do not depend on the channel: inlined, they are computed once per pixel.
-        let [a, b, c, d] = [p00, p01, p10, p11].map(u32::from);
-        let (vx, vy) = (WEIGHT_ONE - wx, WEIGHT_ONE - wy);
-        let sum = a * (vx * vy) + b * (wx * vy) + c * (vx * wy) + d * (wx * wy);
-        ((sum + (1 << (2 * WEIGHT_BITS - 1))) >> (2 * WEIGHT_BITS)) as u8 // at most 255
+        // Three exact lerps in i32, one multiplication each: `top = a·2¹¹ + (b - a)·wx` is
+        // `a·(2¹¹ - wx) + b·wx` (below 2¹⁹), and the vertical lerp of `top` and `bottom`
+        // is the full bilinear sum times 2²² (below 2³⁰), rounded once.
+        let [a, b, c, d] = [p00, p01, p10, p11].map(i32::from);
+        let (wx, wy) = (wx as i32, wy as i32);
+        let top = (a << WEIGHT_BITS) + (b - a) * wx;
+        let bottom = (c << WEIGHT_BITS) + (d - c) * wx;
+        let sum = (top << WEIGHT_BITS) + (bottom - top) * wy;
+        ((sum + (1 << (2 * WEIGHT_BITS - 1))) >> (2 * WEIGHT_BITS)) as u8 // in [0, 255]
     }
 }
 
@@ -397,6 +400,8 @@ impl<'a, S: Sample> Sampler<'a, S> {
             // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
             let window = &self.src.data[base..base + stride + 2 * C];
             let (top, bottom) = window.split_at(stride);
+            // One bounds check here, none per channel below.
+            let out = &mut out[..C];
             for c in 0..C {
                 out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
             }
