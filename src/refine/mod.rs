@@ -1,7 +1,8 @@
 //! Plumb-line refinement (feature `std`): the straight lines of the scene, seen through the
 //! lens, make a first estimate of the camera (the network's, say) exact.
 //!
-//! 1. Edge points with sub-pixel positions ([`edges`](self)), chained into curves.
+//! 1. Edge points with sub-pixel positions along the exact gradient direction, chained into
+//!    curves.
 //! 2. The curves are undistorted with the current camera and cut into straight pieces
 //!    whose points lie within a tolerance of a line; pieces long enough are the evidence.
 //! 3. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
