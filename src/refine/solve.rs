@@ -68,6 +68,14 @@ pub(crate) struct Solution {
     pub posterior_sd: [f64; PARAMETERS],
 }
 
+/// The cost at one point of the search, with what computing it undistorted.
+struct Evaluation {
+    cost: f64,
+    camera: Camera<f64>,
+    /// The segment points undistorted through `camera`.
+    solved: Vec<DVec2>,
+}
+
 /// Line residuals and their derivatives with respect to `u`, for one camera.
 struct Linearization {
     residuals: Vec<f64>,
@@ -111,18 +119,33 @@ impl Problem<'_> {
     /// Residuals (pixels) of every segment point, and their derivatives; `None` when a point
     /// cannot be undistorted.
     fn linearize(&self, camera: &Camera<f64>, with_jacobian: bool) -> Option<Linearization> {
-        let criteria = super::SOLVE_CRITERIA;
-        let k = camera.intrinsics();
-        // Every point at once through the vectorized inverse (ideal pixels).
+        let solved = self.undistorted(camera)?;
+        Some(self.linearize_at(camera, &solved, with_jacobian))
+    }
+
+    /// Every segment point undistorted through `camera` (ideal pixels, in segment order),
+    /// all at once through the vectorized inverse; `None` when one cannot be.
+    fn undistorted(&self, camera: &Camera<f64>) -> Option<Vec<DVec2>> {
         let mut solved: Vec<DVec2> = self
             .segments
             .iter()
             .flat_map(|s| s.points.iter().copied())
             .collect();
         camera
-            .undistort_pixels_in_place(&mut solved, &criteria)
+            .undistort_pixels_in_place(&mut solved, &super::SOLVE_CRITERIA)
             .status()
             .ok()?;
+        Some(solved)
+    }
+
+    /// [`Problem::linearize`] from the points [`Problem::undistorted`] gave for `camera`.
+    fn linearize_at(
+        &self,
+        camera: &Camera<f64>,
+        solved: &[DVec2],
+        with_jacobian: bool,
+    ) -> Linearization {
+        let k = camera.intrinsics();
         let mut residuals = Vec::with_capacity(solved.len());
         let mut weights = Vec::with_capacity(solved.len());
         let mut jacobian = Vec::with_capacity(if with_jacobian { solved.len() } else { 0 });
@@ -155,11 +178,11 @@ impl Problem<'_> {
                 );
             }
         }
-        Some(Linearization {
+        Linearization {
             residuals,
             weights,
             jacobian,
-        })
+        }
     }
 
     /// Derivatives of the residuals `rᵢ = n·(Pᵢ - P̄)` of one segment, the line refitted as
@@ -254,7 +277,7 @@ impl Problem<'_> {
     }
 
     /// The robust cost at `u`, or `None` outside the valid domain.
-    fn cost(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
+    fn cost(&self, u: &[f64; PARAMETERS]) -> Option<Evaluation> {
         let camera = self.camera(u)?;
         if !covers_with_margin(&camera, self.size, self.domain_margin_px) {
             return None;
@@ -263,16 +286,21 @@ impl Problem<'_> {
     }
 
     /// The robust cost at `u`, whose camera is known to cover the image.
-    fn cost_inside(&self, u: &[f64; PARAMETERS]) -> Option<(f64, Camera<f64>)> {
+    fn cost_inside(&self, u: &[f64; PARAMETERS]) -> Option<Evaluation> {
         let camera = self.camera(u)?;
-        let lin = self.linearize(&camera, false)?;
+        let solved = self.undistorted(&camera)?;
+        let lin = self.linearize_at(&camera, &solved, false);
         let lines: f64 = lin
             .residuals
             .iter()
             .zip(&lin.weights)
             .map(|(&r, w)| w * self.robust(r).0)
             .sum();
-        Some((lines + u.iter().map(|v| v * v).sum::<f64>(), camera))
+        Some(Evaluation {
+            cost: lines + u.iter().map(|v| v * v).sum::<f64>(),
+            camera,
+            solved,
+        })
     }
 
     /// The robust root-mean-square line residual through `camera`, pixels (the Cauchy
@@ -298,10 +326,14 @@ impl Problem<'_> {
     ) -> Option<Solution> {
         // The parameters held fixed keep their starting values.
         let mut u = *start;
-        let (mut cost, mut camera) = self.cost(&u)?;
+        let Evaluation {
+            mut cost,
+            mut camera,
+            solved,
+        } = self.cost(&u)?;
         let mut damping = INITIAL_DAMPING;
         let mut iterations = 0;
-        let mut normal = self.normal_equations(&camera, &u, free)?;
+        let mut normal = self.normal_equations(&camera, &solved, &u, free);
         while iterations < max_iterations && damping < MAX_DAMPING {
             iterations += 1;
             let (a, g) = &normal;
@@ -313,14 +345,15 @@ impl Problem<'_> {
             let step: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
             // A step out of the valid domain is pulled back to its edge.
             let candidate = self.pulled_into_domain(&step);
-            match candidate.and_then(|c| self.cost_inside(&c).map(|cost| (c, cost))) {
-                Some((candidate, (c, cam))) if c < cost => {
-                    let decrease = (cost - c) / cost.max(f64::MIN_POSITIVE);
+            match candidate.and_then(|c| self.cost_inside(&c).map(|e| (c, e))) {
+                Some((candidate, e)) if e.cost < cost => {
+                    let decrease = (cost - e.cost) / cost.max(f64::MIN_POSITIVE);
                     u = candidate;
-                    cost = c;
-                    camera = cam;
+                    cost = e.cost;
+                    camera = e.camera;
                     damping = (damping / DAMPING_FACTOR).max(1e-12);
-                    normal = self.normal_equations(&camera, &u, free)?;
+                    // The candidate's undistorted points serve its normal equations too.
+                    normal = self.normal_equations(&camera, &e.solved, &u, free);
                     if decrease < RELATIVE_DECREASE {
                         break;
                     }
@@ -350,10 +383,11 @@ impl Problem<'_> {
     fn normal_equations(
         &self,
         camera: &Camera<f64>,
+        solved: &[DVec2],
         u: &[f64; PARAMETERS],
         free: &Free,
-    ) -> Option<([[f64; PARAMETERS]; PARAMETERS], [f64; PARAMETERS])> {
-        let lin = self.linearize(camera, true)?;
+    ) -> ([[f64; PARAMETERS]; PARAMETERS], [f64; PARAMETERS]) {
+        let lin = self.linearize_at(camera, solved, true);
         let mut a = [[0.0; PARAMETERS]; PARAMETERS];
         let mut g = [0.0; PARAMETERS];
         let inv_noise = 1.0 / self.edge_noise_px;
@@ -385,7 +419,7 @@ impl Problem<'_> {
                 g[i] += u[i];
             }
         }
-        Some((a, g))
+        (a, g)
     }
 
     /// How much the lines narrowed the corners' positions: the root of the trace of their
