@@ -56,10 +56,25 @@ impl<T: Real> Distortion<T> {
         let xy = x * y;
         let r2 = x2 + y2;
         let radial_excess = r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
+        let (tx, ty) = self.tangential_terms(x2, y2, xy, r2);
+        (x * radial_excess + tx, y * radial_excess + ty)
+    }
+
+    /// The tangential part of the displacement alone.
+    #[inline(always)]
+    pub(crate) fn tangential_xy(&self, x: T, y: T) -> (T, T) {
+        let x2 = x * x;
+        let y2 = y * y;
+        self.tangential_terms(x2, y2, x * y, x2 + y2)
+    }
+
+    #[inline(always)]
+    fn tangential_terms(&self, x2: T, y2: T, xy: T, r2: T) -> (T, T) {
         let two_xy = xy + xy;
-        let dx = x * radial_excess + self.p1 * two_xy + self.p2 * (r2 + x2 + x2);
-        let dy = y * radial_excess + self.p1 * (r2 + y2 + y2) + self.p2 * two_xy;
-        (dx, dy)
+        (
+            self.p1 * two_xy + self.p2 * (r2 + x2 + x2),
+            self.p1 * (r2 + y2 + y2) + self.p2 * two_xy,
+        )
     }
 
     /// The Jacobian's three distinct entries `(∂x_d/∂x, ∂x_d/∂y = ∂y_d/∂x, ∂y_d/∂y)`.

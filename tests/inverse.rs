@@ -30,6 +30,30 @@ for_both_precisions! {
         eprintln!("worst residual {worst:e} px, most iterations {most_iterations}");
     }
 
+    fn long_batches_start_close_enough_for_two_newton_steps<T>() {
+        // The strong lens of benches/points.rs; every distorted pixel of a 1920×1080 grid.
+        let size = ImageSize::new(1920, 1080).unwrap();
+        let pinhole = Camera::<T>::from_hfov(T::from_f64(90.0), size, T::from_f64(959.5), T::from_f64(539.5)).unwrap();
+        let [k1, k2, k3, p1, p2] = [-0.28, 0.09, -0.012, 0.0007, -0.0004].map(T::from_f64);
+        let cam = pinhole.with_distortion(Distortion { k1, k2, k3, p1, p2 }).unwrap();
+        let ideal: Vec<_> = (0..1080)
+            .step_by(7)
+            .flat_map(|v| (0..1920).step_by(7).map(move |u| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)))))
+            .collect();
+        let mut points = ideal.clone();
+        cam.distort_pixels_in_place(&mut points).unwrap();
+        let criteria = Criteria::<T>::default();
+        let report = cam.undistort_pixels_in_place(&mut points, &criteria);
+        assert_eq!(report.status(), Ok(()), "{report:?}");
+        assert!(report.max_residual_px <= criteria.tolerance_px, "{report:?}");
+        // From the targets themselves the same points take four steps.
+        assert!(report.max_iterations <= 2, "{report:?}");
+        let scale = if T::EPSILON.to_f64() > 1e-10 { 1e-2 } else { 1e-6 };
+        for (p, q) in ideal.iter().zip(&points) {
+            assert!(support::distance::<T>(*p, *q) < scale, "{p:?} came back as {q:?}");
+        }
+    }
+
     fn points_beyond_the_fold_are_out_of_domain<T>() {
         // k1 = -0.4: r_max² = 1/1.2, and the fold circle maps to radius r_max·(1 - 0.4·r_max²).
         let radial = support::camera::<T>([500.0, 500.0, 320.0, 240.0], [-0.4, 0.0, 0.0, 0.0, 0.0]);

@@ -87,34 +87,84 @@ proptest! {
     }
 }
 
+/// Where the batch inverse starts its points: at the target, as the pointwise solver does,
+/// in short batches; from a radial inverse fitted over the targets in long ones.
+#[derive(PartialEq)]
+enum Start {
+    AtTarget,
+    Fitted,
+}
+
+/// Distorted images of `count` points inside the domain, and some raw pixels that may not
+/// be: the batch inverse gives the pointwise solver's answers (to 1e-9 px), NaN where that
+/// fails, and counts the failures.
+fn batch_agrees_with_pointwise(
+    cam: &Camera<f64>,
+    seed: u64,
+    count: usize,
+    start: Start,
+) -> Result<(), TestCaseError> {
+    let mut rng = SplitMix64::new(seed);
+    let points: Vec<DVec2> = (0..count)
+        .map(|i| {
+            let p = point_within(cam, rng.next_f64() * 0.99, rng.next_f64() * 6.3, R_CAP);
+            if i % 3 == 0 {
+                cam.to_pixel(p)
+            } else {
+                cam.distort_pixel(cam.to_pixel(p))
+            }
+        })
+        .collect();
+    let mut out = vec![DVec2::ZERO; points.len()];
+    let criteria = Criteria::default();
+    let report = cam.undistort_pixels(&points, &mut out, &criteria).unwrap();
+    let mut failed = 0;
+    for (p, q) in points.iter().zip(&out) {
+        match cam.undistort_pixel(*p, &criteria) {
+            Ok(s) if s.converged => {
+                prop_assert!((s.point - *q).length() <= 1e-9, "{p}: {s:?} vs {q}")
+            }
+            _ if q.is_nan() => failed += 1,
+            _ if start == Start::AtTarget => prop_assert!(false, "{p} failed alone but gave {q}"),
+            _ => {
+                // The batch started elsewhere and may settle a point the damped solver does
+                // not; its answer must then be a true one.
+                let ideal = cam.to_normalized(*q);
+                prop_assert!(
+                    cam.is_valid_normalized(ideal),
+                    "{p} failed alone, gave {q} outside the domain"
+                );
+                let error = (cam.distort_pixel(*q) - *p).length();
+                prop_assert!(
+                    error <= 1e-9,
+                    "{p} failed alone, gave {q} off by {error:e} px"
+                );
+            }
+        }
+    }
+    prop_assert_eq!(
+        failed,
+        report.invalid + report.out_of_domain + report.not_converged
+    );
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(support::config(100))]
+
+    #[test]
+    fn long_batches_agree_with_the_pointwise_solver(k in intrinsics(), d in coefficients(), seed in any::<u64>()) {
+        batch_agrees_with_pointwise(&camera::<f64>(k, d), seed, 600, Start::Fitted)?;
+    }
+}
+
 proptest! {
     #![proptest_config(support::config(500))]
 
     #[test]
     fn batch_inverse_agrees_with_the_pointwise_solver(k in intrinsics(), d in coefficients(), seed in any::<u64>()) {
-        let cam = camera::<f64>(k, d);
-        let mut rng = SplitMix64::new(seed);
-        // Distorted images of points inside the domain, and some raw pixels that may not be.
-        let points: Vec<DVec2> = (0..37)
-            .map(|i| {
-                let p = point_within(&cam, rng.next_f64() * 0.99, rng.next_f64() * 6.3, R_CAP);
-                if i % 3 == 0 { cam.to_pixel(p) } else { cam.distort_pixel(cam.to_pixel(p)) }
-            })
-            .collect();
-        let mut out = vec![DVec2::ZERO; points.len()];
-        let criteria = Criteria::default();
-        let report = cam.undistort_pixels(&points, &mut out, &criteria).unwrap();
-        let mut failed = 0;
-        for (p, q) in points.iter().zip(&out) {
-            match cam.undistort_pixel(*p, &criteria) {
-                Ok(s) if s.converged => prop_assert!((s.point - *q).length() <= 1e-9, "{p}: {s:?} vs {q}"),
-                _ => {
-                    failed += 1;
-                    prop_assert!(q.x.is_nan() && q.y.is_nan(), "{p} failed alone but gave {q}");
-                }
-            }
-        }
-        prop_assert_eq!(failed, report.invalid + report.out_of_domain + report.not_converged);
+        // Short batches start every point at its target, as the pointwise solver does.
+        batch_agrees_with_pointwise(&camera::<f64>(k, d), seed, 37, Start::AtTarget)?;
     }
 
     #[test]

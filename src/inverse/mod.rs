@@ -6,6 +6,10 @@
 //! (halved) until it stays inside the valid domain and lowers the residual, and each result
 //! says how the solve ended.
 
+mod radial_start;
+
+use radial_start::RadialStart;
+
 use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, LANES};
 use crate::model::Local;
 use crate::{Camera, Error, Real};
@@ -44,6 +48,9 @@ const MAX_PULLS_TO_CENTRE: u32 = 2200;
 /// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
 /// unfinished points go to the damped solver.
 const LOCKSTEP_ITERATIONS: u32 = 8;
+/// Batches at least this long fit a [`RadialStart`] (a few microseconds) before solving;
+/// shorter ones start each point at its target.
+const FITTED_START_MIN_POINTS: usize = 512;
 /// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
 /// Jacobian determinant) is reported as outside the domain rather than as not converged.
 const NEAR_FOLD: f64 = 0.05;
@@ -191,8 +198,12 @@ impl<T: Real> Camera<T> {
     ///
     /// Chunks of points first take plain Newton steps in lockstep (vectorized); a point
     /// whose result is not a converged point of the valid domain is then solved again, alone,
-    /// by the damped solver of [`Camera::undistort_pixel`]. Both start at the target and
-    /// take the same full Newton steps where no damping is needed, so their answers agree.
+    /// by the damped solver of [`Camera::undistort_pixel`], from its target. Batches of 512
+    /// points or more start the lockstep steps from the radial inverse fitted over their
+    /// targets (within hundredths of a pixel for ordinary lenses: two steps instead of four
+    /// reach 1e-12 px); shorter ones start at the targets. Every answer meets the criteria
+    /// either way, and agrees with the damped solver's to far below a pixel (1e-9 px in the
+    /// property tests).
     ///
     /// # Errors
     /// [`Error::BufferTooSmall`] when `output` is shorter than `input`. Per-point failures
@@ -204,8 +215,9 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> Result<BatchReport<T>, Error> {
         let mut report = BatchReport::default();
+        let start = self.fitted_start(input);
         map_chunks_into(input, output, |chunk| {
-            self.undistort_chunk(chunk, criteria, &mut report)
+            self.undistort_chunk(chunk, criteria, start.as_ref(), &mut report)
         })?;
         report.max_residual_px = report.max_residual_px.sqrt();
         Ok(report)
@@ -219,20 +231,44 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> BatchReport<T> {
         let mut report = BatchReport::default();
+        let start = self.fitted_start(points);
         map_chunks_in_place(points, |chunk| {
-            self.undistort_chunk(chunk, criteria, &mut report)
+            self.undistort_chunk(chunk, criteria, start.as_ref(), &mut report)
         });
         report.max_residual_px = report.max_residual_px.sqrt();
         report
     }
 
-    /// One chunk of the batch inverse. `report.max_residual_px` holds the squared residual
-    /// until the batch ends.
+    /// The radial inverse fitted over a long batch's targets (see [`RadialStart`]).
+    #[inline(never)]
+    fn fitted_start(&self, distorted: &[T::Vec2]) -> Option<RadialStart<T>> {
+        if distorted.len() < FITTED_START_MIN_POINTS {
+            return None;
+        }
+        // Largest finite squared radius; NaN and infinite targets are left to their solves.
+        let mut reach_sq = T::ZERO;
+        for &p in distorted {
+            let (u, v) = T::xy(p);
+            let (x, y) = self.normalized_xy(u, v);
+            let s = x * x + y * y;
+            reach_sq = if s > reach_sq && s < T::INFINITY {
+                s
+            } else {
+                reach_sq
+            };
+        }
+        RadialStart::fit(self.distortion(), self.valid_radius_squared(), reach_sq)
+    }
+
+    /// One chunk of the batch inverse, started at the fitted radial inverse when there is
+    /// one, else at the targets. `report.max_residual_px` holds the squared residual until
+    /// the batch ends.
     #[inline(always)]
     fn undistort_chunk(
         &self,
         chunk: &mut Chunk<T>,
         criteria: &Criteria<T>,
+        start: Option<&RadialStart<T>>,
         report: &mut BatchReport<T>,
     ) {
         let d = self.distortion();
@@ -240,39 +276,60 @@ impl<T: Real> Camera<T> {
         let tol_sq = criteria.tolerance_px * criteria.tolerance_px;
         let mut tx = [T::ZERO; LANES];
         let mut ty = [T::ZERO; LANES];
+        if chunk.len < LANES {
+            // The tail chunk's padding repeats its first point, so that the lockstep steps
+            // wait for no lane that only the padding needs.
+            for i in chunk.len..LANES {
+                (chunk.x[i], chunk.y[i]) = (chunk.x[0], chunk.y[0]);
+            }
+        }
         for i in 0..LANES {
             (tx[i], ty[i]) = self.normalized_xy(chunk.x[i], chunk.y[i]);
         }
         let (mut x, mut y) = (tx, ty);
+        if let Some(start) = start {
+            for i in 0..LANES {
+                (x[i], y[i]) = start.start(d, tx[i], ty[i]);
+            }
+        }
         let mut res_sq = [T::ZERO; LANES];
-        let mut steps = [0u32; LANES];
+        let mut det = [T::ZERO; LANES];
         let max_steps = criteria.max_iterations.min(LOCKSTEP_ITERATIONS);
-        let mut round = 0;
+        // A lane that meets the tolerance stops moving, so the most steps any lane took is
+        // the number of rounds that stepped.
+        let mut steps = 0;
         loop {
-            let may_step = round < max_steps;
-            // One straight-line pass per round: residual, and the Newton step where the
-            // tolerance is unmet (selects, no branches, so that it vectorizes).
+            // Straight-line passes over the lanes (selects, no branches, so that they
+            // vectorize): residual and Jacobian; then, unless every lane has converged, the
+            // Newton step where the tolerance is unmet. The last round's determinant is the
+            // final iterate's.
+            let mut rx = [T::ZERO; LANES];
+            let mut ry = [T::ZERO; LANES];
+            let mut jacobian = [(T::ZERO, T::ZERO, T::ZERO); LANES];
             for i in 0..LANES {
                 let l = d.local(x[i], y[i]);
-                let rx = (x[i] - tx[i]) + l.dx;
-                let ry = (y[i] - ty[i]) + l.dy;
-                res_sq[i] = fx * rx * (fx * rx) + fy * ry * (fy * ry);
-                let (sx, sy) = newton_step((l.j00, l.j01, l.j11), rx, ry);
-                let active = may_step & (res_sq[i] > tol_sq);
-                x[i] = if active { x[i] - sx } else { x[i] };
-                y[i] = if active { y[i] - sy } else { y[i] };
-                steps[i] += u32::from(active);
+                rx[i] = (x[i] - tx[i]) + l.dx;
+                ry[i] = (y[i] - ty[i]) + l.dy;
+                res_sq[i] = fx * rx[i] * (fx * rx[i]) + fy * ry[i] * (fy * ry[i]);
+                det[i] = l.determinant();
+                jacobian[i] = (l.j00, l.j01, l.j11);
             }
-            if !may_step || res_sq.iter().all(|&r| r <= tol_sq) {
+            if steps >= max_steps || res_sq.iter().all(|&r| r <= tol_sq) {
                 break;
             }
-            round += 1;
+            for i in 0..LANES {
+                let (sx, sy) = newton_step(jacobian[i], rx[i], ry[i]);
+                // 1 where the tolerance is unmet, else 0: a multiply, not a branch.
+                let active = if res_sq[i] > tol_sq { T::ONE } else { T::ZERO };
+                x[i] -= active * sx;
+                y[i] -= active * sy;
+            }
+            steps += 1;
         }
         let mut valid = [false; LANES];
         for i in 0..LANES {
-            let (j00, j01, j11) = d.jacobian_xy(x[i], y[i]);
             let inside = x[i] * x[i] + y[i] * y[i] < self.valid_radius_squared();
-            valid[i] = inside & (j00 * j11 - j01 * j01 > T::ZERO) & (res_sq[i] <= tol_sq);
+            valid[i] = inside & (det[i] > T::ZERO) & (res_sq[i] <= tol_sq);
         }
         for i in 0..chunk.len {
             if valid[i] {
@@ -280,7 +337,7 @@ impl<T: Real> Camera<T> {
                 if res_sq[i] > report.max_residual_px {
                     report.max_residual_px = res_sq[i];
                 }
-                report.max_iterations = report.max_iterations.max(steps[i]);
+                report.max_iterations = report.max_iterations.max(steps);
             } else {
                 let p = T::vec2(chunk.x[i], chunk.y[i]);
                 let outcome = self.undistort_pixel(p, criteria);

@@ -1,0 +1,235 @@
+//! A start for the batch inverse close to its answer, so that Newton needs fewer steps.
+//!
+//! The radial part maps a radius `r` to `ρ = r·R(r²)`, increasing on the valid disk. Once per
+//! batch, its inverse is fitted over the batch's targets as `r ≈ ρ·q(ρ²/ρ_hi²)`, with `q` a
+//! polynomial of degree [`DEGREE`] fitted by least squares at [`NODES`] radii. A target's
+//! start is its radial inverse, corrected once for the tangential terms evaluated there.
+//!
+//! For the benchmark lenses the start lies within a few hundredths of a pixel of the answer,
+//! and two Newton steps reach 1e-12 px where four were needed from the target itself. The
+//! start only saves steps: every answer is still checked against the criteria, and a point
+//! that does not converge from it is solved again from its target by the damped solver.
+
+use crate::{Distortion, Real};
+
+/// Degree of the fitted polynomial `q`.
+const DEGREE: usize = 4;
+/// Coefficients of `q`.
+const TERMS: usize = DEGREE + 1;
+/// Radii at which the inverse is fitted, evenly spaced in `r` over the batch's reach.
+const NODES: usize = 24;
+/// Bisection steps that find the radius whose image is the batch's reach (to 2⁻⁵⁰ of it).
+const REACH_BISECTIONS: u32 = 50;
+/// Doublings of the radius tried when the valid disk is unbounded.
+const MAX_DOUBLINGS: u32 = 64;
+/// The fit stops at this fraction of the valid radius: at the fold the inverse has a
+/// square-root singularity that no polynomial follows, and targets beyond it have no answer.
+const FOLD_MARGIN: f64 = 0.9;
+
+/// The fitted radial inverse of one batch: `r ≈ ρ·q(min(ρ² / ρ_hi², 1))`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RadialStart<T> {
+    /// Coefficients of `q`, lowest degree first.
+    q: [T; TERMS],
+    /// `1 / ρ_hi²`.
+    inv_reach_sq: T,
+}
+
+impl<T: Real> RadialStart<T> {
+    /// Fits the inverse over normalized target radii up to `√reach_sq`, within the valid disk
+    /// of radius² `valid_radius_sq`. The fit runs in `f64` whatever `T` is.
+    ///
+    /// `None` when there is nothing to fit (no reach, no valid disk) or the fit fails; the
+    /// batch then starts each point at its target.
+    pub fn fit(d: &Distortion<T>, valid_radius_sq: T, reach_sq: T) -> Option<Self> {
+        let reach = reach_sq.to_f64().sqrt();
+        let valid = valid_radius_sq.to_f64().sqrt();
+        if !(reach > 0.0 && reach.is_finite() && valid > 0.0) {
+            return None;
+        }
+        let [k1, k2, k3] = [d.k1, d.k2, d.k3].map(T::to_f64);
+        let image = |r: f64| {
+            let s = r * r;
+            r * (1.0 + s * (k1 + s * (k2 + s * k3)))
+        };
+        let r_hi = radius_reaching(image, reach, FOLD_MARGIN * valid)?;
+        let rho_hi = image(r_hi);
+        if !(rho_hi > 0.0 && rho_hi.is_finite()) {
+            return None;
+        }
+        let inv_reach_sq = 1.0 / (rho_hi * rho_hi);
+        // Least squares for Σ (ρ·q(σ) - r)² over the nodes: normal equations A·c = b.
+        let mut a = [[0.0f64; TERMS]; TERMS];
+        let mut b = [0.0f64; TERMS];
+        for j in 1..=NODES {
+            let r = r_hi * j as f64 / NODES as f64;
+            let rho = image(r);
+            let sigma = rho * rho * inv_reach_sq;
+            let mut row = [0.0f64; TERMS];
+            let mut power = rho;
+            for value in &mut row {
+                *value = power;
+                power *= sigma;
+            }
+            for (m, &rm) in row.iter().enumerate() {
+                b[m] += rm * r;
+                for (n, &rn) in row.iter().enumerate() {
+                    a[m][n] += rm * rn;
+                }
+            }
+        }
+        let c = solve_symmetric(a, b)?;
+        Some(RadialStart {
+            q: c.map(T::from_f64),
+            inv_reach_sq: T::from_f64(inv_reach_sq),
+        })
+    }
+
+    /// The start for normalized target `(tx, ty)`.
+    #[inline(always)]
+    pub fn start(&self, d: &Distortion<T>, tx: T, ty: T) -> (T, T) {
+        let (x, y) = self.radial_inverse(tx, ty);
+        let (ax, ay) = d.tangential_xy(x, y);
+        self.radial_inverse(tx - ax, ty - ay)
+    }
+
+    #[inline(always)]
+    fn radial_inverse(&self, x: T, y: T) -> (T, T) {
+        let sigma = (x * x + y * y) * self.inv_reach_sq;
+        let sigma = if sigma < T::ONE { sigma } else { T::ONE };
+        let mut q = self.q[DEGREE];
+        for k in (0..DEGREE).rev() {
+            q = q * sigma + self.q[k];
+        }
+        (x * q, y * q)
+    }
+}
+
+/// The radius in `(0, limit]` whose image is `reach`, or `limit` itself when that disk maps
+/// inside `reach`; `image` is increasing there.
+fn radius_reaching(image: impl Fn(f64) -> f64, reach: f64, limit: f64) -> Option<f64> {
+    let mut hi = limit;
+    if !hi.is_finite() {
+        hi = 1.0;
+        let mut doublings = 0;
+        while image(hi) < reach {
+            doublings += 1;
+            if doublings > MAX_DOUBLINGS {
+                return None;
+            }
+            hi *= 2.0;
+        }
+    } else if image(hi) <= reach {
+        return Some(hi);
+    }
+    let mut lo = 0.0;
+    for _ in 0..REACH_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if image(mid) < reach {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(hi)
+}
+
+/// Solves the symmetric positive definite system `a·x = b` by Cholesky; `None` when `a` is
+/// not numerically positive definite.
+fn solve_symmetric(mut a: [[f64; TERMS]; TERMS], mut b: [f64; TERMS]) -> Option<[f64; TERMS]> {
+    let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(u, v)| u * v).sum::<f64>();
+    // a = L·Lᵀ, L stored in the lower triangle of a.
+    for i in 0..TERMS {
+        for j in 0..=i {
+            let sum = a[i][j] - dot(&a[i][..j], &a[j][..j]);
+            if i == j {
+                if sum.is_nan() || sum <= 0.0 {
+                    return None;
+                }
+                a[i][i] = sum.sqrt();
+            } else {
+                a[i][j] = sum / a[j][j];
+            }
+        }
+    }
+    // L·z = b, then Lᵀ·x = z.
+    for i in 0..TERMS {
+        b[i] = (b[i] - dot(&a[i][..i], &b[..i])) / a[i][i];
+    }
+    for i in (0..TERMS).rev() {
+        let column: [f64; TERMS] = core::array::from_fn(|k| a[k][i]);
+        b[i] = (b[i] - dot(&column[i + 1..], &b[i + 1..])) / a[i][i];
+    }
+    b.iter().all(|v| v.is_finite()).then_some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strong() -> Distortion<f64> {
+        Distortion {
+            k1: -0.28,
+            k2: 0.09,
+            k3: -0.012,
+            p1: 0.0007,
+            p2: -0.0004,
+        }
+    }
+
+    #[test]
+    fn the_start_lies_close_to_the_answer() {
+        let d = strong();
+        let valid_sq = d.valid_radius().powi(2);
+        let ideal = [
+            (0.0, 0.0),
+            (0.3, -0.2),
+            (-0.9, 0.5),
+            (1.0, 0.56),
+            (0.05, 0.9),
+        ];
+        let targets = ideal.map(|(x, y)| {
+            let (dx, dy) = d.displacement_xy(x, y);
+            (x + dx, y + dy)
+        });
+        let reach_sq = targets
+            .iter()
+            .map(|(x, y)| x * x + y * y)
+            .fold(0.0, f64::max);
+        let start = RadialStart::fit(&d, valid_sq, reach_sq).expect("fits");
+        for ((x, y), (tx, ty)) in ideal.into_iter().zip(targets) {
+            let (sx, sy) = start.start(&d, tx, ty);
+            // Normalized units: 1e-4 is a tenth of a pixel at f = 1000.
+            assert!(
+                (sx - x).hypot(sy - y) < 1e-4,
+                "({x}, {y}) started at ({sx}, {sy})"
+            );
+        }
+    }
+
+    #[test]
+    fn nothing_to_fit_gives_no_start() {
+        let d = strong();
+        let valid_sq = d.valid_radius().powi(2);
+        assert!(RadialStart::fit(&d, valid_sq, 0.0).is_none());
+        assert!(RadialStart::fit(&d, valid_sq, f64::NAN).is_none());
+        assert!(RadialStart::fit(&d, valid_sq, f64::INFINITY).is_none());
+        assert!(RadialStart::fit(&d, 0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn targets_beyond_the_valid_disk_fit_up_to_near_its_edge() {
+        let d = Distortion {
+            k1: -0.4,
+            ..Distortion::NONE
+        };
+        let valid = d.valid_radius();
+        let start = RadialStart::fit(&d, valid * valid, 100.0).expect("fits");
+        let r = 0.5 * valid;
+        let rho = r * (1.0 - 0.4 * r * r);
+        let (x, _) = start.start(&d, rho, 0.0);
+        // Near a fold the inverse is steep and the fit coarser, but still far closer to the
+        // answer than the target itself.
+        assert!((x - r).abs() < 0.1 * (rho - r).abs(), "{x} vs {r} (target {rho})");
+    }
+}
