@@ -32,6 +32,21 @@ const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
 /// (`position · 2^WEIGHT_BITS`) must fit an `i32`; beyond it, the general path.
 const FAST_PATH_LIMIT: u32 = (1 << (31 - WEIGHT_BITS)) - 1;
 
+/// A position of the fast path (in `[0, FAST_PATH_LIMIT)`) in fixed point, 1/2048 px: the
+/// integer part and the weight from one conversion.
+///
+/// `t - 1/2` is rounded to an integer by adding `1.5·2⁵²` in `f64` (whose ulp there is 1)
+/// and subtracting it again in the bits: plain arithmetic that vectorizes, where the
+/// saturating `as` casts do not. That is `floor(t)`, except for integer `t`, which may come
+/// out one unit (1/2048 px) lower by ties-to-even: never higher, so that the four neighbours
+/// stay inside.
+#[inline(always)]
+fn to_fixed(v: f32) -> u32 {
+    const MAGIC: f64 = 1.5 * (1u64 << 52) as f64;
+    let t = f64::from(v) * f64::from(WEIGHT_ONE) - 0.5;
+    ((t + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())) as u32
+}
+
 /// Fixed-point bilinear blend, rounded to nearest.
 #[inline(always)]
 fn blend_fixed(p00: u32, p01: u32, p10: u32, p11: u32, (wx, wy): (u32, u32)) -> u64 {
@@ -302,6 +317,7 @@ fn rows<S: Sample, const C: usize>(
     let (width, height, stride) = (dst.width as usize, dst.height as usize, dst.stride);
     let band = band.max(1);
     let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
+    let (mut xf, mut yf) = ([0u32; SEGMENT], [0u32; SEGMENT]);
     for v0 in (0..height).step_by(band) {
         for u0 in (0..width).step_by(SEGMENT) {
             let len = SEGMENT.min(width - u0);
@@ -312,7 +328,12 @@ fn rows<S: Sample, const C: usize>(
                 let pixels = out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]);
                 match interpolation {
                     Interpolation::Bilinear => {
-                        pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
+                        if sampler.all_inside(&xs[..len], &ys[..len]) {
+                            let positions = (&xs[..len], &ys[..len]);
+                            sampler.bilinear_inside::<C>(positions, (&mut xf, &mut yf), out);
+                        } else {
+                            pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
+                        }
                     }
                     Interpolation::Nearest => {
                         pixels.for_each(|((px, &x), &y)| sampler.nearest(x, y, px))
@@ -383,15 +404,57 @@ impl<'a, S: Sample> Sampler<'a, S> {
         }
     }
 
+    /// Whether every position has all four neighbours inside (false for NaN), so that the
+    /// whole segment takes [`Sampler::bilinear_inside`]. Branch-free, so that it vectorizes.
+    #[inline(always)]
+    fn all_inside(&self, xs: &[f32], ys: &[f32]) -> bool {
+        let mut inside = true;
+        for (&x, &y) in xs.iter().zip(ys) {
+            inside &= (x >= 0.0) & (y >= 0.0) & (x < self.last_x) & (y < self.last_y);
+        }
+        inside
+    }
+
+    /// Bilinear samples of positions that all have their four neighbours inside: the
+    /// fixed-point positions of the segment first (vectorized), then the blends.
+    #[inline(always)]
+    fn bilinear_inside<const C: usize>(
+        &self,
+        (xs, ys): (&[f32], &[f32]),
+        (xf, yf): (&mut [u32; SEGMENT], &mut [u32; SEGMENT]),
+        out: &mut [S],
+    ) {
+        let len = xs.len().min(ys.len()).min(SEGMENT);
+        for (f, &x) in xf.iter_mut().zip(xs) {
+            *f = to_fixed(x);
+        }
+        for (f, &y) in yf.iter_mut().zip(ys) {
+            *f = to_fixed(y);
+        }
+        let stride = self.src.stride;
+        let data = self.src.data;
+        for (i, px) in out.chunks_exact_mut(C).take(len).enumerate() {
+            let (xi, yi) = (
+                (xf[i] >> WEIGHT_BITS) as usize,
+                (yf[i] >> WEIGHT_BITS) as usize,
+            );
+            let w = (xf[i] & (WEIGHT_ONE - 1), yf[i] & (WEIGHT_ONE - 1));
+            let exact = (xs[i] - xi as f32, ys[i] - yi as f32);
+            let base = yi * stride + xi * C;
+            // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
+            let window = &data[base..base + stride + 2 * C];
+            let (top, bottom) = window.split_at(stride);
+            for c in 0..C {
+                px[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
+            }
+        }
+    }
+
     #[inline(always)]
     fn bilinear<const C: usize>(&self, x: f32, y: f32, out: &mut [S]) {
         // Fast path: all four neighbours inside (comparisons are false for NaN).
         if x >= 0.0 && y >= 0.0 && x < self.last_x && y < self.last_y {
-            // Positions in fixed point (1/2048 px, truncated: x ≥ 0 so truncation is
-            // floor): the integer part and the weight from one conversion per axis.
-            // (`as i32` is one instruction on x86-64, `as u32` is not; both are exact here.)
-            let fixed = |v: f32| (v * WEIGHT_ONE as f32) as i32 as u32;
-            let (xf, yf) = (fixed(x), fixed(y));
+            let (xf, yf) = (to_fixed(x), to_fixed(y));
             let (xi, yi) = ((xf >> WEIGHT_BITS) as usize, (yf >> WEIGHT_BITS) as usize);
             let w = (xf & (WEIGHT_ONE - 1), yf & (WEIGHT_ONE - 1));
             let exact = (x - xi as f32, y - yi as f32);
@@ -444,5 +507,40 @@ impl<'a, S: Sample> Sampler<'a, S> {
             }
             *o = S::from_f32(value);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_positions_are_the_floor_or_one_unit_below_it() {
+        let limit = FAST_PATH_LIMIT as f32;
+        let mut values = [
+            0.0f32,
+            1.0,
+            0.5,
+            1e-30,
+            3.999_999_8,
+            1919.0,
+            1918.999,
+            limit - 1.0,
+        ];
+        values.sort_by(f32::total_cmp);
+        for &v in &values {
+            let exact = (f64::from(v) * f64::from(WEIGHT_ONE)).floor();
+            let got = f64::from(to_fixed(v));
+            assert!(
+                got <= exact && got >= exact - 1.0,
+                "{v}: {got} vs floor {exact}"
+            );
+        }
+        // Off the integers it is the floor exactly.
+        let v = 12.345_678f32;
+        assert_eq!(
+            f64::from(to_fixed(v)),
+            (f64::from(v) * f64::from(WEIGHT_ONE)).floor()
+        );
     }
 }

@@ -230,6 +230,9 @@ mod tests {
         let (x, _) = start.start(&d, rho, 0.0);
         // Near a fold the inverse is steep and the fit coarser, but still far closer to the
         // answer than the target itself.
-        assert!((x - r).abs() < 0.1 * (rho - r).abs(), "{x} vs {r} (target {rho})");
+        assert!(
+            (x - r).abs() < 0.1 * (rho - r).abs(),
+            "{x} vs {r} (target {rho})"
+        );
     }
 }
