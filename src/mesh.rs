@@ -18,7 +18,9 @@
 //! Values beyond an encoding's range saturate.
 
 use crate::error::{ensure_capacity, Error};
-use crate::remap::{remap_with, Border, ImageMut, ImageRef, Interpolation, Sample, SEGMENT};
+use crate::remap::{
+    remap_with, Border, Computed, ImageMut, ImageRef, Interpolation, Sample, SEGMENT,
+};
 use crate::{Camera, ImageSize, OutputCamera, Real};
 
 /// The vertex grid of a mesh: `cols × rows` vertices, `2^step_log2` pixels apart.
@@ -426,7 +428,7 @@ pub fn remap_mesh<S: Sample>(
     }
     let mut vertices = SegmentVertices::new();
     let band = 1usize << grid.step_log2;
-    remap_with(src, dst, interpolation, border, band, |v, u0, xs, ys| {
-        vertices.row_sources(mesh, v, u0, xs, ys)
-    })
+    let positions =
+        Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| vertices.row_sources(mesh, v, u0, xs, ys));
+    remap_with(src, dst, interpolation, border, band, positions)
 }

@@ -226,12 +226,12 @@ pub fn remap<S: Sample>(
     let n = dst.width as usize * dst.height as usize;
     ensure_capacity(n, map_x.len())?;
     ensure_capacity(n, map_y.len())?;
-    let width = dst.width as usize;
-    remap_with(src, dst, interpolation, border, 1, |v, u0, xs, ys| {
-        let start = v * width + u0;
-        xs.copy_from_slice(&map_x[start..start + xs.len()]);
-        ys.copy_from_slice(&map_y[start..start + ys.len()]);
-    })
+    let map = DenseMap {
+        map_x,
+        map_y,
+        width: dst.width as usize,
+    };
+    remap_with(src, dst, interpolation, border, 1, map)
 }
 
 /// Remaps through OpenCV's fixed-point map pair (see [`crate::Camera::undistort_map_fixed`]):
@@ -252,21 +252,73 @@ pub fn remap_fixed<S: Sample>(
     ensure_capacity(n, frac.len())?;
     let width = dst.width as usize;
     const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
-    remap_with(src, dst, interpolation, border, 1, |v, u0, xs, ys| {
+    let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
         for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
             let i = v * width + u0 + k;
             let f = frac[i] & 1023;
             *x = f32::from(xy[2 * i]) + f32::from(f & 31) * SCALE;
             *y = f32::from(xy[2 * i + 1]) + f32::from(f >> 5) * SCALE;
         }
-    })
+    });
+    remap_with(src, dst, interpolation, border, 1, positions)
+}
+
+/// Where the remap loop gets the source positions of a segment of destination pixels.
+pub(crate) trait SourcePositions {
+    /// The positions of destination pixels `u0..u0 + xs.len()` of row `v`: borrowed from a
+    /// dense map, or computed into `xs` and `ys`.
+    fn segment<'a>(
+        &'a mut self,
+        v: usize,
+        u0: usize,
+        xs: &'a mut [f32],
+        ys: &'a mut [f32],
+    ) -> (&'a [f32], &'a [f32]);
+}
+
+/// A dense float map, read in place.
+struct DenseMap<'m> {
+    map_x: &'m [f32],
+    map_y: &'m [f32],
+    width: usize,
+}
+
+impl SourcePositions for DenseMap<'_> {
+    #[inline(always)]
+    fn segment<'a>(
+        &'a mut self,
+        v: usize,
+        u0: usize,
+        xs: &'a mut [f32],
+        _: &'a mut [f32],
+    ) -> (&'a [f32], &'a [f32]) {
+        let range = v * self.width + u0..v * self.width + u0 + xs.len();
+        (&self.map_x[range.clone()], &self.map_y[range])
+    }
+}
+
+/// Positions computed by `F(v, u0, xs, ys)` into the buffers.
+pub(crate) struct Computed<F>(pub F);
+
+impl<F: FnMut(usize, usize, &mut [f32], &mut [f32])> SourcePositions for Computed<F> {
+    #[inline(always)]
+    fn segment<'a>(
+        &'a mut self,
+        v: usize,
+        u0: usize,
+        xs: &'a mut [f32],
+        ys: &'a mut [f32],
+    ) -> (&'a [f32], &'a [f32]) {
+        (self.0)(v, u0, xs, ys);
+        (xs, ys)
+    }
 }
 
 /// Destination pixels whose source positions are computed at a time.
 pub(crate) const SEGMENT: usize = 128;
 
-/// The remap loop. `positions(v, u0, xs, ys)` fills the source positions of destination
-/// pixels `u0..u0 + xs.len()` of row `v`, at most [`SEGMENT`] at a time. Rows are visited
+/// The remap loop. `positions` gives the source positions of destination pixels
+/// `u0..u0 + len` of row `v`, at most [`SEGMENT`] at a time. Rows are visited
 /// in bands of `band` (at least 1): each segment's columns for all rows of a band, then the
 /// next segment, so that a mesh decodes a segment's vertices once per band.
 pub(crate) fn remap_with<S: Sample>(
@@ -275,7 +327,7 @@ pub(crate) fn remap_with<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
     band: usize,
-    positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
+    positions: impl SourcePositions,
 ) -> Result<(), Error> {
     check_layout(
         src.width,
@@ -312,7 +364,7 @@ fn rows<S: Sample, const C: usize>(
     dst: &mut ImageMut<'_, S>,
     interpolation: Interpolation,
     band: usize,
-    mut positions: impl FnMut(usize, usize, &mut [f32], &mut [f32]),
+    mut positions: impl SourcePositions,
 ) {
     let (width, height, stride) = (dst.width as usize, dst.height as usize, dst.stride);
     let band = band.max(1);
@@ -322,21 +374,20 @@ fn rows<S: Sample, const C: usize>(
         for u0 in (0..width).step_by(SEGMENT) {
             let len = SEGMENT.min(width - u0);
             for v in v0..(v0 + band).min(height) {
-                positions(v, u0, &mut xs[..len], &mut ys[..len]);
+                let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
                 let start = v * stride + u0 * C;
                 let out = &mut dst.data[start..start + len * C];
-                let pixels = out.chunks_exact_mut(C).zip(&xs[..len]).zip(&ys[..len]);
+                let pixels = out.chunks_exact_mut(C).zip(px).zip(py);
                 match interpolation {
                     Interpolation::Bilinear => {
-                        if sampler.all_inside(&xs[..len], &ys[..len]) {
-                            let positions = (&xs[..len], &ys[..len]);
-                            sampler.bilinear_inside::<C>(positions, (&mut xf, &mut yf), out);
+                        if sampler.all_inside(px, py) {
+                            sampler.bilinear_inside::<C>((px, py), (&mut xf, &mut yf), out);
                         } else {
-                            pixels.for_each(|((px, &x), &y)| sampler.bilinear::<C>(x, y, px))
+                            pixels.for_each(|((p, &x), &y)| sampler.bilinear::<C>(x, y, p))
                         }
                     }
                     Interpolation::Nearest => {
-                        pixels.for_each(|((px, &x), &y)| sampler.nearest(x, y, px))
+                        pixels.for_each(|((p, &x), &y)| sampler.nearest(x, y, p))
                     }
                 }
             }
