@@ -48,7 +48,8 @@ const MAX_PULLS_TO_CENTRE: u32 = 2200;
 /// Plain Newton steps a chunk of the batch inverse takes in lockstep before its
 /// unfinished points go to the damped solver.
 const LOCKSTEP_ITERATIONS: u32 = 8;
-/// Batches at least this long fit a [`RadialStart`] (a few microseconds) before solving;
+/// Batches at least this long fit a [`RadialStart`] (a pass over the targets and a small
+/// least-squares fit) before solving;
 /// shorter ones start each point at its target.
 const FITTED_START_MIN_POINTS: usize = 512;
 /// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
