@@ -482,22 +482,32 @@ impl<'a, S: Sample> Sampler<'a, S> {
         for (f, &y) in yf.iter_mut().zip(ys) {
             *f = to_fixed(y);
         }
-        let stride = self.src.stride;
-        let data = self.src.data;
         for (i, px) in out.chunks_exact_mut(C).take(len).enumerate() {
-            let (xi, yi) = (
-                (xf[i] >> WEIGHT_BITS) as usize,
-                (yf[i] >> WEIGHT_BITS) as usize,
-            );
-            let w = (xf[i] & (WEIGHT_ONE - 1), yf[i] & (WEIGHT_ONE - 1));
-            let exact = (xs[i] - xi as f32, ys[i] - yi as f32);
-            let base = yi * stride + xi * C;
-            // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
-            let window = &data[base..base + stride + 2 * C];
-            let (top, bottom) = window.split_at(stride);
-            for c in 0..C {
-                px[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
-            }
+            self.blend_fixed_at::<C>((xf[i], yf[i]), (xs[i], ys[i]), px);
+        }
+    }
+
+    /// The bilinear blend at fixed-point position `(xf, yf)` (see [`to_fixed`]) of `(x, y)`,
+    /// whose four neighbours are inside.
+    #[inline(always)]
+    fn blend_fixed_at<const C: usize>(
+        &self,
+        (xf, yf): (u32, u32),
+        (x, y): (f32, f32),
+        out: &mut [S],
+    ) {
+        let (xi, yi) = ((xf >> WEIGHT_BITS) as usize, (yf >> WEIGHT_BITS) as usize);
+        let w = (xf & (WEIGHT_ONE - 1), yf & (WEIGHT_ONE - 1));
+        let exact = (x - xi as f32, y - yi as f32);
+        let stride = self.src.stride;
+        let base = yi * stride + xi * C;
+        // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
+        let window = &self.src.data[base..base + stride + 2 * C];
+        let (top, bottom) = window.split_at(stride);
+        // One bounds check here, none per channel below.
+        let out = &mut out[..C];
+        for c in 0..C {
+            out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
         }
     }
 
@@ -505,21 +515,7 @@ impl<'a, S: Sample> Sampler<'a, S> {
     fn bilinear<const C: usize>(&self, x: f32, y: f32, out: &mut [S]) {
         // Fast path: all four neighbours inside (comparisons are false for NaN).
         if x >= 0.0 && y >= 0.0 && x < self.last_x && y < self.last_y {
-            let (xf, yf) = (to_fixed(x), to_fixed(y));
-            let (xi, yi) = ((xf >> WEIGHT_BITS) as usize, (yf >> WEIGHT_BITS) as usize);
-            let w = (xf & (WEIGHT_ONE - 1), yf & (WEIGHT_ONE - 1));
-            let exact = (x - xi as f32, y - yi as f32);
-            let stride = self.src.stride;
-            let base = yi * stride + xi * C;
-            // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
-            let window = &self.src.data[base..base + stride + 2 * C];
-            let (top, bottom) = window.split_at(stride);
-            // One bounds check here, none per channel below.
-            let out = &mut out[..C];
-            for c in 0..C {
-                out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
-            }
-            return;
+            return self.blend_fixed_at::<C>((to_fixed(x), to_fixed(y)), (x, y), out);
         }
         self.bilinear_at_border(x, y, out);
     }
