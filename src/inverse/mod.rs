@@ -201,7 +201,7 @@ impl<T: Real> Camera<T> {
     /// whose result is not a converged point of the valid domain is then solved again, alone,
     /// by the damped solver of [`Camera::undistort_pixel`], from its target. Batches of 512
     /// points or more start the lockstep steps from the radial inverse fitted over their
-    /// targets (within hundredths of a pixel for ordinary lenses: two steps instead of four
+    /// targets (within about 0.1 px for the benchmark's strong lens: two steps instead of four
     /// reach 1e-12 px); shorter ones start at the targets. Every answer meets the criteria
     /// either way, and agrees with the damped solver's to far below a pixel (1e-9 px in the
     /// property tests).

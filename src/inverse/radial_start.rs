@@ -5,10 +5,11 @@
 //! polynomial of degree [`DEGREE`] fitted by least squares at [`NODES`] radii. A target's
 //! start is its radial inverse, corrected once for the tangential terms evaluated there.
 //!
-//! For the benchmark lenses the start lies within a few hundredths of a pixel of the answer,
-//! and two Newton steps reach 1e-12 px where four were needed from the target itself. The
-//! start only saves steps: every answer is still checked against the criteria, and a point
-//! that does not converge from it is solved again from its target by the damped solver.
+//! For the strong benchmark lens the start lies within 0.1 px of the answer over the whole
+//! 1920×1080 image, and two Newton steps reach 1e-12 px where four were needed from the
+//! target itself. The start only saves steps: every answer is still checked against the
+//! criteria, and a point that does not converge from it is solved again from its target by
+//! the damped solver.
 
 use crate::{Distortion, Real};
 
@@ -205,6 +206,41 @@ mod tests {
                 "({x}, {y}) started at ({sx}, {sy})"
             );
         }
+    }
+
+    #[test]
+    fn the_start_of_the_benchmark_lens_is_within_a_fifth_of_a_pixel() {
+        // benches/points.rs: 1920×1080, 90° H-FOV (f = 960 px), the strong lens.
+        let d = strong();
+        let f = 960.0;
+        let ideal: Vec<(f64, f64)> = (0..=54)
+            .flat_map(|j| {
+                (0..=96)
+                    .map(move |i| ((i as f64 * 20.0 - 959.5) / f, (j as f64 * 20.0 - 539.5) / f))
+            })
+            .collect();
+        let targets: Vec<(f64, f64)> = ideal
+            .iter()
+            .map(|&(x, y)| {
+                let (dx, dy) = d.displacement_xy(x, y);
+                (x + dx, y + dy)
+            })
+            .collect();
+        let reach_sq = targets
+            .iter()
+            .map(|(x, y)| x * x + y * y)
+            .fold(0.0, f64::max);
+        let start = RadialStart::fit(&d, d.valid_radius().powi(2), reach_sq).expect("fits");
+        let worst = ideal
+            .iter()
+            .zip(&targets)
+            .map(|(&(x, y), &(tx, ty))| {
+                let (sx, sy) = start.start(&d, tx, ty);
+                f * (sx - x).hypot(sy - y)
+            })
+            .fold(0.0, f64::max);
+        // Measured: 0.10 px at worst over the image.
+        assert!(worst < 0.2, "{worst} px");
     }
 
     #[test]
