@@ -26,10 +26,21 @@ pub(crate) fn map_chunks_into<T: Real>(
     mut kernel: impl FnMut(&mut Chunk<T>),
 ) -> Result<(), Error> {
     ensure_capacity(input.len(), output.len())?;
-    for (src, dst) in input.chunks(LANES).zip(output.chunks_mut(LANES)) {
-        let mut chunk = load::<T>(src);
+    let output = &mut output[..input.len()];
+    let (body_in, tail_in) = input.as_chunks::<LANES>();
+    let (body_out, tail_out) = output.as_chunks_mut::<LANES>();
+    // One call site for `kernel`, so that it is inlined once: the last round takes the tail.
+    let rounds = body_in.len() + usize::from(!tail_in.is_empty());
+    for round in 0..rounds {
+        let mut chunk = match body_in.get(round) {
+            Some(src) => load_full::<T>(src),
+            None => load::<T>(tail_in),
+        };
         kernel(&mut chunk);
-        store::<T>(&chunk, dst);
+        match body_out.get_mut(round) {
+            Some(dst) => store_full::<T>(&chunk, dst),
+            None => store::<T>(&chunk, tail_out),
+        }
     }
     Ok(())
 }
@@ -40,10 +51,39 @@ pub(crate) fn map_chunks_in_place<T: Real>(
     points: &mut [T::Vec2],
     mut kernel: impl FnMut(&mut Chunk<T>),
 ) {
-    for part in points.chunks_mut(LANES) {
-        let mut chunk = load::<T>(part);
+    let (body, tail) = points.as_chunks_mut::<LANES>();
+    let rounds = body.len() + usize::from(!tail.is_empty());
+    for round in 0..rounds {
+        let mut chunk = match body.get(round) {
+            Some(part) => load_full::<T>(part),
+            None => load::<T>(tail),
+        };
         kernel(&mut chunk);
-        store::<T>(&chunk, part);
+        match body.get_mut(round) {
+            Some(part) => store_full::<T>(&chunk, part),
+            None => store::<T>(&chunk, tail),
+        }
+    }
+}
+
+/// Loads a full chunk: a fixed trip count, so the split vectorizes.
+#[inline(always)]
+fn load_full<T: Real>(points: &[T::Vec2; LANES]) -> Chunk<T> {
+    let mut chunk = Chunk {
+        x: [T::ZERO; LANES],
+        y: [T::ZERO; LANES],
+        len: LANES,
+    };
+    for (i, &p) in points.iter().enumerate() {
+        (chunk.x[i], chunk.y[i]) = T::xy(p);
+    }
+    chunk
+}
+
+#[inline(always)]
+fn store_full<T: Real>(chunk: &Chunk<T>, points: &mut [T::Vec2; LANES]) {
+    for (i, p) in points.iter_mut().enumerate() {
+        *p = T::vec2(chunk.x[i], chunk.y[i]);
     }
 }
 

@@ -247,18 +247,27 @@ impl<T: Real> Camera<T> {
             return None;
         }
         // Largest finite squared radius; NaN and infinite targets are left to their solves.
-        let mut reach_sq = T::ZERO;
-        for &p in distorted {
-            let (u, v) = T::xy(p);
-            let (x, y) = self.normalized_xy(u, v);
-            let s = x * x + y * y;
-            reach_sq = if s > reach_sq && s < T::INFINITY {
-                s
-            } else {
-                reach_sq
-            };
+        // Kept per lane (selects, no branches) so that the pass vectorizes.
+        let mut lanes = [T::ZERO; LANES];
+        let (body, tail) = distorted.as_chunks::<LANES>();
+        for points in body {
+            for (lane, &p) in lanes.iter_mut().zip(points) {
+                *lane = farther_finite(*lane, self.normalized_radius_sq(p));
+            }
         }
+        for &p in tail {
+            lanes[0] = farther_finite(lanes[0], self.normalized_radius_sq(p));
+        }
+        let reach_sq = lanes.iter().fold(T::ZERO, |m, &s| farther_finite(m, s));
         RadialStart::fit(self.distortion(), self.valid_radius_squared(), reach_sq)
+    }
+
+    /// `x² + y²` of a pixel's normalized coordinates.
+    #[inline(always)]
+    fn normalized_radius_sq(&self, pixel: T::Vec2) -> T {
+        let (u, v) = T::xy(pixel);
+        let (x, y) = self.normalized_xy(u, v);
+        x * x + y * y
     }
 
     /// One chunk of the batch inverse, started at the fitted radial inverse when there is
@@ -466,6 +475,16 @@ impl<T: Real> Camera<T> {
     fn near_fold(&self, x: T, y: T, l: &Local<T>) -> bool {
         let margin = T::from_f64(NEAR_FOLD);
         x * x + y * y > (T::ONE - margin) * self.valid_radius_squared() || l.determinant() < margin
+    }
+}
+
+/// `s` if it is finite and beyond `max`, else `max` (a select, so loops over it vectorize).
+#[inline(always)]
+fn farther_finite<T: Real>(max: T, s: T) -> T {
+    if s > max && s < T::INFINITY {
+        s
+    } else {
+        max
     }
 }
 
