@@ -151,6 +151,53 @@ fn bilinear_remap_of_a_real_photo_is_within_one_grey_level_of_exact_interpolatio
     assert!(worst <= 1.0, "worst {worst} grey levels");
 }
 
+#[test]
+fn the_last_cell_of_tightly_packed_rgb_blends_like_the_others() {
+    // The fast 8-bit blend reads four bytes per neighbour; at the bottom-right cell of a
+    // tightly packed RGB image the fourth byte lies past the data, and the per-channel
+    // blend takes over. Both must match exact interpolation.
+    let (w, h) = (5u32, 4u32);
+    let data = texture(w, h, 3, 7);
+    let src = ImageRef {
+        data: &data,
+        width: w,
+        height: h,
+        stride: 3 * w as usize,
+        channels: 3,
+    };
+    let mx = [3.25f32, 3.9, 0.5, 2.75, 3.999, 1.125];
+    let my = [2.5f32, 2.01, 0.5, 2.25, 2.999, 1.875];
+    let mut out = [0u8; 18];
+    let mut dst = ImageMut {
+        data: &mut out,
+        width: 6,
+        height: 1,
+        stride: 18,
+        channels: 3,
+    };
+    remap(
+        &src,
+        &mx,
+        &my,
+        &mut dst,
+        Interpolation::Bilinear,
+        Border::Constant(0),
+    )
+    .unwrap();
+    for i in 0..6 {
+        for c in 0..3 {
+            let exact = exact_bilinear(&src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
+            let got = f64::from(out[3 * i + c]);
+            assert!(
+                (got - exact).abs() <= 0.51,
+                "({}, {}) channel {c}: {got} vs {exact}",
+                mx[i],
+                my[i]
+            );
+        }
+    }
+}
+
 /// Remaps a one-channel `src` (4 × 3) through the six positions `(mx, my)` into one row.
 fn remap_row<S: Sample>(
     src: &[S],

@@ -4,6 +4,12 @@
 use crate::error::{ensure_capacity, Error};
 use crate::Real;
 
+#[cfg(all(
+    any(target_arch = "x86", target_arch = "x86_64"),
+    target_feature = "sse2"
+))]
+mod sse2;
+
 mod sealed {
     pub trait Sealed {}
     impl Sealed for u8 {}
@@ -22,6 +28,24 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
     /// fractional bits per axis the result stays within half a level of the exact value,
     /// plus 1/2048 of the pixel difference; `f32` uses `exact`.
     fn blend(p00: Self, p01: Self, p10: Self, p11: Self, w: (u32, u32), exact: (f32, f32)) -> Self;
+
+    /// The blend of all `C` channels of one pixel: `top` starts at the top-left neighbour
+    /// (the top-right one follows at `C`), `bottom` at the bottom-left one; both hold at
+    /// least `2·C` samples. As [`Sample::blend`] per channel, unless a type does better:
+    /// on x86, 8-bit pixels of three or four channels blend in SSE2 registers, within half a
+    /// level of the exact value at the same weights plus 1/256 of a level.
+    #[inline(always)]
+    fn blend_pixel<const C: usize>(
+        top: &[Self],
+        bottom: &[Self],
+        w: (u32, u32),
+        exact: (f32, f32),
+        out: &mut [Self],
+    ) {
+        for c in 0..C {
+            out[c] = Self::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
+        }
+    }
 }
 
 /// Fractional bits of the fixed-point bilinear weights of integer samples (OpenCV uses 5).
@@ -85,6 +109,42 @@ impl Sample for u8 {
         let sum = (top << WEIGHT_BITS) + (bottom - top) * wy;
         ((sum + (1 << (2 * WEIGHT_BITS - 1))) >> (2 * WEIGHT_BITS)) as u8 // in [0, 255]
     }
+
+    /// Three or four channels blend at once in SSE2 registers (see `sse2`), reading four
+    /// bytes per neighbour: three channels need one byte past the bottom-right neighbour,
+    /// and take the per-channel blend where the image ends there.
+    #[cfg(all(
+        any(target_arch = "x86", target_arch = "x86_64"),
+        target_feature = "sse2"
+    ))]
+    #[inline(always)]
+    fn blend_pixel<const C: usize>(
+        top: &[Self],
+        bottom: &[Self],
+        w: (u32, u32),
+        exact: (f32, f32),
+        out: &mut [Self],
+    ) {
+        if C >= 3 {
+            if let (Some(a), Some(b), Some(c), Some(d)) =
+                (word(top, 0), word(top, C), word(bottom, 0), word(bottom, C))
+            {
+                let blended = sse2::blend4(a, b, c, d, w).to_le_bytes();
+                out[..C].copy_from_slice(&blended[..C]);
+                return;
+            }
+        }
+        for k in 0..C {
+            out[k] = Self::blend(top[k], top[C + k], bottom[k], bottom[C + k], w, exact);
+        }
+    }
+}
+
+/// The four bytes at `at`, little-endian, if there are four.
+#[inline(always)]
+fn word(bytes: &[u8], at: usize) -> Option<u32> {
+    let four: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
+    Some(u32::from_le_bytes(four))
 }
 
 impl Sample for u16 {
@@ -501,14 +561,12 @@ impl<'a, S: Sample> Sampler<'a, S> {
         let exact = (x - xi as f32, y - yi as f32);
         let stride = self.src.stride;
         let base = yi * stride + xi * C;
-        // One bounds check for the 2×2 neighbourhood; the offsets below stay inside it.
-        let window = &self.src.data[base..base + stride + 2 * C];
+        // One bounds check for the 2×2 neighbourhood (and one sample past it where the
+        // image has it, for `Sample::blend_pixel`); the offsets below stay inside it.
+        let data = self.src.data;
+        let window = &data[base..(base + stride + 2 * C + 1).min(data.len())];
         let (top, bottom) = window.split_at(stride);
-        // One bounds check here, none per channel below.
-        let out = &mut out[..C];
-        for c in 0..C {
-            out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
-        }
+        S::blend_pixel::<C>(top, bottom, w, exact, &mut out[..C]);
     }
 
     #[inline(always)]
