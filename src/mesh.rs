@@ -227,29 +227,73 @@ impl SegmentVertices {
             (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
         };
         // Block by block: within a block the position moves by a constant step per pixel.
-        // A block's right column is the next one's left.
-        let end = u0 + xs.len();
-        let mut u = u0;
-        let mut left = column(0);
-        while u < end {
-            let col = u >> m;
-            let right = column(col + 1 - first_col);
-            let block_end = ((col + 1) << m).min(end);
-            let (dx, dy) = ((right.0 - left.0) * scale, (right.1 - left.1) * scale);
-            let first = u & (step - 1);
-            let (bx, by) = (
-                &mut xs[u - u0..block_end - u0],
-                &mut ys[u - u0..block_end - u0],
-            );
-            for (j, (x, y)) in bx.iter_mut().zip(by.iter_mut()).enumerate() {
-                // i32 converts to f32 in one (vector) instruction.
-                let t = (first + j) as i32 as f32;
-                *x = left.0 + dx * t;
-                *y = left.1 + dy * t;
+        // A block's right column is the next one's left. Segments start on a block
+        // boundary (`SEGMENT` is a multiple of every step up to 2^7); the common steps get
+        // blocks of a fixed length, which vectorize without bounds checks.
+        let first = u0 & (step - 1);
+        let starts = |k: usize| {
+            let (l, r) = (column(k), column(k + 1));
+            ((l.0, l.1), ((r.0 - l.0) * scale, (r.1 - l.1) * scale))
+        };
+        match m {
+            2 if first == 0 => fill_blocks::<4>(xs, ys, starts),
+            3 if first == 0 => fill_blocks::<8>(xs, ys, starts),
+            4 if first == 0 => fill_blocks::<16>(xs, ys, starts),
+            _ => {
+                let end = u0 + xs.len();
+                let mut u = u0;
+                while u < end {
+                    let col = u >> m;
+                    let block_end = ((col + 1) << m).min(end);
+                    let (start, delta) = starts(col - first_col);
+                    let range = u - u0..block_end - u0;
+                    fill_block(
+                        (&mut xs[range.clone()], &mut ys[range]),
+                        start,
+                        delta,
+                        u & (step - 1),
+                    );
+                    u = block_end;
+                }
             }
-            left = right;
-            u = block_end;
         }
+    }
+}
+
+/// Fills blocks of `STEP` positions (the last may be shorter) from `starts(k)`, the first
+/// position of block `k` and the step per pixel within it.
+#[inline(always)]
+fn fill_blocks<const STEP: usize>(
+    xs: &mut [f32],
+    ys: &mut [f32],
+    starts: impl Fn(usize) -> ((f32, f32), (f32, f32)),
+) {
+    let (xb, xt) = xs.as_chunks_mut::<STEP>();
+    let (yb, yt) = ys.as_chunks_mut::<STEP>();
+    let blocks = xb.len();
+    for (k, (bx, by)) in xb.iter_mut().zip(yb.iter_mut()).enumerate() {
+        let (start, delta) = starts(k);
+        fill_block((bx, by), start, delta, 0);
+    }
+    if !xt.is_empty() {
+        let (start, delta) = starts(blocks);
+        fill_block((xt, yt), start, delta, 0);
+    }
+}
+
+/// `x = x0 + dx·t`, `y = y0 + dy·t` for `t = first, first + 1, ...`.
+#[inline(always)]
+fn fill_block(
+    (xs, ys): (&mut [f32], &mut [f32]),
+    (x0, y0): (f32, f32),
+    (dx, dy): (f32, f32),
+    first: usize,
+) {
+    for (j, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+        // i32 converts to f32 in one (vector) instruction.
+        let t = (first + j) as i32 as f32;
+        *x = x0 + dx * t;
+        *y = y0 + dy * t;
     }
 }
 
@@ -431,4 +475,63 @@ pub fn remap_mesh<S: Sample>(
     let positions =
         Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| vertices.row_sources(mesh, v, u0, xs, ys));
     remap_with(src, dst, interpolation, border, band, positions)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::remap::SEGMENT;
+
+    /// The position of output pixel `(u, v)` by bilinear interpolation of the vertices, in
+    /// f64: what `row_sources` computes incrementally.
+    fn interpolated(mesh: &Mesh<'_>, u: usize, v: usize) -> (f64, f64) {
+        let step = 1usize << mesh.grid().step_log2;
+        let (col, row) = (u / step, v / step);
+        let (fu, fv) = (
+            (u % step) as f64 / step as f64,
+            (v % step) as f64 / step as f64,
+        );
+        let at = |c, r| {
+            let (x, y) = mesh.vertex(c, r);
+            (f64::from(x), f64::from(y))
+        };
+        let lerp =
+            |a: (f64, f64), b: (f64, f64), t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+        let top = lerp(at(col, row), at(col + 1, row), fu);
+        let bottom = lerp(at(col, row + 1), at(col + 1, row + 1), fu);
+        lerp(top, bottom, fv)
+    }
+
+    #[test]
+    fn row_sources_interpolate_the_vertices_for_every_step() {
+        // A width that leaves a short last segment, and blocks that end inside it.
+        let size = ImageSize::new(2 * SEGMENT as u32 + 77, 40).unwrap();
+        for m in 0..=MAX_STEP_LOG2 {
+            let grid = MeshGrid::new(size, m).unwrap();
+            let mut table = vec![0f32; grid.table_len(MeshFormat::F32)];
+            let mut state = u64::from(m) + 1;
+            for value in &mut table {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                *value = (state >> 40) as f32 / (1u64 << 24) as f32 * 500.0;
+            }
+            let mesh = Mesh::F32(grid, &table);
+            let mut vertices = SegmentVertices::new();
+            let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
+            for v in [0usize, 1, 17, 39] {
+                for u0 in (0..size.width as usize).step_by(SEGMENT) {
+                    let len = SEGMENT.min(size.width as usize - u0);
+                    vertices.row_sources(&mesh, v, u0, &mut xs[..len], &mut ys[..len]);
+                    for j in 0..len {
+                        let (x, y) = interpolated(&mesh, u0 + j, v);
+                        let err = (f64::from(xs[j]) - x)
+                            .abs()
+                            .max((f64::from(ys[j]) - y).abs());
+                        assert!(err < 1e-3, "m {m}, pixel ({}, {v}): off by {err}", u0 + j);
+                    }
+                }
+            }
+        }
+    }
 }
