@@ -205,6 +205,12 @@ impl<T: Real> Camera<T> {
         T::vec2(u, v)
     }
 
+    /// `(1/fx, 1/fy)`, by which [`Camera::to_normalized`] multiplies.
+    #[inline(always)]
+    pub(crate) fn inverse_focal(&self) -> (T, T) {
+        self.inv_focal
+    }
+
     #[inline(always)]
     pub(crate) fn normalized_xy(&self, u: T, v: T) -> (T, T) {
         let k = &self.intrinsics;

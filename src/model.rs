@@ -9,7 +9,7 @@
 //! y_d = y·radial + p1·(r² + 2·y²) + 2·p2·x·y
 //! ```
 
-use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, FiniteProbe, LANES};
+use crate::batch::{map_chunks_in_place, map_chunks_into, FiniteProbe, Interleaved};
 use crate::{Camera, Distortion, Error, Real};
 
 /// The displacement of one normalized point and the model's Jacobian there.
@@ -193,9 +193,11 @@ impl<T: Real> Camera<T> {
     /// [`Error::InvalidArgument`] when an input point is not finite or lands at infinity
     /// (all points are still written, those as NaN or infinity).
     pub fn distort_pixels(&self, input: &[T::Vec2], output: &mut [T::Vec2]) -> Result<(), Error> {
-        let mut probe = FiniteProbe::new();
-        map_chunks_into(input, output, |chunk| self.distort_chunk(chunk, &mut probe))?;
-        probe.finish("points")
+        if wide_real::<T>() {
+            self.distort_batch::<4, 8>(input, output)
+        } else {
+            self.distort_batch::<8, 16>(input, output)
+        }
     }
 
     /// Distorts a batch of ideal pixels in place.
@@ -203,18 +205,86 @@ impl<T: Real> Camera<T> {
     /// # Errors
     /// As [`Camera::distort_pixels`].
     pub fn distort_pixels_in_place(&self, points: &mut [T::Vec2]) -> Result<(), Error> {
+        if wide_real::<T>() {
+            self.distort_batch_in_place::<4, 8>(points)
+        } else {
+            self.distort_batch_in_place::<8, 16>(points)
+        }
+    }
+
+    /// [`Camera::distort_pixels`] in chunks of `P` points (`C = 2·P` coordinates).
+    #[inline(always)]
+    fn distort_batch<const P: usize, const C: usize>(
+        &self,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+    ) -> Result<(), Error> {
         let mut probe = FiniteProbe::new();
-        map_chunks_in_place(points, |chunk| self.distort_chunk(chunk, &mut probe));
+        map_chunks_into(input, output, |chunk: &mut Interleaved<T, P, C>| {
+            self.distort_chunk(chunk, &mut probe)
+        })?;
         probe.finish("points")
     }
 
+    /// [`Camera::distort_pixels_in_place`] in chunks of `P` points.
     #[inline(always)]
-    fn distort_chunk(&self, chunk: &mut Chunk<T>, probe: &mut FiniteProbe<T>) {
-        for i in 0..LANES {
-            let (x, y) = self.normalized_xy(chunk.x[i], chunk.y[i]);
-            let (dx, dy) = self.distortion().displacement_xy(x, y);
-            (chunk.x[i], chunk.y[i]) = self.pixel_xy(x + dx, y + dy);
+    fn distort_batch_in_place<const P: usize, const C: usize>(
+        &self,
+        points: &mut [T::Vec2],
+    ) -> Result<(), Error> {
+        let mut probe = FiniteProbe::new();
+        map_chunks_in_place(points, |chunk: &mut Interleaved<T, P, C>| {
+            self.distort_chunk(chunk, &mut probe)
+        });
+        probe.finish("points")
+    }
+
+    /// The forward model on interleaved coordinates: lane `i` holds x where `i` is even
+    /// and y where it is odd, and its partner coordinate is at `i ^ 1`. Each line is the
+    /// same arithmetic as [`Distortion::displacement_xy`] and [`Camera::pixel_xy`] in the
+    /// same order (up to commuting), so the batch equals [`Camera::distort_pixel`] to the
+    /// bit; it needs no split of the coordinates and vectorizes in memory order.
+    #[inline(always)]
+    fn distort_chunk<const P: usize, const C: usize>(
+        &self,
+        chunk: &mut Interleaved<T, P, C>,
+        probe: &mut FiniteProbe<T, C>,
+    ) {
+        let k = self.intrinsics();
+        let d = self.distortion();
+        let per_axis =
+            |x: T, y: T| core::array::from_fn::<T, C, _>(|i| if i % 2 == 0 { x } else { y });
+        let centre = per_axis(k.cx, k.cy);
+        let focal = per_axis(k.fx, k.fy);
+        let (ix, iy) = self.inverse_focal();
+        let inv_focal = per_axis(ix, iy);
+        // x: p1·2xy + p2·(r² + 2x²); y: p2·2xy + p1·(r² + 2y²).
+        let cross = per_axis(d.p1, d.p2);
+        let along = per_axis(d.p2, d.p1);
+        let v = &mut chunk.v;
+        let mut n = [T::ZERO; C];
+        for i in 0..C {
+            n[i] = (v[i] - centre[i]) * inv_focal[i];
+        }
+        let mut sq = [T::ZERO; C];
+        for i in 0..C {
+            sq[i] = n[i] * n[i];
+        }
+        for i in 0..C {
+            let r2 = sq[i] + sq[i ^ 1];
+            let two_xy = n[i] * n[i ^ 1] + n[i] * n[i ^ 1];
+            let radial_excess = r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+            let tangential = cross[i] * two_xy + along[i] * (r2 + sq[i] + sq[i]);
+            v[i] = focal[i] * (n[i] + (n[i] * radial_excess + tangential)) + centre[i];
         }
         probe.feed(chunk);
     }
+}
+
+/// Whether `T` is the 8-byte float: the forward batch then takes chunks of 4 points, else 8,
+/// so that a chunk's coordinates fill four SSE registers either way (the fastest of the
+/// sizes tried for both precisions: 4, 8 and 16 points).
+#[inline(always)]
+const fn wide_real<T>() -> bool {
+    core::mem::size_of::<T>() == 8
 }
