@@ -149,6 +149,42 @@ fn batch_agrees_with_pointwise(
     Ok(())
 }
 
+/// The forward batch (both forms) equals the pointwise model to the bit, for any count.
+fn forward_batch_equals_pointwise<T: Real>(
+    cam: &Camera<T>,
+    seed: u64,
+    count: usize,
+) -> Result<(), TestCaseError> {
+    let mut rng = SplitMix64::new(seed);
+    let spread = |r: f64| T::from_f64(-500.0 + 3000.0 * r);
+    let input: Vec<T::Vec2> = (0..count)
+        .map(|_| T::vec2(spread(rng.next_f64()), spread(rng.next_f64())))
+        .collect();
+    let mut out = vec![T::vec2(T::ZERO, T::ZERO); count];
+    cam.distort_pixels(&input, &mut out).unwrap();
+    let mut in_place = input.clone();
+    cam.distort_pixels_in_place(&mut in_place).unwrap();
+    for ((&p, &q), &r) in input.iter().zip(&out).zip(&in_place) {
+        let expected = cam.distort_pixel(p);
+        prop_assert!(
+            q == expected && r == expected,
+            "{p:?}: {q:?}, {r:?} vs {expected:?}"
+        );
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(support::config(200))]
+
+    #[test]
+    fn forward_batches_equal_the_pointwise_model(k in intrinsics(), d in coefficients(), seed in any::<u64>(), count in 0..40usize) {
+        let cam = camera::<f64>(k, d);
+        forward_batch_equals_pointwise(&cam, seed, count)?;
+        forward_batch_equals_pointwise(&cam.convert::<f32>().unwrap(), seed, count)?;
+    }
+}
+
 proptest! {
     #![proptest_config(support::config(100))]
 
