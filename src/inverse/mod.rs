@@ -11,6 +11,7 @@ mod radial_start;
 use radial_start::RadialStart;
 
 use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, LANES};
+use crate::error::ensure_capacity;
 use crate::model::Local;
 use crate::{Camera, Error, Real};
 
@@ -52,6 +53,9 @@ const LOCKSTEP_ITERATIONS: u32 = 8;
 /// least-squares fit) before solving;
 /// shorter ones start each point at its target.
 const FITTED_START_MIN_POINTS: usize = 512;
+/// Points per block of a long batch: the reach pass over a block leaves it in cache (128 KiB
+/// in f64) for the solve that follows.
+const START_BLOCK: usize = 8192;
 /// A stalled solve whose iterate is this close to the fold (relative to `r_max²`, or by the
 /// Jacobian determinant) is reported as outside the domain rather than as not converged.
 const NEAR_FOLD: f64 = 0.05;
@@ -202,7 +206,8 @@ impl<T: Real> Camera<T> {
     /// by the damped solver of [`Camera::undistort_pixel`], from its target. Batches of 512
     /// points or more start the lockstep steps from the radial inverse fitted over their
     /// targets (within about 0.1 px for the benchmark's strong lens: two steps instead of four
-    /// reach 1e-12 px); shorter ones start at the targets. Every answer meets the criteria
+    /// reach 1e-12 px), in blocks of 8192 points, refitted when a block reaches farther than
+    /// the fit; shorter ones start at the targets. Every answer meets the criteria
     /// either way, and agrees with the damped solver's to far below a pixel (1e-9 px in the
     /// property tests).
     ///
@@ -215,11 +220,18 @@ impl<T: Real> Camera<T> {
         output: &mut [T::Vec2],
         criteria: &Criteria<T>,
     ) -> Result<BatchReport<T>, Error> {
+        ensure_capacity(input.len(), output.len())?;
         let mut report = BatchReport::default();
-        let start = self.fitted_start(input);
-        map_chunks_into(input, output, |chunk| {
-            self.undistort_chunk(chunk, criteria, start.as_ref(), &mut report)
-        })?;
+        let mut starts = StartCache::new(input.len());
+        for (src, dst) in input
+            .chunks(START_BLOCK)
+            .zip(output.chunks_mut(START_BLOCK))
+        {
+            let start = starts.for_block(self, src);
+            map_chunks_into(src, dst, |chunk| {
+                self.undistort_chunk(chunk, criteria, start, &mut report)
+            })?;
+        }
         report.max_residual_px = report.max_residual_px.sqrt();
         Ok(report)
     }
@@ -232,22 +244,21 @@ impl<T: Real> Camera<T> {
         criteria: &Criteria<T>,
     ) -> BatchReport<T> {
         let mut report = BatchReport::default();
-        let start = self.fitted_start(points);
-        map_chunks_in_place(points, |chunk| {
-            self.undistort_chunk(chunk, criteria, start.as_ref(), &mut report)
-        });
+        let mut starts = StartCache::new(points.len());
+        for block in points.chunks_mut(START_BLOCK) {
+            let start = starts.for_block(self, block);
+            map_chunks_in_place(block, |chunk| {
+                self.undistort_chunk(chunk, criteria, start, &mut report)
+            });
+        }
         report.max_residual_px = report.max_residual_px.sqrt();
         report
     }
 
-    /// The radial inverse fitted over a long batch's targets (see [`RadialStart`]).
-    #[inline(never)]
-    fn fitted_start(&self, distorted: &[T::Vec2]) -> Option<RadialStart<T>> {
-        if distorted.len() < FITTED_START_MIN_POINTS {
-            return None;
-        }
-        // Largest finite squared radius; NaN and infinite targets are left to their solves.
-        // Kept per lane (selects, no branches) so that the pass vectorizes.
+    /// The largest finite `x² + y²` of the targets' normalized coordinates (NaN and
+    /// infinite targets are left to their solves), kept per lane (selects, no branches) so
+    /// that the pass vectorizes.
+    fn reach_squared(&self, distorted: &[T::Vec2]) -> T {
         let mut lanes = [T::ZERO; LANES];
         let (body, tail) = distorted.as_chunks::<LANES>();
         for points in body {
@@ -258,8 +269,7 @@ impl<T: Real> Camera<T> {
         for &p in tail {
             lanes[0] = farther_finite(lanes[0], self.normalized_radius_sq(p));
         }
-        let reach_sq = lanes.iter().fold(T::ZERO, |m, &s| farther_finite(m, s));
-        RadialStart::fit(self.distortion(), self.valid_radius_squared(), reach_sq)
+        lanes.iter().fold(T::ZERO, |m, &s| farther_finite(m, s))
     }
 
     /// `x² + y²` of a pixel's normalized coordinates.
@@ -286,13 +296,8 @@ impl<T: Real> Camera<T> {
         let tol_sq = criteria.tolerance_px * criteria.tolerance_px;
         let mut tx = [T::ZERO; LANES];
         let mut ty = [T::ZERO; LANES];
-        if chunk.len < LANES {
-            // The tail chunk's padding repeats its first point, so that the lockstep steps
-            // wait for no lane that only the padding needs.
-            for i in chunk.len..LANES {
-                (chunk.x[i], chunk.y[i]) = (chunk.x[0], chunk.y[0]);
-            }
-        }
+        // (The tail chunk's padding repeats its first point, so that the lockstep steps wait
+        // for no lane that only the padding needs.)
         for i in 0..LANES {
             (tx[i], ty[i]) = self.normalized_xy(chunk.x[i], chunk.y[i]);
         }
@@ -303,32 +308,28 @@ impl<T: Real> Camera<T> {
             }
         }
         let mut res_sq = [T::ZERO; LANES];
-        let mut det = [T::ZERO; LANES];
         let max_steps = criteria.max_iterations.min(LOCKSTEP_ITERATIONS);
         // A lane that meets the tolerance stops moving, so the most steps any lane took is
         // the number of rounds that stepped.
         let mut steps = 0;
         loop {
             // Straight-line passes over the lanes (selects, no branches, so that they
-            // vectorize): residual and Jacobian; then, unless every lane has converged, the
-            // Newton step where the tolerance is unmet. The last round's determinant is the
-            // final iterate's.
+            // vectorize): the residual; then, unless every lane has converged, the Jacobian
+            // and the Newton step where the tolerance is unmet. The last round needs no
+            // Jacobian.
             let mut rx = [T::ZERO; LANES];
             let mut ry = [T::ZERO; LANES];
-            let mut jacobian = [(T::ZERO, T::ZERO, T::ZERO); LANES];
             for i in 0..LANES {
-                let l = d.local(x[i], y[i]);
-                rx[i] = (x[i] - tx[i]) + l.dx;
-                ry[i] = (y[i] - ty[i]) + l.dy;
+                let (dx, dy) = d.displacement_xy(x[i], y[i]);
+                rx[i] = (x[i] - tx[i]) + dx;
+                ry[i] = (y[i] - ty[i]) + dy;
                 res_sq[i] = fx * rx[i] * (fx * rx[i]) + fy * ry[i] * (fy * ry[i]);
-                det[i] = l.determinant();
-                jacobian[i] = (l.j00, l.j01, l.j11);
             }
             if steps >= max_steps || res_sq.iter().all(|&r| r <= tol_sq) {
                 break;
             }
             for i in 0..LANES {
-                let (sx, sy) = newton_step(jacobian[i], rx[i], ry[i]);
+                let (sx, sy) = newton_step(d.jacobian_xy(x[i], y[i]), rx[i], ry[i]);
                 // 1 where the tolerance is unmet, else 0: a multiply, not a branch.
                 let active = if res_sq[i] > tol_sq { T::ONE } else { T::ZERO };
                 x[i] -= active * sx;
@@ -336,10 +337,24 @@ impl<T: Real> Camera<T> {
             }
             steps += 1;
         }
+        // On the valid disk the Jacobian is positive definite (see `domain`), so a converged
+        // iterate inside it is the valid preimage; its determinant needs no check.
         let mut valid = [false; LANES];
         for i in 0..LANES {
             let inside = x[i] * x[i] + y[i] * y[i] < self.valid_radius_squared();
-            valid[i] = inside & (det[i] > T::ZERO) & (res_sq[i] <= tol_sq);
+            valid[i] = inside & (res_sq[i] <= tol_sq);
+        }
+        if valid.iter().all(|&v| v) {
+            // The common case, without a branch per point (the padding is real points).
+            for i in 0..LANES {
+                (chunk.x[i], chunk.y[i]) = self.pixel_xy(x[i], y[i]);
+            }
+            let worst = lane_max(&res_sq);
+            if worst > report.max_residual_px {
+                report.max_residual_px = worst;
+            }
+            report.max_iterations = report.max_iterations.max(steps);
+            return;
         }
         for i in 0..chunk.len {
             if valid[i] {
@@ -476,6 +491,57 @@ impl<T: Real> Camera<T> {
         let margin = T::from_f64(NEAR_FOLD);
         x * x + y * y > (T::ONE - margin) * self.valid_radius_squared() || l.determinant() < margin
     }
+}
+
+/// The fitted starts of a batch, block by block: a block is solved right after its reach
+/// pass, while it is still in cache, and the fit is redone only when a block reaches farther
+/// than the fit does.
+struct StartCache<T: Real> {
+    /// Whether the batch is long enough to fit at all.
+    enabled: bool,
+    /// The squared reach the current fit covers.
+    reach_sq: T,
+    start: Option<RadialStart<T>>,
+}
+
+impl<T: Real> StartCache<T> {
+    fn new(batch_len: usize) -> Self {
+        StartCache {
+            enabled: batch_len >= FITTED_START_MIN_POINTS,
+            reach_sq: T::ZERO,
+            start: None,
+        }
+    }
+
+    /// The start for `block` of the batch (see [`RadialStart`]).
+    #[inline(never)]
+    fn for_block(&mut self, cam: &Camera<T>, block: &[T::Vec2]) -> Option<&RadialStart<T>> {
+        if !self.enabled {
+            return None;
+        }
+        let reach_sq = cam.reach_squared(block);
+        if reach_sq > self.reach_sq {
+            self.reach_sq = reach_sq;
+            self.start = RadialStart::fit(cam.distortion(), cam.valid_radius_squared(), reach_sq);
+        }
+        self.start.as_ref()
+    }
+}
+
+/// The largest of the lanes (none NaN), by halving: no chain of dependent comparisons.
+#[inline(always)]
+fn lane_max<T: Real>(lanes: &[T; LANES]) -> T {
+    let mut m = *lanes;
+    let mut half = LANES / 2;
+    while half > 0 {
+        for i in 0..half {
+            if m[i + half] > m[i] {
+                m[i] = m[i + half];
+            }
+        }
+        half /= 2;
+    }
+    m[0]
 }
 
 /// `s` if it is finite and beyond `max`, else `max` (a select, so loops over it vectorize).
