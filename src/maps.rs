@@ -137,12 +137,8 @@ impl<T: Real> Camera<T> {
     ) -> Result<(), Error> {
         map_len(size, map_x.len(), map_y.len())?;
         let mut write = |i: usize, us: &[T], vs: &[T]| {
-            for (m, u) in map_x[i..i + us.len()].iter_mut().zip(us) {
-                *m = u.to_f64() as f32;
-            }
-            for (m, v) in map_y[i..i + vs.len()].iter_mut().zip(vs) {
-                *m = v.to_f64() as f32;
-            }
+            store_f32(&mut map_x[i..i + us.len()], us);
+            store_f32(&mut map_y[i..i + vs.len()], vs);
         };
         self.for_each_undistorted_source(output, size, &mut write)
     }
@@ -333,4 +329,22 @@ fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
     let mask = (1 << FIXED_BITS) - 1;
     let frac = ((iv & mask) << FIXED_BITS) + (iu & mask);
     (iu, iv, frac as u16)
+}
+
+/// `dst[k] = src[k] as f32`. A full chunk copies with a fixed length: a slice copy of
+/// unknown length becomes a call to `memmove` (for `f32`), which cost more than the copy.
+#[inline(always)]
+fn store_f32<T: Real>(dst: &mut [f32], src: &[T]) {
+    if let (Ok(dst), Ok(src)) = (
+        <&mut [f32; LANES]>::try_from(&mut *dst),
+        <&[T; LANES]>::try_from(src),
+    ) {
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = s.to_f64() as f32;
+        }
+        return;
+    }
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = s.to_f64() as f32;
+    }
 }
