@@ -124,18 +124,34 @@ fn bilinear_remap_of_a_real_photo_is_within_one_grey_level_of_exact_interpolatio
         stride: 3 * w as usize,
         channels: 3,
     };
-    let mut out = vec![0u8; 3 * n];
+    let worst = worst_bilinear_error(&src, &mx, &my, w, h);
+    assert!(worst <= 1.0, "worst {worst} grey levels");
+}
+
+/// Remaps `src` bilinearly (constant border 0) through `(mx, my)` into a tightly packed
+/// `width × height` image; returns the worst difference from exact interpolation, in grey
+/// levels.
+fn worst_bilinear_error(
+    src: &ImageRef<'_, u8>,
+    mx: &[f32],
+    my: &[f32],
+    width: u32,
+    height: u32,
+) -> f64 {
+    let channels = src.channels as usize;
+    let n = (width * height) as usize;
+    let mut out = vec![0u8; channels * n];
     let mut dst = ImageMut {
         data: &mut out,
-        width: w,
-        height: h,
-        stride: 3 * w as usize,
-        channels: 3,
+        width,
+        height,
+        stride: channels * width as usize,
+        channels: src.channels,
     };
     remap(
-        &src,
-        &mx,
-        &my,
+        src,
+        mx,
+        my,
         &mut dst,
         Interpolation::Bilinear,
         Border::Constant(0),
@@ -143,12 +159,12 @@ fn bilinear_remap_of_a_real_photo_is_within_one_grey_level_of_exact_interpolatio
     .unwrap();
     let mut worst = 0.0f64;
     for i in 0..n {
-        for c in 0..3 {
-            let exact = exact_bilinear(&src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
-            worst = worst.max((f64::from(out[3 * i + c]) - exact).abs());
+        for c in 0..channels {
+            let exact = exact_bilinear(src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
+            worst = worst.max((f64::from(out[channels * i + c]) - exact).abs());
         }
     }
-    assert!(worst <= 1.0, "worst {worst} grey levels");
+    worst
 }
 
 #[test]
@@ -167,35 +183,9 @@ fn the_last_cell_of_tightly_packed_rgb_blends_like_the_others() {
     };
     let mx = [3.25f32, 3.9, 0.5, 2.75, 3.999, 1.125];
     let my = [2.5f32, 2.01, 0.5, 2.25, 2.999, 1.875];
-    let mut out = [0u8; 18];
-    let mut dst = ImageMut {
-        data: &mut out,
-        width: 6,
-        height: 1,
-        stride: 18,
-        channels: 3,
-    };
-    remap(
-        &src,
-        &mx,
-        &my,
-        &mut dst,
-        Interpolation::Bilinear,
-        Border::Constant(0),
-    )
-    .unwrap();
-    for i in 0..6 {
-        for c in 0..3 {
-            let exact = exact_bilinear(&src, f64::from(mx[i]), f64::from(my[i]), c, 0.0);
-            let got = f64::from(out[3 * i + c]);
-            assert!(
-                (got - exact).abs() <= 0.51,
-                "({}, {}) channel {c}: {got} vs {exact}",
-                mx[i],
-                my[i]
-            );
-        }
-    }
+    // Half a level of rounding, plus the fast blend's 1/256.
+    let worst = worst_bilinear_error(&src, &mx, &my, 6, 1);
+    assert!(worst <= 0.51, "worst {worst} grey levels");
 }
 
 /// Remaps a one-channel `src` (4 × 3) through the six positions `(mx, my)` into one row.
