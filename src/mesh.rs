@@ -226,8 +226,8 @@ impl SegmentVertices {
             let (a, c) = (self.top[k], self.bottom[k]);
             (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
         };
-        // Block by block: within a block the position moves by a constant step per pixel.
-        // A block's right column is the next one's left. Segments start on a block
+        // Block by block: within a block the position moves by a constant step per pixel,
+        // from its left vertex column towards its right one. Segments start on a block
         // boundary (`SEGMENT` is a multiple of every step up to 2^7); the common steps get
         // blocks of a fixed length, which vectorize without bounds checks.
         let first = u0 & (step - 1);

@@ -42,9 +42,21 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
         exact: (f32, f32),
         out: &mut [Self],
     ) {
-        for c in 0..C {
-            out[c] = Self::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
-        }
+        blend_channels::<Self, C>(top, bottom, w, exact, out);
+    }
+}
+
+/// [`Sample::blend`] for each of the `C` channels of one pixel (see [`Sample::blend_pixel`]).
+#[inline(always)]
+fn blend_channels<S: Sample, const C: usize>(
+    top: &[S],
+    bottom: &[S],
+    w: (u32, u32),
+    exact: (f32, f32),
+    out: &mut [S],
+) {
+    for c in 0..C {
+        out[c] = S::blend(top[c], top[C + c], bottom[c], bottom[C + c], w, exact);
     }
 }
 
@@ -134,9 +146,7 @@ impl Sample for u8 {
                 return;
             }
         }
-        for k in 0..C {
-            out[k] = Self::blend(top[k], top[C + k], bottom[k], bottom[C + k], w, exact);
-        }
+        blend_channels::<Self, C>(top, bottom, w, exact, out);
     }
 }
 
