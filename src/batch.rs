@@ -123,12 +123,21 @@ impl<T: Real, const P: usize, const C: usize> Layout<T, P> for Interleaved<T, P,
     }
 }
 
+/// What a chunk loop does to each chunk.
+///
+/// A trait rather than a closure: its `apply` is `#[inline(always)]`, so each copy of a batch
+/// compiled for other instructions (see `dispatch`) inlines the kernel, where a closure would
+/// be one function shared by the copies, compiled for only one of them.
+pub(crate) trait ChunkKernel<L> {
+    fn apply(&mut self, chunk: &mut L);
+}
+
 /// Runs `kernel` over `input` in chunks, writing the results into `output`.
 #[inline(always)]
 pub(crate) fn map_chunks_into<T: Real, L: Layout<T, P>, const P: usize>(
     input: &[T::Vec2],
     output: &mut [T::Vec2],
-    mut kernel: impl FnMut(&mut L),
+    kernel: &mut impl ChunkKernel<L>,
 ) -> Result<(), Error> {
     ensure_capacity(input.len(), output.len())?;
     let output = &mut output[..input.len()];
@@ -141,7 +150,7 @@ pub(crate) fn map_chunks_into<T: Real, L: Layout<T, P>, const P: usize>(
             Some(src) => L::load_full(src),
             None => L::load_tail(tail_in),
         };
-        kernel(&mut chunk);
+        kernel.apply(&mut chunk);
         match body_out.get_mut(round) {
             Some(dst) => chunk.store_full(dst),
             None => chunk.store_tail(tail_out),
@@ -154,7 +163,7 @@ pub(crate) fn map_chunks_into<T: Real, L: Layout<T, P>, const P: usize>(
 #[inline(always)]
 pub(crate) fn map_chunks_in_place<T: Real, L: Layout<T, P>, const P: usize>(
     points: &mut [T::Vec2],
-    mut kernel: impl FnMut(&mut L),
+    kernel: &mut impl ChunkKernel<L>,
 ) {
     let (body, tail) = points.as_chunks_mut::<P>();
     let rounds = body.len() + usize::from(!tail.is_empty());
@@ -163,7 +172,7 @@ pub(crate) fn map_chunks_in_place<T: Real, L: Layout<T, P>, const P: usize>(
             Some(part) => L::load_full(part),
             None => L::load_tail(tail),
         };
-        kernel(&mut chunk);
+        kernel.apply(&mut chunk);
         match body.get_mut(round) {
             Some(part) => chunk.store_full(part),
             None => chunk.store_tail(tail),

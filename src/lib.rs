@@ -68,6 +68,7 @@
 
 mod batch;
 mod camera;
+mod dispatch;
 mod domain;
 mod error;
 #[cfg(feature = "onnx")]

@@ -9,7 +9,8 @@
 //! y_d = y·radial + p1·(r² + 2·y²) + 2·p2·x·y
 //! ```
 
-use crate::batch::{map_chunks_in_place, map_chunks_into, FiniteProbe, Interleaved};
+use crate::batch::{map_chunks_in_place, map_chunks_into, ChunkKernel, FiniteProbe, Interleaved};
+use crate::dispatch::{simd_dispatched, vector_bytes};
 use crate::{Camera, Distortion, Error, Real};
 
 /// The displacement of one normalized point and the model's Jacobian there.
@@ -193,10 +194,22 @@ impl<T: Real> Camera<T> {
     /// [`Error::InvalidArgument`] when an input point is not finite or lands at infinity
     /// (all points are still written, those as NaN or infinity).
     pub fn distort_pixels(&self, input: &[T::Vec2], output: &mut [T::Vec2]) -> Result<(), Error> {
-        if wide_real::<T>() {
-            self.distort_batch::<4, 8>(input, output)
-        } else {
-            self.distort_batch::<8, 16>(input, output)
+        distort_pixels_dispatched(self, input, output)
+    }
+
+    /// [`Camera::distort_pixels`] compiled for the caller's instructions, in chunks that fill
+    /// four vector registers of `vector_bytes`.
+    #[inline(always)]
+    pub(crate) fn distort_batch_for(
+        &self,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+        vector_bytes: usize,
+    ) -> Result<(), Error> {
+        match chunk_points::<T>(vector_bytes) {
+            ..=4 => self.distort_batch::<4, 8>(input, output),
+            8 => self.distort_batch::<8, 16>(input, output),
+            _ => self.distort_batch::<16, 32>(input, output),
         }
     }
 
@@ -205,10 +218,20 @@ impl<T: Real> Camera<T> {
     /// # Errors
     /// As [`Camera::distort_pixels`].
     pub fn distort_pixels_in_place(&self, points: &mut [T::Vec2]) -> Result<(), Error> {
-        if wide_real::<T>() {
-            self.distort_batch_in_place::<4, 8>(points)
-        } else {
-            self.distort_batch_in_place::<8, 16>(points)
+        distort_pixels_in_place_dispatched(self, points)
+    }
+
+    /// [`Camera::distort_pixels_in_place`] as [`Camera::distort_batch_for`].
+    #[inline(always)]
+    pub(crate) fn distort_batch_in_place_for(
+        &self,
+        points: &mut [T::Vec2],
+        vector_bytes: usize,
+    ) -> Result<(), Error> {
+        match chunk_points::<T>(vector_bytes) {
+            ..=4 => self.distort_batch_in_place::<4, 8>(points),
+            8 => self.distort_batch_in_place::<8, 16>(points),
+            _ => self.distort_batch_in_place::<16, 32>(points),
         }
     }
 
@@ -219,11 +242,12 @@ impl<T: Real> Camera<T> {
         input: &[T::Vec2],
         output: &mut [T::Vec2],
     ) -> Result<(), Error> {
-        let mut probe = FiniteProbe::new();
-        map_chunks_into(input, output, |chunk: &mut Interleaved<T, P, C>| {
-            self.distort_chunk(chunk, &mut probe)
-        })?;
-        probe.finish("points")
+        let mut kernel = ForwardKernel {
+            camera: self,
+            probe: FiniteProbe::new(),
+        };
+        map_chunks_into::<T, Interleaved<T, P, C>, P>(input, output, &mut kernel)?;
+        kernel.probe.finish("points")
     }
 
     /// [`Camera::distort_pixels_in_place`] in chunks of `P` points.
@@ -232,11 +256,12 @@ impl<T: Real> Camera<T> {
         &self,
         points: &mut [T::Vec2],
     ) -> Result<(), Error> {
-        let mut probe = FiniteProbe::new();
-        map_chunks_in_place(points, |chunk: &mut Interleaved<T, P, C>| {
-            self.distort_chunk(chunk, &mut probe)
-        });
-        probe.finish("points")
+        let mut kernel = ForwardKernel {
+            camera: self,
+            probe: FiniteProbe::new(),
+        };
+        map_chunks_in_place::<T, Interleaved<T, P, C>, P>(points, &mut kernel);
+        kernel.probe.finish("points")
     }
 
     /// The forward model on interleaved coordinates: lane `i` holds x where `i` is even
@@ -281,10 +306,43 @@ impl<T: Real> Camera<T> {
     }
 }
 
-/// Whether `T` is the 8-byte float: the forward batch then takes chunks of 4 points, else 8,
-/// so that a chunk's coordinates fill four SSE registers either way (the fastest of the
-/// sizes tried for both precisions: 4, 8 and 16 points).
+/// [`Camera::distort_chunk`] with its arguments, for the chunk loops.
+struct ForwardKernel<'a, T: Real, const C: usize> {
+    camera: &'a Camera<T>,
+    probe: FiniteProbe<T, C>,
+}
+
+impl<T: Real, const P: usize, const C: usize> ChunkKernel<Interleaved<T, P, C>>
+    for ForwardKernel<'_, T, C>
+{
+    #[inline(always)]
+    fn apply(&mut self, chunk: &mut Interleaved<T, P, C>) {
+        self.camera.distort_chunk(chunk, &mut self.probe);
+    }
+}
+
+simd_dispatched! {
+    fn distort_pixels_dispatched<T: Real>(
+        camera: &Camera<T>,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+    ) -> Result<(), Error> {
+        camera.distort_batch_for(input, output, vector_bytes!())
+    }
+
+    fn distort_pixels_in_place_dispatched<T: Real>(
+        camera: &Camera<T>,
+        points: &mut [T::Vec2],
+    ) -> Result<(), Error> {
+        camera.distort_batch_in_place_for(points, vector_bytes!())
+    }
+}
+
+/// Points of `T` in a chunk of the forward batch: as many as four vector registers of
+/// `vector_bytes` hold: 4 f64 or 8 f32 points in SSE2, 8 or 16 in AVX2. For f64 that was the
+/// fastest of 4, 8 and 16 points at both widths; f32 in AVX2 measured the same at 8 and 16
+/// (the batch is then bound by memory).
 #[inline(always)]
-const fn wide_real<T>() -> bool {
-    core::mem::size_of::<T>() == 8
+const fn chunk_points<T>(vector_bytes: usize) -> usize {
+    4 * vector_bytes / (2 * core::mem::size_of::<T>())
 }

@@ -10,7 +10,8 @@ mod radial_start;
 
 use radial_start::RadialStart;
 
-use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, LANES};
+use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, ChunkKernel, LANES};
+use crate::dispatch::simd_dispatched;
 use crate::error::ensure_capacity;
 use crate::model::Local;
 use crate::{Camera, Error, Real};
@@ -220,6 +221,17 @@ impl<T: Real> Camera<T> {
         output: &mut [T::Vec2],
         criteria: &Criteria<T>,
     ) -> Result<BatchReport<T>, Error> {
+        undistort_pixels_dispatched(self, input, output, criteria)
+    }
+
+    /// [`Camera::undistort_pixels`], compiled for the instructions of the caller.
+    #[inline(always)]
+    pub(crate) fn undistort_batch(
+        &self,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> Result<BatchReport<T>, Error> {
         ensure_capacity(input.len(), output.len())?;
         let mut report = BatchReport::default();
         let mut starts = StartCache::new(input.len());
@@ -228,9 +240,13 @@ impl<T: Real> Camera<T> {
             .zip(output.chunks_mut(START_BLOCK))
         {
             let start = starts.for_block(self, src);
-            map_chunks_into(src, dst, |chunk| {
-                self.undistort_chunk(chunk, criteria, start, &mut report)
-            })?;
+            let mut kernel = InverseKernel {
+                camera: self,
+                criteria,
+                start,
+                report: &mut report,
+            };
+            map_chunks_into(src, dst, &mut kernel)?;
         }
         report.max_residual_px = report.max_residual_px.sqrt();
         Ok(report)
@@ -243,13 +259,27 @@ impl<T: Real> Camera<T> {
         points: &mut [T::Vec2],
         criteria: &Criteria<T>,
     ) -> BatchReport<T> {
+        undistort_pixels_in_place_dispatched(self, points, criteria)
+    }
+
+    /// [`Camera::undistort_pixels_in_place`], compiled for the instructions of the caller.
+    #[inline(always)]
+    pub(crate) fn undistort_batch_in_place(
+        &self,
+        points: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> BatchReport<T> {
         let mut report = BatchReport::default();
         let mut starts = StartCache::new(points.len());
         for block in points.chunks_mut(START_BLOCK) {
             let start = starts.for_block(self, block);
-            map_chunks_in_place(block, |chunk| {
-                self.undistort_chunk(chunk, criteria, start, &mut report)
-            });
+            let mut kernel = InverseKernel {
+                camera: self,
+                criteria,
+                start,
+                report: &mut report,
+            };
+            map_chunks_in_place(block, &mut kernel);
         }
         report.max_residual_px = report.max_residual_px.sqrt();
         report
@@ -490,6 +520,41 @@ impl<T: Real> Camera<T> {
     fn near_fold(&self, x: T, y: T, l: &Local<T>) -> bool {
         let margin = T::from_f64(NEAR_FOLD);
         x * x + y * y > (T::ONE - margin) * self.valid_radius_squared() || l.determinant() < margin
+    }
+}
+
+/// [`Camera::undistort_chunk`] with its arguments, for the chunk loops.
+struct InverseKernel<'a, T: Real> {
+    camera: &'a Camera<T>,
+    criteria: &'a Criteria<T>,
+    start: Option<&'a RadialStart<T>>,
+    report: &'a mut BatchReport<T>,
+}
+
+impl<T: Real> ChunkKernel<Chunk<T>> for InverseKernel<'_, T> {
+    #[inline(always)]
+    fn apply(&mut self, chunk: &mut Chunk<T>) {
+        self.camera
+            .undistort_chunk(chunk, self.criteria, self.start, self.report);
+    }
+}
+
+simd_dispatched! {
+    fn undistort_pixels_dispatched<T: Real>(
+        camera: &Camera<T>,
+        input: &[T::Vec2],
+        output: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> Result<BatchReport<T>, Error> {
+        camera.undistort_batch(input, output, criteria)
+    }
+
+    fn undistort_pixels_in_place_dispatched<T: Real>(
+        camera: &Camera<T>,
+        points: &mut [T::Vec2],
+        criteria: &Criteria<T>,
+    ) -> BatchReport<T> {
+        camera.undistort_batch_in_place(points, criteria)
     }
 }
 
