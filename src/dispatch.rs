@@ -139,6 +139,61 @@ mod tests {
         assert_eq!(bits::<T>(&in_place), bits::<T>(&built));
     }
 
+    /// The dispatched maps against [`Camera::source_of`], pointwise and as built.
+    fn the_maps_agree<T: Real>() {
+        use crate::maps::{fixed_point, FIXED_BITS};
+        use crate::{Intrinsics, OutputCamera};
+
+        let cam = camera::<T>();
+        let size = ImageSize::new(203, 37).expect("size");
+        let n = size.pixel_count();
+        let c = T::from_f64;
+        let (s, co) = (c(0.1f64.sin()), c(0.1f64.cos()));
+        let zoomed = Intrinsics {
+            fx: c(700.0),
+            fy: c(650.0),
+            cx: c(101.0),
+            cy: c(18.0),
+        };
+        let tilted = OutputCamera {
+            intrinsics: zoomed,
+            rotation: [
+                [co, T::ZERO, s],
+                [T::ZERO, T::ONE, T::ZERO],
+                [-s, T::ZERO, co],
+            ],
+        };
+        for output in [OutputCamera::new(zoomed), tilted] {
+            let ray = output.pixel_to_ray().expect("output");
+            let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+            cam.undistort_map(&output, size, &mut mx, &mut my)
+                .expect("map");
+            let (mut xy, mut frac) = (vec![0i32; 2 * n], vec![0u16; n]);
+            cam.undistort_map_fixed32(&output, size, &mut xy, &mut frac)
+                .expect("map");
+            for i in 0..n {
+                let (u, v) = (c((i % 203) as f64), c((i / 203) as f64));
+                let (su, sv) = cam.source_of(&ray, u, v);
+                let f32_bits = |t: T| (t.to_f64() as f32).to_bits();
+                assert_eq!(
+                    [mx[i].to_bits(), my[i].to_bits()],
+                    [f32_bits(su), f32_bits(sv)]
+                );
+                let (iu, iv, f) = fixed_point(su, sv);
+                assert_eq!(
+                    (xy[2 * i], xy[2 * i + 1], frac[i]),
+                    (iu >> FIXED_BITS, iv >> FIXED_BITS, f)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_dispatched_maps_equal_the_pointwise_positions_to_the_bit() {
+        the_maps_agree::<f64>();
+        the_maps_agree::<f32>();
+    }
+
     #[test]
     fn the_dispatched_batches_equal_the_built_ones_to_the_bit_in_f64() {
         the_copies_agree::<f64>();

@@ -14,6 +14,7 @@
 //! The fixed-point forms of OpenCV (`CV_16SC2` + `CV_16UC1`) are in [`Camera::undistort_map_fixed`].
 
 use crate::batch::LANES;
+use crate::dispatch::simd_dispatched;
 use crate::error::{ensure_capacity, ensure_finite, ensure_positive};
 use crate::{BatchReport, Camera, Criteria, Error, ImageSize, Intrinsics, Real};
 
@@ -135,12 +136,7 @@ impl<T: Real> Camera<T> {
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<(), Error> {
-        map_len(size, map_x.len(), map_y.len())?;
-        let mut write = |i: usize, us: &[T], vs: &[T]| {
-            store_f32(&mut map_x[i..i + us.len()], us);
-            store_f32(&mut map_y[i..i + vs.len()], vs);
-        };
-        self.for_each_undistorted_source(output, size, &mut write)
+        undistort_map_dispatched(self, output, size, map_x, map_y)
     }
 
     /// [`Camera::undistort_map`] in OpenCV's fixed-point form, the `CV_16SC2` + `CV_16UC1`
@@ -158,7 +154,7 @@ impl<T: Real> Camera<T> {
         frac: &mut [u16],
     ) -> Result<(), Error> {
         let saturate = |v: i32| v.clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
-        self.fill_fixed_map(output, size, xy, frac, saturate)
+        fixed_map_dispatched(self, output, size, xy, frac, saturate)
     }
 
     /// The 32-bit twin of [`Camera::undistort_map_fixed`], for images wider or taller than
@@ -174,35 +170,14 @@ impl<T: Real> Camera<T> {
         xy: &mut [i32],
         frac: &mut [u16],
     ) -> Result<(), Error> {
-        self.fill_fixed_map(output, size, xy, frac, |v| v)
-    }
-
-    /// The fixed-point map with integer parts narrowed to `I` by `narrow`.
-    fn fill_fixed_map<I: Copy>(
-        &self,
-        output: &OutputCamera<T>,
-        size: ImageSize,
-        xy: &mut [I],
-        frac: &mut [u16],
-        narrow: impl Fn(i32) -> I,
-    ) -> Result<(), Error> {
-        let n = map_len(size, xy.len() / 2, frac.len())?;
-        ensure_capacity(2 * n, xy.len())?;
-        let mut write = |i: usize, us: &[T], vs: &[T]| {
-            for (k, (&u, &v)) in us.iter().zip(vs).enumerate() {
-                let (iu, iv, f) = fixed_point(u, v);
-                let j = i + k;
-                (xy[2 * j], xy[2 * j + 1], frac[j]) =
-                    (narrow(iu >> FIXED_BITS), narrow(iv >> FIXED_BITS), f);
-            }
-        };
-        self.for_each_undistorted_source(output, size, &mut write)
+        fixed_map_dispatched(self, output, size, xy, frac, |v| v)
     }
 
     /// Calls `write(index, us, vs)` with the source positions of the output pixels from
     /// `index` on (row-major), a chunk at a time.
     /// Positions are computed a chunk of [`LANES`] pixels at a time, in loops the compiler
     /// vectorizes.
+    #[inline(always)]
     fn for_each_undistorted_source(
         &self,
         output: &OutputCamera<T>,
@@ -311,11 +286,52 @@ impl<T: Real> Camera<T> {
     }
 }
 
+simd_dispatched! {
+    // The closure is written in the dispatched body, so that each copy has its own.
+    fn undistort_map_dispatched<T: Real>(
+        camera: &Camera<T>,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        map_x: &mut [f32],
+        map_y: &mut [f32],
+    ) -> Result<(), Error> {
+        map_len(size, map_x.len(), map_y.len())?;
+        let mut write = |i: usize, us: &[T], vs: &[T]| {
+            store_f32(&mut map_x[i..i + us.len()], us);
+            store_f32(&mut map_y[i..i + vs.len()], vs);
+        };
+        camera.for_each_undistorted_source(output, size, &mut write)
+    }
+
+    /// The fixed-point map with integer parts narrowed to `I` by `narrow`.
+    fn fixed_map_dispatched<T: Real, I: Copy, N: Fn(i32) -> I>(
+        camera: &Camera<T>,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        xy: &mut [I],
+        frac: &mut [u16],
+        narrow: N,
+    ) -> Result<(), Error> {
+        let n = map_len(size, xy.len() / 2, frac.len())?;
+        ensure_capacity(2 * n, xy.len())?;
+        let mut write = |i: usize, us: &[T], vs: &[T]| {
+            for (k, (&u, &v)) in us.iter().zip(vs).enumerate() {
+                let (iu, iv, f) = fixed_point(u, v);
+                let j = i + k;
+                (xy[2 * j], xy[2 * j + 1], frac[j]) =
+                    (narrow(iu >> FIXED_BITS), narrow(iv >> FIXED_BITS), f);
+            }
+        };
+        camera.for_each_undistorted_source(output, size, &mut write)
+    }
+}
+
 /// Fractional bits of OpenCV's fixed-point maps (`INTER_BITS`).
 pub const FIXED_BITS: u32 = 5;
 
 /// `(round(u·32), round(v·32), frac)` of OpenCV's fixed-point maps, saturated to `i32`.
-fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
+#[inline(always)]
+pub(crate) fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
     let scale = T::from_f64(f64::from(1u32 << FIXED_BITS));
     let to_int = |t: T| {
         let r = (t * scale).round_ties_even().to_f64();
