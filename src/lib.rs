@@ -21,7 +21,7 @@
 //!
 //! | feature | default | what it brings |
 //! |---------|---------|----------------|
-//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]); synthetic data ([`synth`]); plumb-line refinement ([`refine`]) |
+//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]); synthetic data ([`synth`]); plumb-line refinement ([`refine`]); on x86-64, the point batches and maps run a copy compiled for AVX2 when the CPU has it (detected at run time; the same results to the bit) |
 //! | `libm`  | no      | float functions from `libm`, for `#![no_std]` builds |
 //! | `onnx`  | no      | single-image calibration with the shipped network, run by tract (`estimator`; implies `std`) |
 //!
