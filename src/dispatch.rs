@@ -14,8 +14,11 @@
 /// Defines each function given to it in two copies, as built and for AVX2, with a dispatcher
 /// under the function's name (x86-64 with `std`; elsewhere the function as written).
 ///
-/// Only what the body inlines is compiled into the copies, so a body should be a call of
-/// an `#[inline(always)]` batch function (a closure passed in would not be inlined).
+/// Only what the body inlines is compiled into the copies, so the loops must be reached
+/// through `#[inline(always)]` functions. Closures count as functions of their own: one
+/// written in the body is copied with it, but one written elsewhere is a single function
+/// shared by both copies, which is not inlined (so the chunk loops take a
+/// `batch::ChunkKernel` instead).
 macro_rules! simd_dispatched {
     ($($function:item)*) => {
         $(
