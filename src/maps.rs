@@ -315,12 +315,13 @@ simd_dispatched! {
         let n = map_len(size, xy.len() / 2, frac.len())?;
         ensure_capacity(2 * n, xy.len())?;
         let mut write = |i: usize, us: &[T], vs: &[T]| {
-            for (k, (&u, &v)) in us.iter().zip(vs).enumerate() {
-                let (iu, iv, f) = fixed_point(u, v);
-                let j = i + k;
-                (xy[2 * j], xy[2 * j + 1], frac[j]) =
-                    (narrow(iu >> FIXED_BITS), narrow(iv >> FIXED_BITS), f);
-            }
+            let len = us.len();
+            store_fixed(
+                &mut xy[2 * i..2 * (i + len)],
+                &mut frac[i..i + len],
+                (us, vs),
+                &narrow,
+            );
         };
         camera.for_each_undistorted_source(output, size, &mut write)
     }
@@ -333,18 +334,47 @@ pub const FIXED_BITS: u32 = 5;
 #[inline(always)]
 pub(crate) fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
     let scale = T::from_f64(f64::from(1u32 << FIXED_BITS));
+    // Plain arithmetic that vectorizes, where the saturating `as` cast does not: `max` takes
+    // NaN to the lowest value; within the clamp, adding 1.5·2⁵² rounds to an integer, ties to
+    // even (the ulp there is 1), and leaves it in the low 32 bits, two's complement.
+    const MAGIC: f64 = 1.5 * (1u64 << 52) as f64;
     let to_int = |t: T| {
-        let r = (t * scale).round_ties_even().to_f64();
-        if r.is_nan() {
-            i32::MIN
-        } else {
-            r.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
-        }
+        let clamped = (t * scale)
+            .to_f64()
+            .max(f64::from(i32::MIN))
+            .min(f64::from(i32::MAX));
+        (clamped + MAGIC).to_bits() as u32 as i32
     };
     let (iu, iv) = (to_int(u), to_int(v));
     let mask = (1 << FIXED_BITS) - 1;
     let frac = ((iv & mask) << FIXED_BITS) + (iu & mask);
     (iu, iv, frac as u16)
+}
+
+/// The fixed-point entries of positions `(us[k], vs[k])` into `xy[2k..2k + 2]` and
+/// `frac[k]`. A full chunk stores with a fixed length, as [`store_f32`].
+#[inline(always)]
+fn store_fixed<T: Real, I: Copy>(
+    xy: &mut [I],
+    frac: &mut [u16],
+    (us, vs): (&[T], &[T]),
+    narrow: &impl Fn(i32) -> I,
+) {
+    let store = |xy: &mut [I], frac: &mut [u16], us: &[T], vs: &[T]| {
+        for (((pair, f), &u), &v) in xy.chunks_exact_mut(2).zip(frac).zip(us).zip(vs) {
+            let (iu, iv, fraction) = fixed_point(u, v);
+            (pair[0], pair[1], *f) = (narrow(iu >> FIXED_BITS), narrow(iv >> FIXED_BITS), fraction);
+        }
+    };
+    if let (Ok(xy), Ok(frac), Ok(us), Ok(vs)) = (
+        <&mut [I; 2 * LANES]>::try_from(&mut *xy),
+        <&mut [u16; LANES]>::try_from(&mut *frac),
+        <&[T; LANES]>::try_from(us),
+        <&[T; LANES]>::try_from(vs),
+    ) {
+        return store(xy, frac, us, vs);
+    }
+    store(xy, frac, us, vs);
 }
 
 /// `dst[k] = src[k] as f32`. A full chunk copies with a fixed length: a slice copy of
@@ -362,5 +392,62 @@ fn store_f32<T: Real>(dst: &mut [f32], src: &[T]) {
     }
     for (d, s) in dst.iter_mut().zip(src) {
         *d = s.to_f64() as f32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::SplitMix64;
+
+    /// `fixed_point` as plainly written: round ties to even, NaN to `i32::MIN`, saturate.
+    fn reference<T: Real>(u: T, v: T) -> (i32, i32, u16) {
+        let to_int = |t: T| {
+            let r = (t * T::from_f64(32.0)).round_ties_even().to_f64();
+            if r.is_nan() {
+                i32::MIN
+            } else {
+                r.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+            }
+        };
+        let (iu, iv) = (to_int(u), to_int(v));
+        (iu, iv, (((iv & 31) << 5) + (iu & 31)) as u16)
+    }
+
+    fn edge_values() -> Vec<f64> {
+        let mut values = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+            0.0,
+            -0.0,
+            f64::from(i32::MAX) / 32.0,
+            f64::from(i32::MIN) / 32.0,
+            (f64::from(i32::MAX) + 1.0) / 32.0,
+            (f64::from(i32::MIN) - 1.0) / 32.0,
+        ];
+        // Ties between two 1/32 steps, on both sides of zero, and their neighbours.
+        for k in -70..70 {
+            let tie = (f64::from(k) + 0.5) / 32.0;
+            values.extend([tie, tie + 1e-9, tie - 1e-9]);
+        }
+        let mut rng = SplitMix64::new(3);
+        values.extend((0..2000).map(|_| rng.next_f64() * 8000.0 - 4000.0));
+        values
+    }
+
+    #[test]
+    fn fixed_point_rounds_ties_to_even_and_saturates_like_the_plain_definition() {
+        let values = edge_values();
+        for pair in values.windows(2) {
+            let (u, v) = (pair[0], pair[1]);
+            assert_eq!(fixed_point(u, v), reference(u, v), "f64 ({u}, {v})");
+            let (u, v) = (u as f32, v as f32);
+            assert_eq!(fixed_point(u, v), reference(u, v), "f32 ({u}, {v})");
+        }
+        assert_eq!(fixed_point(f64::NAN, 1e300).0, i32::MIN);
+        assert_eq!(fixed_point(0.5 / 32.0, 1.5 / 32.0), (0, 2, 2 << 5));
     }
 }
