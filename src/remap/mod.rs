@@ -323,11 +323,14 @@ pub fn remap_fixed<S: Sample>(
     let width = dst.width as usize;
     const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
     let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
-        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
-            let i = v * width + u0 + k;
-            let f = frac[i] & 1023;
-            *x = f32::from(xy[2 * i]) + f32::from(f & 31) * SCALE;
-            *y = f32::from(xy[2 * i + 1]) + f32::from(f >> 5) * SCALE;
+        // The segment's entries sliced once: no bounds check per entry.
+        let (start, len) = (v * width + u0, xs.len());
+        let pairs = xy[2 * start..2 * (start + len)].chunks_exact(2);
+        let fractions = &frac[start..start + len];
+        for (((x, y), pair), &f) in xs.iter_mut().zip(ys.iter_mut()).zip(pairs).zip(fractions) {
+            let f = f & 1023;
+            *x = f32::from(pair[0]) + f32::from(f & 31) * SCALE;
+            *y = f32::from(pair[1]) + f32::from(f >> 5) * SCALE;
         }
     });
     remap_with(src, dst, interpolation, border, 1, positions)
