@@ -14,7 +14,7 @@ fn repo() -> PathBuf {
         .to_path_buf()
 }
 
-/// The profile directory holding this test and the library (`target/debug`).
+/// The profile directory holding this test and the library (`target/release`, say).
 fn profile_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
     exe.parent()
@@ -32,30 +32,21 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The directory with the C libraries (`.a` and `.so`) built from this source tree.
 ///
-/// `cargo test` builds the crate only as an rlib for its tests, so the C libraries are built
-/// here, once per test binary, by a nested `cargo build` into a target directory of its own
-/// (the outer cargo holds the lock on the usual one while tests run).
+/// The test binary links the crate's rlib, and cargo builds the library's other crate types
+/// (`staticlib`, `cdylib`) in the same rustc run, into the same `deps` directory: the C
+/// programs link exactly the code these tests were built from, with no second build.
 fn library_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let target = profile_dir().join("c-abi-library");
-        let mut build = Command::new(env!("CARGO"));
-        build.args(["build", "--quiet", "-p", "brown-conrady-ffi"]);
-        if cfg!(feature = "onnx") {
-            build.args(["--features", "onnx"]);
+        let deps = profile_dir().join("deps");
+        for name in ["libbrown_conrady_ffi.a", "libbrown_conrady_ffi.so"] {
+            assert!(
+                deps.join(name).exists(),
+                "{} is missing: cargo builds it with the rlib",
+                deps.join(name).display()
+            );
         }
-        let out = build
-            .arg("--target-dir")
-            .arg(&target)
-            .current_dir(repo())
-            .output()
-            .expect("cargo runs");
-        assert!(
-            out.status.success(),
-            "building the C library failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        target.join("debug")
+        deps
     })
 }
 
