@@ -282,3 +282,42 @@ fn bad_input_is_an_error() {
         })
     ));
 }
+
+#[test]
+fn chessboard_photos_with_a_dark_frame_keep_the_true_camera() {
+    // 640×480 chessboards at random poses through barrel lenses, with vignetting, noise,
+    // a 1-3 px dark frame and JPEG compression: the frame and the board's broken rows must
+    // not pull the true camera away (before the frame was excluded and the rows joined,
+    // |k1| shrank by a third to two thirds on such photos).
+    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
+    let size = ImageSize::new(640, 480).unwrap();
+    let wall = brown_conrady::image::open(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/chelsea.png"),
+    )
+    .unwrap()
+    .to_rgb8();
+    let mut sum = vec![0.0; size.pixel_count()];
+    let mut errors = vec![0.0; size.pixel_count()];
+    let cases = 4;
+    for seed in 0..cases {
+        let pinhole = Camera::from_hfov(55.0 + 10.0 * seed as f64, size, 321.0, 238.5).unwrap();
+        let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * seed as f64, seed).unwrap();
+        let board = View::chessboard(truth, size, 0.45 + 0.1 * seed as f64, wall.clone(), seed)
+            .unwrap()
+            .render()
+            .unwrap();
+        let photo = PhotoArtifacts::random(seed).apply(&board, seed).unwrap();
+        let r = refine_image(
+            &truth,
+            &DynamicImage::ImageRgb8(photo),
+            &RefineOptions::default(),
+        )
+        .unwrap();
+        error_map(&truth, &r.camera, size, &mut errors).unwrap();
+        brown_conrady::accumulate(&mut sum, &errors).unwrap();
+    }
+    let mean: Vec<f64> = sum.iter().map(|s| s / cases as f64).collect();
+    let p = brown_conrady::line_profiles(&mean, size).unwrap();
+    let worst = p.top.max.max(p.middle.max).max(p.bottom.max);
+    assert!(worst <= 3e-3, "worst line error {worst:.4} of the mean map");
+}

@@ -2,12 +2,16 @@
 //! the edge (and behind), a link is kept when both ends choose each other, and the chains
 //! are read off the links. A chain is kept when its strongest point reaches the high
 //! threshold (Canny's hysteresis).
+//!
+//! Neighbours link by edge *orientation* (the gradient direction modulo π), not direction:
+//! where a line's contrast flips (a chessboard row at each corner, a marking on a road
+//! whose brightness changes) it stays one curve.
 
 use super::edges::{EdgeMap, EdgePoint};
 
-/// Neighbouring points whose gradient directions differ by more than this (cosine) do not
+/// Neighbouring points whose edge orientations differ by more than this (|cosine|) do not
 /// link.
-const MIN_DIRECTION_COSINE: f32 = 0.8;
+const MIN_ORIENTATION_COSINE: f32 = 0.8;
 /// Links longer than this (pixels) are not made.
 const MAX_LINK_PX: f32 = 2.0;
 
@@ -20,34 +24,38 @@ pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<
     let n = edges.points.len();
     let ahead: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, 1.0)).collect();
     let behind: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, -1.0)).collect();
-    let next: Vec<Option<usize>> = (0..n)
-        .map(|i| ahead[i].filter(|&j| behind[j] == Some(i)))
+    // A link is kept when the neighbour chose this point too, on either of its sides (its
+    // sides are swapped where the contrast flips).
+    let chose = |j: usize, i: usize| ahead[j] == Some(i) || behind[j] == Some(i);
+    let links: Vec<[Option<usize>; 2]> = (0..n)
+        .map(|i| [ahead[i], behind[i]].map(|l| l.filter(|&j| chose(j, i))))
         .collect();
-    let mut has_previous = vec![false; n];
-    for j in next.iter().flatten() {
-        has_previous[*j] = true;
-    }
+    let degree = |i: usize| links[i].iter().flatten().count();
     let mut visited = vec![false; n];
     let mut chains = Vec::new();
     let mut walk = |start: usize, visited: &mut Vec<bool>| {
         let mut chain = Vec::new();
-        let mut at = Some(start);
+        let (mut previous, mut at) = (None, Some(start));
         while let Some(i) = at {
             if visited[i] {
                 break;
             }
             visited[i] = true;
             chain.push(i);
-            at = next[i];
+            at = links[i]
+                .into_iter()
+                .flatten()
+                .find(|&j| Some(j) != previous);
+            previous = Some(i);
         }
         let strong = chain.iter().any(|&i| edges.points[i].magnitude >= high);
         if chain.len() >= min_points && strong {
             chains.push(chain);
         }
     };
-    // Open chains from their first points, then what is left (closed curves).
+    // Open chains from their ends, then what is left (closed curves).
     for start in 0..n {
-        if !has_previous[start] && !visited[start] {
+        if degree(start) <= 1 && !visited[start] {
             walk(start, &mut visited);
         }
     }
@@ -60,7 +68,7 @@ pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<
 }
 
 /// The nearest of the 8 neighbours of point `i` lying ahead (`side` 1) or behind (`side`
-/// -1) along its edge tangent, with a similar gradient direction.
+/// -1) along its edge tangent, with a similar edge orientation.
 fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
     let p = edges.points[i];
     let (tx, ty) = (-p.ny * side, p.nx * side);
@@ -80,7 +88,7 @@ fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
             let distance = (ox * ox + oy * oy).sqrt();
             if along <= 0.0
                 || distance > MAX_LINK_PX
-                || p.nx * q.nx + p.ny * q.ny < MIN_DIRECTION_COSINE
+                || (p.nx * q.nx + p.ny * q.ny).abs() < MIN_ORIENTATION_COSINE
             {
                 continue;
             }

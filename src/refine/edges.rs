@@ -35,6 +35,23 @@ pub(crate) struct EdgeMap {
 }
 
 impl EdgeMap {
+    /// Keeps only the points for which `keep` is true.
+    pub fn retain(&mut self, mut keep: impl FnMut(&EdgePoint) -> bool) {
+        let mut points = Vec::with_capacity(self.points.len());
+        for slot in &mut self.index {
+            if *slot > 0 {
+                let p = self.points[*slot as usize - 1];
+                if keep(&p) {
+                    points.push(p);
+                    *slot = points.len() as u32;
+                } else {
+                    *slot = 0;
+                }
+            }
+        }
+        self.points = points;
+    }
+
     /// The point at pixel `(x, y)`, if any (coordinates outside the image have none).
     pub fn at(&self, x: i64, y: i64) -> Option<usize> {
         let (w, h) = (i64::from(self.size.width), i64::from(self.size.height));

@@ -1,15 +1,24 @@
 //! Plumb-line refinement (feature `std`): the straight lines of the scene, seen through the
 //! lens, make a first estimate of the camera (the network's, say) exact.
 //!
-//! 1. Edge points with sub-pixel positions along the exact gradient direction, chained into
-//!    curves.
-//! 2. The curves are undistorted with the current camera and cut into straight pieces
-//!    whose points lie within a tolerance of a line; pieces long enough are the evidence.
-//! 3. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
-//!    pieces straight, with a Gaussian prior around the first estimate so that weak
+//! 1. Edge points with sub-pixel positions along the exact gradient direction; those on or
+//!    near the image's own frame (the border, uniform strips along it, dark regions that
+//!    reach it) are dropped. The rest are chained into curves by edge
+//!    orientation, so that a flip of contrast does not break them.
+//! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
+//!    of corner displacements, and the one whose undistorted curves form the longest
+//!    straight lines wins (unless the first estimate straightens more).
+//! 3. The curves are undistorted with the current camera, cut into straight pieces whose
+//!    points lie within a tolerance of a line, and pieces on one line are joined across
+//!    gaps (a chessboard row broken at every corner is one line); lines long enough are
+//!    the evidence.
+//! 4. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
+//!    lines straight, with a Gaussian prior around the first estimate so that weak
 //!    evidence cannot run away (a parameter the lines do not determine stays near its first
 //!    value), never leaving the valid domain of the whole image. As in Devernay and
 //!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance.
+//! 5. The refined camera is kept only when it lowers the residual of lines judged the same
+//!    for both cameras (those straight through either).
 //!
 //! Focal length is not refined: straightness cannot tell it from the distortion scale.
 //! Without enough evidence the first estimate comes back unchanged, with the reason
@@ -17,6 +26,9 @@
 
 mod chains;
 mod edges;
+mod frame;
+mod lines;
+mod search;
 mod segments;
 mod solve;
 
@@ -29,10 +41,17 @@ use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
 
 /// Names of the parameters the solve may free, in its order.
 const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx", "cy"];
-/// Fewest points in an edge curve.
-const MIN_CURVE_POINTS: usize = 12;
-/// Most points a straight piece contributes to the solve.
-const MAX_SEGMENT_POINTS: usize = 48;
+/// Fewest points in an edge curve and in a straight piece of one.
+const MIN_CURVE_POINTS: usize = 8;
+/// Shortest straight piece that may join a line, as a fraction of the image diagonal (a
+/// chessboard square of a board across a third of a 640 px image is about 20 px).
+const MIN_PIECE_FRACTION: f64 = 0.012;
+/// Widest gap a line bridges between its pieces, as a fraction of the image diagonal.
+const MAX_GAP_FRACTION: f64 = 0.05;
+/// The cutting tolerance of the evidence search, pixels.
+const SEARCH_TOLERANCE_PX: f64 = 1.0;
+/// Most points a line contributes to the solve.
+const MAX_SEGMENT_POINTS: usize = 64;
 /// Edge points are undistorted to a millionth of a pixel: far below their own precision.
 const SOLVE_CRITERIA: Criteria = Criteria {
     max_iterations: 100,
@@ -60,9 +79,12 @@ const CAUCHY_SCALE: f64 = 2.0;
 /// Tangential terms displace the corners less than radial ones in practice: their prior
 /// is this fraction of the radial one.
 const TANGENTIAL_PRIOR_SHARE: f64 = 0.3;
-/// A refinement that leaves the line residual above this fraction of the first
-/// estimate's has not found anything.
-const MIN_IMPROVEMENT: f64 = 0.95;
+/// A refinement has found something when it lowers the line residual of the judging
+/// evidence (the lines straight within [`JUDGE_TOLERANCE_PX`] through either camera) to
+/// this fraction of the first estimate's.
+const MIN_IMPROVEMENT: f64 = 0.97;
+/// The cutting tolerance of the judging evidence, pixels.
+const JUDGE_TOLERANCE_PX: f64 = 0.5;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
 /// counts as determined by the lines.
 const DETERMINED_SD: f64 = 0.5;
@@ -145,7 +167,8 @@ pub enum RefineOutcome {
     /// The lines did not pin the camera down ([`RefineOptions::min_confidence`]): the first
     /// estimate stands.
     WeakEvidence,
-    /// Straightening barely lowered the line residual: the first estimate stands.
+    /// Straightening barely lowered the line residual (on lines judged the same for both
+    /// cameras, [`LineEvidence::rms_before_px`]): the first estimate stands.
     NoImprovement,
     /// The lines disagree with the first estimate: the refined camera lies more than
     /// [`MAX_PRIOR_SIGMAS`] prior deviations from it. The first estimate stands.
@@ -177,7 +200,8 @@ pub struct LineEvidence {
     /// Edge points of those pieces in the solve.
     pub points: usize,
     /// Robust RMS distance of the undistorted points from their lines through the first
-    /// estimate, pixels.
+    /// estimate, pixels, over the judging evidence: the lines straight within 2 px through
+    /// the first estimate or through the refined camera, the same for both.
     pub rms_before_px: f64,
     /// The same through the refined camera.
     pub rms_after_px: f64,
@@ -260,7 +284,9 @@ pub(crate) fn refine_gray(
         ));
     }
     let threshold = options.edge_threshold as f32;
-    let edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
+    let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
+    let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);
+    edges.retain(|p| !frame.near(p.x, p.y));
     let curves: Vec<Vec<DVec2>> = chains::chain_edges(&edges, threshold, MIN_CURVE_POINTS)
         .iter()
         .map(|chain| {
@@ -296,13 +322,20 @@ pub(crate) fn refine_gray(
         .find(|&m| solve::covers_with_margin(initial, size, m))
         .unwrap_or(0);
     let mut rule = SegmentRule {
-        tolerance_px: (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX),
+        tolerance_px: SEARCH_TOLERANCE_PX,
         min_points: MIN_CURVE_POINTS,
+        min_piece_px: MIN_PIECE_FRACTION * diagonal,
+        max_gap_px: MAX_GAP_FRACTION * diagonal,
         min_length_px: options.min_line_length * diagonal,
         max_points: MAX_SEGMENT_POINTS,
         max_segments: MAX_SEGMENTS,
     };
-    let first = straight_segments(&curves, initial, &rule);
+    // The start: the first estimate, or the radial distortion the lines themselves vote
+    // for, whichever straightens more of them.
+    let search_rule = rule;
+    let start_camera = evidence_start(&curves, initial, size, margin, &rule);
+    rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX);
+    let first = straight_segments(&curves, &start_camera, &rule);
     result.evidence.lines = first.len();
     if first.len() < options.min_lines {
         return Ok(result);
@@ -311,10 +344,11 @@ pub(crate) fn refine_gray(
     // the last cut.
     let mut segments = first;
     let mut last = None;
+    let start_u = problem(&segments, size, margin, initial, sigma).offsets(&start_camera);
     for round in 0..ROUNDS {
         // The first, loosest cut still holds curves that are not lines: only k1 and k2 move.
         let free = if round == 0 { RADIAL_PAIR } else { ALL };
-        let start = last.map_or([0.0; PARAMETERS], |s: solve::Solution| s.u);
+        let start = last.map_or(start_u, |s: solve::Solution| s.u);
         let Some(solution) = problem(&segments, size, margin, initial, sigma).solve(
             &start,
             &free,
@@ -341,8 +375,16 @@ pub(crate) fn refine_gray(
     };
     result.evidence.lines = segments.len();
     result.evidence.points = problem.points();
-    result.evidence.rms_before_px = problem.rms(initial).unwrap_or(f64::NAN);
-    result.evidence.rms_after_px = problem.rms(&solution.camera).unwrap_or(f64::NAN);
+    // Both cameras are judged on the same lines: those either of them makes straight.
+    let judge_rule = SegmentRule {
+        tolerance_px: JUDGE_TOLERANCE_PX,
+        ..search_rule
+    };
+    let mut judging = straight_segments(&curves, initial, &judge_rule);
+    judging.extend(straight_segments(&curves, &solution.camera, &judge_rule));
+    let judge = self::problem(&judging, size, margin, initial, sigma);
+    result.evidence.rms_before_px = judge.rms(initial).unwrap_or(f64::NAN);
+    result.evidence.rms_after_px = judge.rms(&solution.camera).unwrap_or(f64::NAN);
     result.confidence = (1.0 - solution.posterior_ratio).clamp(0.0, 1.0);
     let plausible = solution.u.iter().all(|v| v.abs() <= MAX_PRIOR_SIGMAS);
     result.outcome = if result.confidence < options.min_confidence {
@@ -369,6 +411,31 @@ pub(crate) fn refine_gray(
             .collect();
     }
     Ok(result)
+}
+
+/// The camera to start the solve from: `initial`, or the Brown-Conrady fit of the
+/// division model the lines vote for ([`search`]) when that straightens more of them.
+fn evidence_start(
+    curves: &[Vec<DVec2>],
+    initial: &Camera<f64>,
+    size: ImageSize,
+    margin: u32,
+    rule: &SegmentRule,
+) -> Camera<f64> {
+    let diagonal = f64::from(size.width).hypot(f64::from(size.height));
+    let voted = search::best_division(curves, initial, size, rule);
+    let Some(candidate) = search::brown_from_division(voted.lambda, initial, size)
+        .filter(|c| solve::covers_with_margin(c, size, margin))
+    else {
+        return *initial;
+    };
+    let score =
+        |camera: &Camera<f64>| search::support(&straight_segments(curves, camera, rule), diagonal);
+    if score(&candidate) > score(initial) {
+        candidate
+    } else {
+        *initial
+    }
 }
 
 fn problem<'a>(

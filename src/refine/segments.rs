@@ -1,12 +1,15 @@
-//! Straight pieces of curves: each chain is undistorted with the current camera and split
-//! (at the point farthest from its chord, as Douglas-Peucker splits) until every piece fits
-//! a line within a tolerance; long enough pieces are the line evidence.
+//! Straight pieces of curves: each chain is undistorted (with the current camera or a
+//! candidate of the evidence search) and split (at the point farthest from its chord, as
+//! Douglas-Peucker splits) until every piece fits a line within a tolerance; pieces that lie
+//! on one line are then joined across gaps ([`super::lines`]), and long enough lines are
+//! the line evidence.
 
 use glam::DVec2;
 
+use super::lines::{join_collinear, Piece};
 use crate::Camera;
 
-/// A straight piece of an edge curve: its distorted edge points, pixels.
+/// A straight line of the scene as the edges show it: its distorted edge points, pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Segment {
     pub points: Vec<DVec2>,
@@ -14,22 +17,27 @@ pub(crate) struct Segment {
     pub length_px: f64,
 }
 
-/// How curves are cut into straight pieces.
+/// How curves are cut into straight pieces and the pieces joined into lines.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SegmentRule {
-    /// Largest distance of an undistorted point from the piece's fitted line, pixels.
+    /// Largest distance of an undistorted point from the piece's (and the line's) fitted
+    /// line, pixels.
     pub tolerance_px: f64,
     /// Fewest edge points in a piece.
     pub min_points: usize,
-    /// Shortest piece, end to end after undistortion, pixels.
+    /// Shortest piece that may join a line, end to end after undistortion, pixels.
+    pub min_piece_px: f64,
+    /// Widest gap a line may bridge between two of its pieces, pixels.
+    pub max_gap_px: f64,
+    /// Shortest line, end to end after undistortion, pixels.
     pub min_length_px: f64,
-    /// Most points kept per piece (evenly spaced along it).
+    /// Most points kept per line (evenly spaced along it).
     pub max_points: usize,
-    /// Most pieces kept (the longest).
+    /// Most lines kept (the longest).
     pub max_segments: usize,
 }
 
-/// The straight pieces of `curves` (distorted edge points in order) seen through `camera`.
+/// The straight lines of `curves` (distorted edge points in order) seen through `camera`.
 pub(crate) fn straight_segments(
     curves: &[Vec<DVec2>],
     camera: &Camera<f64>,
@@ -40,7 +48,13 @@ pub(crate) fn straight_segments(
     let mut ideal = vec![DVec2::ZERO; distorted.len()];
     // Points that cannot be undistorted come back as NaN (and cut their curves below).
     let _ = camera.undistort_pixels(&distorted, &mut ideal, &criteria);
-    let mut segments = Vec::new();
+    lines_of(curves, &ideal, rule)
+}
+
+/// The straight lines of `curves` whose points, flattened in order, undistort to `ideal`
+/// (NaN where a point cannot be undistorted).
+pub(crate) fn lines_of(curves: &[Vec<DVec2>], ideal: &[DVec2], rule: &SegmentRule) -> Vec<Segment> {
+    let mut pieces = Vec::new();
     let mut start = 0;
     for curve in curves {
         let mut run: Vec<(DVec2, DVec2)> = Vec::new();
@@ -48,21 +62,32 @@ pub(crate) fn straight_segments(
             if p.is_finite() {
                 run.push((q, p));
             } else {
-                split_run(&run, rule, &mut segments);
+                split_run(&run, rule, &mut pieces);
                 run.clear();
             }
         }
-        split_run(&run, rule, &mut segments);
+        split_run(&run, rule, &mut pieces);
         start += curve.len();
     }
-    // The longest pieces carry the most curvature.
+    let mut segments: Vec<Segment> = join_collinear(pieces, rule.tolerance_px, rule.max_gap_px)
+        .into_iter()
+        .filter(|line| line.length_px >= rule.min_length_px)
+        .map(|line| {
+            let step = line.points.len().div_ceil(rule.max_points).max(1);
+            Segment {
+                points: line.points.iter().step_by(step).copied().collect(),
+                length_px: line.length_px,
+            }
+        })
+        .collect();
+    // The longest lines carry the most curvature.
     segments.sort_by(|a, b| b.length_px.total_cmp(&a.length_px));
     segments.truncate(rule.max_segments);
     segments
 }
 
 /// Splits one run of `(distorted, ideal)` points into straight pieces.
-fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>) {
+fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Piece>) {
     let mut stack = vec![(0usize, run.len())];
     while let Some((lo, hi)) = stack.pop() {
         if hi - lo < rule.min_points {
@@ -70,8 +95,7 @@ fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>)
         }
         let ideal: Vec<DVec2> = run[lo..hi].iter().map(|p| p.1).collect();
         let (first, last) = (ideal[0], ideal[ideal.len() - 1]);
-        let length_px = (last - first).length();
-        if length_px < rule.min_length_px {
+        if (last - first).length() < rule.min_piece_px {
             continue;
         }
         let line = fit_line(&ideal);
@@ -80,10 +104,9 @@ fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Segment>)
             .map(|&p| line.distance(p).abs())
             .fold(0.0, f64::max);
         if worst <= rule.tolerance_px {
-            let step = (hi - lo).div_ceil(rule.max_points).max(1);
-            out.push(Segment {
-                points: run[lo..hi].iter().step_by(step).map(|p| p.0).collect(),
-                length_px,
+            out.push(Piece {
+                points: run[lo..hi].iter().map(|p| p.0).collect(),
+                ideal,
             });
             continue;
         }
@@ -180,6 +203,8 @@ mod tests {
         let rule = SegmentRule {
             tolerance_px: 0.5,
             min_points: 10,
+            min_piece_px: 20.0,
+            max_gap_px: 0.0,
             min_length_px: 20.0,
             max_points: 64,
             max_segments: 100,

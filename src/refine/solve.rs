@@ -93,6 +93,15 @@ impl Problem<'_> {
         [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy]
     }
 
+    /// The whitened offsets of `camera` (its focal lengths are not solved for).
+    pub fn offsets(&self, camera: &Camera<f64>) -> [f64; PARAMETERS] {
+        let d = camera.distortion();
+        let k = camera.intrinsics();
+        let t = [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy];
+        let t0 = self.theta0();
+        core::array::from_fn(|j| (t[j] - t0[j]) / self.sigma[j])
+    }
+
     /// The camera at whitened offsets `u`.
     pub fn camera(&self, u: &[f64; PARAMETERS]) -> Option<Camera<f64>> {
         let t0 = self.theta0();

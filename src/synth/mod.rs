@@ -33,9 +33,11 @@ mod dataset;
 mod random;
 mod render;
 mod shading;
+mod views;
 
 pub use cameras::{CameraRanges, MAX_CAMERA_ATTEMPTS};
 pub use city::{City, CityLayout, Hit, Material, CITY_RADIUS_BLOCKS};
 pub use dataset::{shard_range, DatasetConfig, Sample, Split};
 pub use render::{Pose, RenderOptions, Scene};
 pub use shading::Look;
+pub use views::{barrel_lens, corner_displacement, PhotoArtifacts, View, ViewScene};

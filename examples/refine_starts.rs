@@ -1,0 +1,258 @@
+//! The plumb-line refinement on images that look like real photographs, from three starts:
+//! no distortion (true focal length, principal point at the centre), the true camera, and
+//! the shipped network's estimate.
+//!
+//! ```text
+//! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
+//!     [--set boards|photos|streets]... [--dump DIR] [--json]
+//! ```
+//!
+//! Each set draws barrel lenses as real ones are (corner displacement 1-5 % of the width,
+//! H-FOV 45-100°, k2 and k3 in calibrated proportions, tangential terms below 2e-3):
+//! - `boards`: 640×480 planar chessboards covering 30-80 % of the width at random poses,
+//!   in front of a textured wall;
+//! - `photos`: 1280×720 re-imaged photographs with straight structure
+//!   (`tests/data/brick.png`, `tests/data/rocket.jpg`), randomly cropped, scaled and turned;
+//! - `streets`: 1280×720 renders of the procedural city.
+//!
+//! Every image gets vignetting, sensor noise, a 1-3 px dark frame and JPEG compression
+//! (quality 70-90). For each set and start it prints the paper's metric (the worst of the
+//! top, middle and bottom line maxima of the mean error map, as a fraction of the width)
+//! before and after refinement, and how the refinements ended.
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+
+use brown_conrady::estimator::Estimator;
+use brown_conrady::image::RgbImage;
+use brown_conrady::refine::{refine_u8, RefineOptions, Refinement};
+use brown_conrady::synth::{barrel_lens, PhotoArtifacts, RenderOptions, Scene, View};
+use brown_conrady::{accumulate, error_map, line_profiles, Camera, ImageSize, SplitMix64};
+use serde_json::json;
+
+const STARTS: [&str; 3] = ["zero", "truth", "network"];
+
+struct Options {
+    count: u64,
+    seed: u64,
+    sets: Vec<String>,
+    dump: Option<String>,
+    json: bool,
+}
+
+fn parse() -> Result<Options, String> {
+    let mut o = Options {
+        count: 12,
+        seed: 1,
+        sets: Vec::new(),
+        dump: None,
+        json: false,
+    };
+    let mut args = std::env::args().skip(1);
+    let number = |v: Option<String>, flag: &str| {
+        v.and_then(|v| v.parse().ok())
+            .ok_or(format!("{flag} needs a number"))
+    };
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--count" => o.count = number(args.next(), "--count")?,
+            "--seed" => o.seed = number(args.next(), "--seed")?,
+            "--set" => {
+                let set = args.next().ok_or("--set needs a name")?;
+                if !["boards", "photos", "streets"].contains(&set.as_str()) {
+                    return Err(format!("unknown set {set}: boards, photos or streets"));
+                }
+                o.sets.push(set);
+            }
+            "--dump" => o.dump = Some(args.next().ok_or("--dump needs a directory")?),
+            "--json" => o.json = true,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if o.sets.is_empty() {
+        o.sets = vec!["boards".into(), "photos".into(), "streets".into()];
+    }
+    Ok(o)
+}
+
+fn data(name: &str) -> Result<RgbImage, String> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    Ok(brown_conrady::image::open(&path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .to_rgb8())
+}
+
+/// One image of a set, with its true camera.
+fn case(set: &str, seed: u64, photos: &[RgbImage]) -> Result<(RgbImage, Camera<f64>), String> {
+    let mut rng = SplitMix64::new(seed);
+    let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+    let size = if set == "boards" {
+        ImageSize::new(640, 480)
+    } else {
+        ImageSize::new(1280, 720)
+    }
+    .map_err(|e| e.to_string())?;
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let hfov = uniform(45.0, 100.0);
+    let (cx, cy) = (
+        0.5 * (w - 1.0) + uniform(-0.02, 0.02) * w,
+        0.5 * (h - 1.0) + uniform(-0.02, 0.02) * h,
+    );
+    let corner = uniform(0.01, 0.05);
+    let (coverage, pick) = (uniform(0.3, 0.8), uniform(0.0, 1.0));
+    let pinhole = Camera::from_hfov(hfov, size, cx, cy).map_err(|e| e.to_string())?;
+    let camera = barrel_lens(&pinhole, size, corner, seed).map_err(|e| e.to_string())?;
+    let image = match set {
+        "boards" => View::chessboard(camera, size, coverage, photos[2].clone(), seed)
+            .and_then(|v| v.render()),
+        "photos" => {
+            let photo = &photos[(pick * 2.0) as usize % 2];
+            View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
+        }
+        _ => Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
+    }
+    .map_err(|e| e.to_string())?;
+    let image = PhotoArtifacts::random(seed ^ 0x5eed)
+        .apply(&image, seed)
+        .map_err(|e| e.to_string())?;
+    Ok((image, camera))
+}
+
+/// The paper's figure for a sum of error maps over `n` images.
+fn worst_line(sum: &[f64], n: usize, size: ImageSize) -> f64 {
+    let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1) as f64).collect();
+    let p = line_profiles(&mean, size).expect("sizes match");
+    p.top.max.max(p.middle.max).max(p.bottom.max)
+}
+
+#[derive(Default)]
+struct Tally {
+    before: Vec<f64>,
+    after: Vec<f64>,
+    outcomes: BTreeMap<&'static str, usize>,
+    confidence: Vec<(f64, f64)>,
+}
+
+fn run(o: &Options) -> Result<serde_json::Value, String> {
+    let estimator = Estimator::shipped().map_err(|e| e.to_string())?;
+    let photos = [
+        data("brick.png")?,
+        data("rocket.jpg")?,
+        data("chelsea.png")?,
+    ];
+    let mut report = serde_json::Map::new();
+    for set in &o.sets {
+        let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
+        let mut size = None;
+        let mut n = 0;
+        for i in 0..o.count {
+            let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
+            let (image, truth) = case(set, seed, &photos)?;
+            if let Some(dir) = &o.dump {
+                let path = std::path::Path::new(dir).join(format!("{set}-{i}.png"));
+                image
+                    .save(&path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+            }
+            let s = ImageSize::new(image.width(), image.height()).map_err(|e| e.to_string())?;
+            let (w, h) = (s.width, s.height);
+            size = Some(s);
+            let k = truth.intrinsics();
+            let zero = Camera::from_hfov(
+                truth.hfov_deg(w),
+                s,
+                0.5 * (f64::from(w) - 1.0),
+                0.5 * (f64::from(h) - 1.0),
+            )
+            .map_err(|e| e.to_string())?;
+            let zero = Camera::new(
+                brown_conrady::Intrinsics {
+                    fy: k.fy,
+                    ..*zero.intrinsics()
+                },
+                brown_conrady::Distortion::NONE,
+            )
+            .map_err(|e| e.to_string())?;
+            let network = estimator
+                .estimate_u8(image.as_raw(), w, h, w as usize * 3, 3)
+                .map_err(|e| e.to_string())?
+                .camera;
+            let mut errors = vec![0.0; s.pixel_count()];
+            for (start, first) in STARTS.iter().zip([zero, truth, network]) {
+                let tally = tallies.entry(start).or_default();
+                if tally.before.is_empty() {
+                    tally.before = vec![0.0; s.pixel_count()];
+                    tally.after = vec![0.0; s.pixel_count()];
+                }
+                let r: Refinement = if first.image_in_domain(s) {
+                    refine_u8(
+                        &first,
+                        image.as_raw(),
+                        w,
+                        h,
+                        w as usize * 3,
+                        3,
+                        &RefineOptions::default(),
+                    )
+                    .map_err(|e| e.to_string())?
+                } else {
+                    continue;
+                };
+                error_map(&truth, &first, s, &mut errors).map_err(|e| e.to_string())?;
+                accumulate(&mut tally.before, &errors).map_err(|e| e.to_string())?;
+                let after = error_map(&truth, &r.camera, s, &mut errors)
+                    .map_err(|e| e.to_string())?
+                    .mean;
+                accumulate(&mut tally.after, &errors).map_err(|e| e.to_string())?;
+                *tally.outcomes.entry(r.outcome.name()).or_default() += 1;
+                tally.confidence.push((r.confidence, after));
+            }
+            n += 1;
+        }
+        let Some(size) = size else { continue };
+        let mut set_report = serde_json::Map::new();
+        for (start, t) in &tallies {
+            let (before, after) = (
+                worst_line(&t.before, n, size),
+                worst_line(&t.after, n, size),
+            );
+            if !o.json {
+                println!(
+                    "{set:8} start {start:8}: worst line error {before:.4} -> {after:.4}   {:?}",
+                    t.outcomes
+                );
+            }
+            set_report.insert(
+                (*start).into(),
+                json!({"before": before, "after": after, "outcomes": t.outcomes,
+                       "confidence_and_mean_error": t.confidence}),
+            );
+        }
+        report.insert(set.clone(), serde_json::Value::Object(set_report));
+    }
+    Ok(serde_json::Value::Object(report))
+}
+
+fn main() -> ExitCode {
+    let options = match parse() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(&options) {
+        Ok(report) => {
+            if options.json {
+                println!("{report}");
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}

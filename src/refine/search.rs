@@ -1,0 +1,260 @@
+//! A start from the evidence alone: the one-parameter division model
+//! `x_u = x_d / (1 + λ r_d²)` (in the first estimate's normalized coordinates, so only its
+//! focal length and principal point are used) is tried over a grid of corner displacements,
+//! each candidate's undistorted edge curves are cut into straight pieces and joined into
+//! lines, and the candidate whose lines are longest wins: a distortion-aware vote in the
+//! spirit of Alemán-Flores, Alvarez, Gomez and Santana-Cedrés ("Automatic Lens Distortion
+//! Correction Using One-Parameter Division Models", IPOL 2014). The winner is converted to
+//! Brown-Conrady k1, k2, k3 by least squares over the image.
+//!
+//! The division model is used for the vote because it undistorts in closed form and is
+//! one-to-one for every barrel candidate, so no candidate needs the iterative inverse or a
+//! domain check.
+
+use glam::DVec2;
+
+use super::segments::{lines_of, Segment, SegmentRule};
+use crate::{Camera, Distortion, ImageSize};
+
+/// Corner displacements tried, as fractions of the width (positive: barrel, the corner
+/// moves out when undistorted).
+const COARSE_FROM: f64 = -0.04;
+const COARSE_TO: f64 = 0.12;
+const COARSE_STEP: f64 = 0.005;
+/// The fine search around the best coarse candidate.
+const FINE_STEP: f64 = 0.001;
+/// Grid of distorted points the Brown-Conrady fit runs over, per side.
+const FIT_GRID: usize = 24;
+
+/// A candidate of the search and its support.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Candidate {
+    /// The corner displacement, as a fraction of the width.
+    pub corner_fraction: f64,
+    /// The division parameter in normalized units.
+    pub lambda: f64,
+    /// Σ (line length / diagonal)² over the lines it straightens.
+    pub support: f64,
+}
+
+/// The support of a set of lines: long lines count for much more than the pieces they
+/// would break into under a wrong camera.
+pub(crate) fn support(lines: &[Segment], diagonal: f64) -> f64 {
+    lines.iter().map(|l| (l.length_px / diagonal).powi(2)).sum()
+}
+
+/// The division-model candidate whose lines have the most support, with the first
+/// estimate's focal length and principal point.
+pub(crate) fn best_division(
+    curves: &[Vec<DVec2>],
+    first: &Camera<f64>,
+    size: ImageSize,
+    rule: &SegmentRule,
+) -> Candidate {
+    let k = first.intrinsics();
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let diagonal = w.hypot(h);
+    let corner = farthest_corner_radius(first, size);
+    let normalized: Vec<DVec2> = curves
+        .iter()
+        .flatten()
+        .map(|&p| first.to_normalized(p))
+        .collect();
+    let mut ideal = vec![DVec2::ZERO; normalized.len()];
+    let mut try_fraction = |fraction: f64| {
+        // The corner at normalized radius `corner` moves out by `fraction · w` pixels.
+        let undistorted = corner + fraction * w / k.fx.max(k.fy);
+        let lambda = if undistorted > 0.0 {
+            (corner / undistorted - 1.0) / (corner * corner)
+        } else {
+            f64::NAN
+        };
+        for (o, x) in ideal.iter_mut().zip(&normalized) {
+            let scale = 1.0 + lambda * x.length_squared();
+            *o = if scale > 0.0 {
+                first.to_pixel(*x / scale)
+            } else {
+                DVec2::NAN
+            };
+        }
+        Candidate {
+            corner_fraction: fraction,
+            lambda,
+            support: support(&lines_of(curves, &ideal, rule), diagonal),
+        }
+    };
+    let steps = ((COARSE_TO - COARSE_FROM) / COARSE_STEP).round() as usize;
+    let mut best = try_fraction(0.0);
+    for i in 0..=steps {
+        let c = try_fraction(COARSE_FROM + i as f64 * COARSE_STEP);
+        if c.support > best.support {
+            best = c;
+        }
+    }
+    let centre = best.corner_fraction;
+    let fine = (COARSE_STEP / FINE_STEP).round() as i64;
+    for i in -fine..=fine {
+        let c = try_fraction(centre + i as f64 * FINE_STEP);
+        if c.support > best.support {
+            best = c;
+        }
+    }
+    best
+}
+
+/// The Brown-Conrady camera (k1, k2, k3; the first estimate's intrinsics, no tangential
+/// terms) nearest to the division model `lambda` over the image, by least squares on
+/// `x_d = x_u (1 + k1 r_u² + k2 r_u⁴ + k3 r_u⁶)`; `None` when the fit fails or its valid
+/// domain does not hold the image.
+pub(crate) fn brown_from_division(
+    lambda: f64,
+    first: &Camera<f64>,
+    size: ImageSize,
+) -> Option<Camera<f64>> {
+    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for i in 0..FIT_GRID {
+        for j in 0..FIT_GRID {
+            let p = DVec2::new(
+                w * i as f64 / (FIT_GRID - 1) as f64,
+                h * j as f64 / (FIT_GRID - 1) as f64,
+            );
+            let xd = first.to_normalized(p);
+            let xu = xd / (1.0 + lambda * xd.length_squared());
+            let r2 = xu.length_squared();
+            let basis = [r2, r2 * r2, r2 * r2 * r2];
+            for (target, along) in [(xd.x - xu.x, xu.x), (xd.y - xu.y, xu.y)] {
+                for m in 0..3 {
+                    b[m] += basis[m] * along * target;
+                    for n in 0..3 {
+                        a[m][n] += basis[m] * basis[n] * along * along;
+                    }
+                }
+            }
+        }
+    }
+    let k = solve3(a, b)?;
+    let camera = first
+        .with_distortion(Distortion {
+            k1: k[0],
+            k2: k[1],
+            k3: k[2],
+            ..Distortion::NONE
+        })
+        .ok()?;
+    camera.image_in_domain(size).then_some(camera)
+}
+
+/// The normalized radius of the image corner farthest from the principal point.
+fn farthest_corner_radius(camera: &Camera<f64>, size: ImageSize) -> f64 {
+    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
+    [
+        DVec2::ZERO,
+        DVec2::new(w, 0.0),
+        DVec2::new(0.0, h),
+        DVec2::new(w, h),
+    ]
+    .iter()
+    .map(|&c| camera.to_normalized(c).length())
+    .fold(1e-6, f64::max)
+}
+
+/// Solves a 3 × 3 system by Cramer's rule; `None` when it is singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&a);
+    if !d.is_finite() || d.abs() <= 1e-300 {
+        return None;
+    }
+    let column = |c: usize| {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        det(&m) / d
+    };
+    let x = [column(0), column(1), column(2)];
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Criteria;
+
+    #[test]
+    fn the_brown_fit_of_a_division_model_matches_it_over_the_image() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let first = Camera::from_hfov(80.0, size, 322.0, 241.0).unwrap();
+        for lambda in [-0.1, -0.04, 0.03] {
+            let brown = brown_from_division(lambda, &first, size).unwrap();
+            let mut worst = 0.0f64;
+            for i in 0..=16 {
+                for j in 0..=12 {
+                    let p = DVec2::new(639.0 * f64::from(i) / 16.0, 479.0 * f64::from(j) / 12.0);
+                    let xd = first.to_normalized(p);
+                    let want = first.to_pixel(xd / (1.0 + lambda * xd.length_squared()));
+                    let got = brown
+                        .undistort_pixel(p, &Criteria::default())
+                        .unwrap()
+                        .point;
+                    worst = worst.max((got - want).length());
+                }
+            }
+            assert!(worst < 0.5, "λ {lambda}: {worst} px");
+        }
+    }
+
+    #[test]
+    fn the_search_finds_the_distortion_of_straight_lines() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 319.5, 239.5).unwrap();
+        let truth = pinhole
+            .with_distortion(Distortion {
+                k1: -0.08,
+                k2: 0.02,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        // A grid of scene lines, each broken into 40 px pieces with 10 px gaps, seen
+        // through the lens.
+        let piece = |from: DVec2, dir: DVec2| -> Vec<DVec2> {
+            (0..40)
+                .map(|u| truth.distort_pixel(from + dir * f64::from(u)))
+                .collect()
+        };
+        let mut curves = Vec::new();
+        for j in 0..7 {
+            for k in 0..12 {
+                let from = DVec2::new(20.0 + 50.0 * f64::from(k), 40.0 + 66.0 * f64::from(j));
+                curves.push(piece(from, DVec2::X));
+            }
+        }
+        for i in 0..8 {
+            for k in 0..9 {
+                let from = DVec2::new(40.0 + 80.0 * f64::from(i), 20.0 + 50.0 * f64::from(k));
+                curves.push(piece(from, DVec2::Y));
+            }
+        }
+        let rule = SegmentRule {
+            tolerance_px: 0.7,
+            min_points: 8,
+            min_piece_px: 10.0,
+            max_gap_px: 40.0,
+            min_length_px: 40.0,
+            max_points: 64,
+            max_segments: 1000,
+        };
+        let best = best_division(&curves, &pinhole, size, &rule);
+        let want = crate::synth::corner_displacement(&truth, size).unwrap() / 640.0;
+        assert!(
+            (best.corner_fraction - want).abs() < 0.004,
+            "found {best:?}, truth {want}"
+        );
+    }
+}
