@@ -84,8 +84,13 @@ fn data(name: &str) -> Result<RgbImage, String> {
         .to_rgb8())
 }
 
-/// One image of a set, with its true camera.
-fn case(set: &str, seed: u64, photos: &[RgbImage]) -> Result<(RgbImage, Camera<f64>), String> {
+/// One image of a set, with its true camera; `None` when the drawn lens cannot hold the
+/// image in its valid domain (the case is skipped and counted).
+fn case(
+    set: &str,
+    seed: u64,
+    photos: &[RgbImage],
+) -> Result<Option<(RgbImage, Camera<f64>)>, String> {
     let mut rng = SplitMix64::new(seed);
     let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
     let size = if set == "boards" {
@@ -103,7 +108,11 @@ fn case(set: &str, seed: u64, photos: &[RgbImage]) -> Result<(RgbImage, Camera<f
     let corner = uniform(0.01, 0.05);
     let (coverage, pick) = (uniform(0.3, 0.8), uniform(0.0, 1.0));
     let pinhole = Camera::from_hfov(hfov, size, cx, cy).map_err(|e| e.to_string())?;
-    let camera = barrel_lens(&pinhole, size, corner, seed).map_err(|e| e.to_string())?;
+    let camera = match barrel_lens(&pinhole, size, corner, seed) {
+        Ok(camera) => camera,
+        Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
+        Err(e) => return Err(e.to_string()),
+    };
     let image = match set {
         "boards" => View::chessboard(camera, size, coverage, photos[2].clone(), seed)
             .and_then(|v| v.render()),
@@ -112,12 +121,17 @@ fn case(set: &str, seed: u64, photos: &[RgbImage]) -> Result<(RgbImage, Camera<f
             View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
         }
         _ => Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
-    }
-    .map_err(|e| e.to_string())?;
+    };
+    // The street renderer works in f32, whose valid domain can be a little smaller.
+    let image = match image {
+        Ok(image) => image,
+        Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
+        Err(e) => return Err(format!("rendering {set} image {seed}: {e}")),
+    };
     let image = PhotoArtifacts::random(seed ^ 0x5eed)
         .apply(&image, seed)
         .map_err(|e| e.to_string())?;
-    Ok((image, camera))
+    Ok(Some((image, camera)))
 }
 
 /// The paper's figure for a sum of error maps over `n` images.
@@ -146,10 +160,13 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
     for set in &o.sets {
         let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
         let mut size = None;
-        let mut n = 0;
+        let (mut n, mut skipped) = (0, 0);
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
-            let (image, truth) = case(set, seed, &photos)?;
+            let Some((image, truth)) = case(set, seed, &photos)? else {
+                skipped += 1;
+                continue;
+            };
             if let Some(dir) = &o.dump {
                 let path = std::path::Path::new(dir).join(format!("{set}-{i}.png"));
                 image
@@ -196,7 +213,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                         3,
                         &RefineOptions::default(),
                     )
-                    .map_err(|e| e.to_string())?
+                    .map_err(|e| format!("refining {set} image {i} from {start}: {e}"))?
                 } else {
                     continue;
                 };
@@ -220,13 +237,14 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             );
             if !o.json {
                 println!(
-                    "{set:8} start {start:8}: worst line error {before:.4} -> {after:.4}   {:?}",
+                    "{set:8} start {start:8}: worst line error {before:.4} -> {after:.4}   {:?} ({n} images, {skipped} lenses skipped)",
                     t.outcomes
                 );
             }
             set_report.insert(
                 (*start).into(),
                 json!({"before": before, "after": after, "outcomes": t.outcomes,
+                       "images": n, "skipped": skipped,
                        "confidence_and_mean_error": t.confidence}),
             );
         }

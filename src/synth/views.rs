@@ -20,6 +20,8 @@ const BOARD_DARK: f32 = 35.0;
 const BOARD_LIGHT: f32 = 215.0;
 /// The white margin around a board's squares, in squares.
 const BOARD_MARGIN_SQUARES: f64 = 0.6;
+/// Pixels around the image that a drawn lens's valid domain must hold too.
+const DOMAIN_SLACK_PX: u32 = 2;
 /// Texels of the wall per normalized unit.
 const WALL_TEXELS: f64 = 320.0;
 
@@ -465,16 +467,36 @@ pub fn barrel_lens(
         let mid = 0.5 * (lo + hi);
         let camera = with_scale(mid)?;
         match corner_displacement(&camera, size) {
-            Some(d) if d < target => lo = mid,
+            Some(d) if d < target && holds_grown_image(&camera, size) => lo = mid,
             _ => hi = mid,
         }
     }
     let camera = with_scale(lo)?;
-    if camera.image_in_domain(size) && corner_displacement(&camera, size).is_some() {
+    if holds_grown_image(&camera, size) && corner_displacement(&camera, size).is_some() {
         Ok(camera)
     } else {
         Err(Error::OutOfDomain)
     }
+}
+
+/// Whether the valid domain holds the image grown by [`DOMAIN_SLACK_PX`] on every side, so
+/// that supersampled renderers reach every subpixel (in `f32` too).
+fn holds_grown_image(camera: &Camera<f64>, size: ImageSize) -> bool {
+    let k = *camera.intrinsics();
+    let slack = f64::from(DOMAIN_SLACK_PX);
+    let shifted = Camera::new(
+        crate::Intrinsics {
+            cx: k.cx + slack,
+            cy: k.cy + slack,
+            ..k
+        },
+        *camera.distortion(),
+    );
+    let grown = ImageSize::new(
+        size.width + 2 * DOMAIN_SLACK_PX,
+        size.height + 2 * DOMAIN_SLACK_PX,
+    );
+    matches!((shifted, grown), (Ok(c), Ok(g)) if c.image_in_domain(g))
 }
 
 /// How far the farthest image corner moves when undistorted, pixels; `None` when one
