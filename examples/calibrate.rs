@@ -14,7 +14,8 @@
 //! the default; `--no-refine` skips it). Where the lines do not suffice the network's
 //! camera stands. The JSON then also holds `refined` (whether the lines moved the camera),
 //! `refine_outcome` (`refined`, `too_few_lines`, `weak_evidence`, `no_improvement`,
-//! `inconsistent`), `refine_confidence`, the evidence `line_curves`, `line_segments`,
+//! `inconsistent`), `refine_confidence`, `refine_expected_error` (the error to expect at
+//! the image corners, a fraction of the width), the evidence `line_curves`, `line_segments`,
 //! `line_points`, `line_rms_before_px`, `line_rms_after_px`, `determined_parameters`, and
 //! `network`: the network's own camera (same keys) with its `distortion_scale`.
 
@@ -131,6 +132,7 @@ fn run(o: &Options) -> Result<(), String> {
                 v["refined"] = json!(r.refined());
                 v["refine_outcome"] = json!(r.outcome.name());
                 v["refine_confidence"] = json!(r.confidence);
+                v["refine_expected_error"] = json!(r.expected_error);
                 v["line_curves"] = json!(e.curves);
                 v["line_segments"] = json!(e.lines);
                 v["line_points"] = json!(e.points);
@@ -168,8 +170,8 @@ fn run(o: &Options) -> Result<(), String> {
                     r.determined_parameters.join(", ")
                 };
                 println!(
-                    "  confidence {:.2}; parameters the lines determined: {determined}",
-                    r.confidence
+                    "  confidence {:.2}, expected corner error {:.4} of the width; parameters the lines determined: {determined}",
+                    r.confidence, r.expected_error
                 );
             } else {
                 println!(

@@ -146,7 +146,9 @@ struct Tally {
     before: Vec<f64>,
     after: Vec<f64>,
     outcomes: BTreeMap<&'static str, usize>,
-    confidence: Vec<(f64, f64)>,
+    /// Per image: the outcome, the confidence, the expected error and the actual worst line
+    /// error of the returned camera's error map.
+    images: Vec<(&'static str, f64, f64, f64)>,
 }
 
 fn run(o: &Options) -> Result<serde_json::Value, String> {
@@ -219,12 +221,13 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 };
                 error_map(&truth, &first, s, &mut errors).map_err(|e| e.to_string())?;
                 accumulate(&mut tally.before, &errors).map_err(|e| e.to_string())?;
-                let after = error_map(&truth, &r.camera, s, &mut errors)
-                    .map_err(|e| e.to_string())?
-                    .mean;
+                error_map(&truth, &r.camera, s, &mut errors).map_err(|e| e.to_string())?;
                 accumulate(&mut tally.after, &errors).map_err(|e| e.to_string())?;
+                let actual = worst_line(&errors, 1, s);
                 *tally.outcomes.entry(r.outcome.name()).or_default() += 1;
-                tally.confidence.push((r.confidence, after));
+                tally
+                    .images
+                    .push((r.outcome.name(), r.confidence, r.expected_error, actual));
             }
             n += 1;
         }
@@ -244,8 +247,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             set_report.insert(
                 (*start).into(),
                 json!({"before": before, "after": after, "outcomes": t.outcomes,
-                       "images": n, "skipped": skipped,
-                       "confidence_and_mean_error": t.confidence}),
+                       "count": n, "skipped": skipped,
+                       "images": t.images.iter().map(|(outcome, confidence, expected, actual)| json!({
+                           "outcome": outcome, "confidence": confidence,
+                           "expected_error": expected, "worst_line_error": actual})).collect::<Vec<_>>()}),
             );
         }
         report.insert(set.clone(), serde_json::Value::Object(set_report));

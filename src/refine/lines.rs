@@ -7,13 +7,12 @@
 //! a piece joins a line when both its ends lie within the tolerance of the line, the gap
 //! between them is at most the widest allowed, and the line refitted through all its
 //! points still holds every one of them within the tolerance. Lines are kept in cells of
-//! orientation, so that a piece is compared only with the lines it could belong to.
-
-use std::collections::HashMap;
+//! orientation and offset, as in a Hough transform, so that a piece is compared only with
+//! the lines it could belong to.
 
 use glam::DVec2;
 
-use super::segments::{fit_line, Line};
+use super::segments::{Line, Moments};
 
 /// Orientation cells of the line grid, radians.
 const ANGLE_CELL: f64 = 2.0 * core::f64::consts::PI / 180.0;
@@ -39,20 +38,23 @@ pub(crate) struct JoinedLine {
 struct Group {
     points: Vec<DVec2>,
     ideal: Vec<DVec2>,
+    moments: Moments,
     line: Line,
     /// Extent along the line's direction, from its centroid.
     lo: f64,
     hi: f64,
-    cell: i64,
+    cell: (i64, i64),
 }
 
 impl Group {
-    fn new(points: Vec<DVec2>, ideal: Vec<DVec2>, line: Line) -> Group {
+    fn new(points: Vec<DVec2>, ideal: Vec<DVec2>, moments: Moments, grid: &Grid) -> Group {
+        let line = moments.line();
         let (lo, hi) = extent(&line, &ideal);
-        let cell = cell_of(&line);
+        let cell = grid.key(&line);
         Group {
             points,
             ideal,
+            moments,
             line,
             lo,
             hi,
@@ -92,90 +94,96 @@ pub(crate) fn join_collinear(
 fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<Piece> {
     let length = |p: &Piece| (p.ideal[p.ideal.len() - 1] - p.ideal[0]).length();
     pieces.sort_by(|a, b| length(b).total_cmp(&length(a)));
-    let cells = (core::f64::consts::PI / ANGLE_CELL).round() as i64;
     let mut groups: Vec<Group> = Vec::new();
-    let mut grid: HashMap<i64, Vec<usize>> = HashMap::new();
+    let mut grid = Grid::new(&pieces, tolerance_px);
+    let mut candidates = Vec::new();
     for piece in pieces {
         let (a, b) = (piece.ideal[0], piece.ideal[piece.ideal.len() - 1]);
-        let line = fit_line(&piece.ideal);
+        let moments = Moments::of(&piece.ideal);
+        let line = moments.line();
         // A line that holds both ends of the piece within the tolerance differs from the
         // piece's own orientation by at most about atan(2 tolerance / length).
         let spread = (2.0 * tolerance_px / (b - a).length().max(1e-9)).atan();
-        let reach = ((spread / ANGLE_CELL).ceil() as i64 + 1).min(cells / 2);
-        let home = cell_of(&line);
+        let reach = ((spread / ANGLE_CELL).ceil() as i64 + 1).min(grid.angle_cells / 2);
+        let home = grid.key(&line).0;
         let mut best: Option<(f64, usize)> = None;
-        for d in -reach..=reach {
-            // Orientations wrap at π.
-            let Some(members) = grid.get(&(home + d).rem_euclid(cells)) else {
+        grid.candidates(a, b, home, reach, &mut candidates);
+        for &g in &candidates {
+            let group = &groups[g];
+            let off = group
+                .line
+                .distance(a)
+                .abs()
+                .max(group.line.distance(b).abs());
+            if off > tolerance_px {
                 continue;
-            };
-            for &g in members {
-                let group = &groups[g];
-                let off = group
-                    .line
-                    .distance(a)
-                    .abs()
-                    .max(group.line.distance(b).abs());
-                if off > tolerance_px {
-                    continue;
-                }
-                let t = group.line.normal.perp();
-                let (sa, sb) = (
-                    t.dot(a - group.line.centroid),
-                    t.dot(b - group.line.centroid),
-                );
-                let gap = (sa.min(sb) - group.hi).max(group.lo - sa.max(sb));
-                // A piece inside the line's extent fills one of its gaps.
-                if gap > max_gap_px {
-                    continue;
-                }
-                if best.is_none_or(|(d, _)| off < d) {
-                    best = Some((off, g));
-                }
+            }
+            let t = group.line.normal.perp();
+            let (sa, sb) = (
+                t.dot(a - group.line.centroid),
+                t.dot(b - group.line.centroid),
+            );
+            let gap = (sa.min(sb) - group.hi).max(group.lo - sa.max(sb));
+            // A piece inside the line's extent fills one of its gaps.
+            if gap > max_gap_px {
+                continue;
+            }
+            if best.is_none_or(|(d, _)| off < d) {
+                best = Some((off, g));
             }
         }
         if let Some((_, g)) = best {
-            let group = &groups[g];
-            let mut ideal = group.ideal.clone();
-            ideal.extend_from_slice(&piece.ideal);
-            let merged = fit_line(&ideal);
-            if ideal
+            let group = &mut groups[g];
+            let joined = group.moments.join(&moments);
+            let merged = joined.line();
+            if group
+                .ideal
                 .iter()
+                .chain(&piece.ideal)
                 .all(|&p| merged.distance(p).abs() <= tolerance_px)
             {
                 let old = group.cell;
-                let mut points = group.points.clone();
-                points.extend_from_slice(&piece.points);
-                groups[g] = Group::new(points, ideal, merged);
-                if groups[g].cell != old {
-                    if let Some(members) = grid.get_mut(&old) {
-                        members.retain(|&m| m != g);
-                    }
-                    grid.entry(groups[g].cell).or_default().push(g);
+                group.points.extend_from_slice(&piece.points);
+                group.ideal.extend_from_slice(&piece.ideal);
+                group.moments = joined;
+                group.line = merged;
+                (group.lo, group.hi) = extent(&merged, &group.ideal);
+                group.cell = grid.key(&merged);
+                if group.cell != old {
+                    grid.remove(old, g);
+                    grid.insert(group.cell, g);
                 }
                 continue;
             }
         }
-        let group = Group::new(piece.points, piece.ideal, line);
-        grid.entry(group.cell).or_default().push(groups.len());
+        let group = Group::new(piece.points, piece.ideal, moments, &grid);
+        grid.insert(group.cell, groups.len());
         groups.push(group);
     }
     groups
         .into_iter()
-        .map(|g| {
-            // Points in order along the line, so that thinning keeps them evenly spread and
-            // the ends are the first and last.
+        .map(|mut g| {
+            // The points stay in the order their pieces joined; the line's two extreme
+            // points move to the ends, where the next pass (and the length) reads them.
             let t = g.line.normal.perp();
-            let mut order: Vec<(f64, DVec2, DVec2)> = g
-                .ideal
-                .iter()
-                .zip(&g.points)
-                .map(|(&p, &q)| (t.dot(p - g.line.centroid), q, p))
-                .collect();
-            order.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let along = |p: &DVec2| t.dot(*p - g.line.centroid);
+            let (mut first, mut last) = (0, 0);
+            for (i, p) in g.ideal.iter().enumerate() {
+                if along(p) < along(&g.ideal[first]) {
+                    first = i;
+                }
+                if along(p) > along(&g.ideal[last]) {
+                    last = i;
+                }
+            }
+            let n = g.ideal.len();
+            for (from, to) in [(first, 0), (if last == 0 { first } else { last }, n - 1)] {
+                g.ideal.swap(from, to);
+                g.points.swap(from, to);
+            }
             Piece {
-                points: order.iter().map(|o| o.1).collect(),
-                ideal: order.iter().map(|o| o.2).collect(),
+                points: g.points,
+                ideal: g.ideal,
             }
         })
         .collect()
@@ -192,15 +200,100 @@ fn extent(line: &Line, points: &[DVec2]) -> (f64, f64) {
         })
 }
 
-/// The orientation cell of a line: its normal's angle modulo π.
-fn cell_of(line: &Line) -> i64 {
-    let angle = line
-        .normal
-        .y
-        .atan2(line.normal.x)
-        .rem_euclid(core::f64::consts::PI);
-    ((angle / ANGLE_CELL).floor() as i64)
-        .rem_euclid((core::f64::consts::PI / ANGLE_CELL).round() as i64)
+/// Lines by (orientation, offset) cell. A line's orientation cell holds its normal's angle
+/// modulo π; its offset is measured along the normal of that cell's centre, from the
+/// centre of the points' bounding box, so that the point of a piece that lies on the line
+/// has an offset within one cell of the line's.
+struct Grid {
+    origin: DVec2,
+    offset_cell: f64,
+    angle_cells: i64,
+    /// Offset cells on each side of the origin.
+    half_offsets: i64,
+    /// `cells[angle · (2 · half_offsets + 1) + half_offsets + offset]`.
+    cells: Vec<Vec<usize>>,
+}
+
+impl Grid {
+    fn new(pieces: &[Piece], tolerance_px: f64) -> Grid {
+        let (lo, hi) = pieces
+            .iter()
+            .flat_map(|p| [p.ideal[0], p.ideal[p.ideal.len() - 1]])
+            .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p), hi.max(p))
+            });
+        let (origin, reach) = if lo.x <= hi.x {
+            (0.5 * (lo + hi), (hi - lo).length())
+        } else {
+            (DVec2::ZERO, 0.0)
+        };
+        // Along a line whose normal is within half a cell of the cell's centre, the offset
+        // changes by at most sin(half a cell) per pixel.
+        let offset_cell = (reach * (0.5 * ANGLE_CELL).sin() + tolerance_px).max(1.0);
+        let angle_cells = (core::f64::consts::PI / ANGLE_CELL).round() as i64;
+        // Every offset of a point in the bounding box, with a cell to spare on each side.
+        let half_offsets = (0.5 * reach / offset_cell).ceil() as i64 + 2;
+        Grid {
+            origin,
+            offset_cell,
+            angle_cells,
+            half_offsets,
+            cells: vec![Vec::new(); (angle_cells * (2 * half_offsets + 1)) as usize],
+        }
+    }
+
+    fn index(&self, (angle, offset): (i64, i64)) -> usize {
+        let offset = offset.clamp(-self.half_offsets, self.half_offsets);
+        (angle * (2 * self.half_offsets + 1) + self.half_offsets + offset) as usize
+    }
+
+    fn normal_of_cell(&self, cell: i64) -> DVec2 {
+        let angle = (cell as f64 + 0.5) * ANGLE_CELL;
+        DVec2::new(angle.cos(), angle.sin())
+    }
+
+    fn offset_cell_of(&self, cell: i64, p: DVec2) -> i64 {
+        (self.normal_of_cell(cell).dot(p - self.origin) / self.offset_cell).floor() as i64
+    }
+
+    fn key(&self, line: &Line) -> (i64, i64) {
+        let angle = line
+            .normal
+            .y
+            .atan2(line.normal.x)
+            .rem_euclid(core::f64::consts::PI);
+        let cell = ((angle / ANGLE_CELL).floor() as i64).rem_euclid(self.angle_cells);
+        (cell, self.offset_cell_of(cell, line.centroid))
+    }
+
+    fn insert(&mut self, key: (i64, i64), group: usize) {
+        let i = self.index(key);
+        self.cells[i].push(group);
+    }
+
+    fn remove(&mut self, key: (i64, i64), group: usize) {
+        let i = self.index(key);
+        self.cells[i].retain(|&m| m != group);
+    }
+
+    /// Writes into `out` the lines that a piece from `a` to `b`, of orientation cell
+    /// `home`, may join: those within `reach` orientation cells whose offsets are near the
+    /// piece's ends.
+    fn candidates(&self, a: DVec2, b: DVec2, home: i64, reach: i64, out: &mut Vec<usize>) {
+        out.clear();
+        for d in -reach..=reach {
+            // Orientations wrap at π.
+            let cell = (home + d).rem_euclid(self.angle_cells);
+            let (oa, ob) = (self.offset_cell_of(cell, a), self.offset_cell_of(cell, b));
+            let (lo, hi) = (
+                (oa.min(ob) - 1).max(-self.half_offsets),
+                (oa.max(ob) + 1).min(self.half_offsets),
+            );
+            for offset in lo..=hi {
+                out.extend_from_slice(&self.cells[self.index((cell, offset))]);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -64,7 +64,7 @@ const DOMAIN_MARGIN_FRACTIONS: [f64; 4] = [0.25, 0.12, 0.05, 0.0];
 const MAX_SEGMENTS: usize = 100;
 /// The first cutting tolerance, as a fraction of the image diagonal; it halves at each
 /// round down to [`MIN_TOLERANCE_PX`].
-const FIRST_TOLERANCE_FRACTION: f64 = 5e-3;
+const FIRST_TOLERANCE_FRACTION: f64 = 2e-3;
 /// Rounds of cutting and solving.
 const ROUNDS: usize = 6;
 /// The tolerance never goes below this, pixels: edge points are not that exact.
@@ -220,6 +220,12 @@ pub struct Refinement {
     /// How much the lines narrowed the image corners' uncertainty, in `[0, 1]`: 0 when the
     /// answer is all prior, near 1 when the lines alone decide it.
     pub confidence: f64,
+    /// The error to expect of [`Refinement::camera`] at the image corners, as a fraction of
+    /// the width (the unit of the paper's error maps): the root-mean-square standard
+    /// deviation of the corners' ideal positions after the solve when refined, or under the
+    /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands. How well
+    /// it predicts the actual error is measured in `models/README.md`.
+    pub expected_error: f64,
     /// The parameters the lines determined (of `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy`):
     /// those whose posterior standard deviation is at most half the prior's. All seven are
     /// refined; the others stay close to the first estimate. Empty when the first estimate
@@ -307,12 +313,18 @@ pub(crate) fn refine_gray(
             ..LineEvidence::default()
         },
         confidence: 0.0,
+        expected_error: f64::NAN,
         determined_parameters: Vec::new(),
         iterations: 0,
     };
     let (w, h) = (f64::from(size.width), f64::from(size.height));
     let diagonal = w.hypot(h);
     let sigma = prior_sigmas(initial, size, options.prior_sigma * w);
+    let prior_error = problem(&[], size, 0, initial, sigma)
+        .corner_spread(&IDENTITY, &ALL, initial)
+        .1
+        / w;
+    result.expected_error = prior_error;
     // The refined camera keeps a margin of valid domain around the image (points just
     // outside it are undistorted too, by remaps and error maps), as far as the first
     // estimate has one.
@@ -403,6 +415,7 @@ pub(crate) fn refine_gray(
     };
     if result.refined() {
         result.camera = solution.camera;
+        result.expected_error = solution.corner_sd_px / w;
         result.determined_parameters = PARAMETER_NAMES
             .iter()
             .zip(solution.posterior_sd)
@@ -456,6 +469,17 @@ fn problem<'a>(
         points_per_segment: POINTS_PER_SEGMENT,
     }
 }
+
+/// The information of the prior alone, in whitened units.
+const IDENTITY: [[f64; PARAMETERS]; PARAMETERS] = {
+    let mut m = [[0.0; PARAMETERS]; PARAMETERS];
+    let mut i = 0;
+    while i < PARAMETERS {
+        m[i][i] = 1.0;
+        i += 1;
+    }
+    m
+};
 
 /// Prior standard deviations of k1, k2, k3, p1, p2, cx, cy for which each alone moves the
 /// farthest image corner by `corner_px`.

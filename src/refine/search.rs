@@ -20,9 +20,12 @@ use crate::{Camera, Distortion, ImageSize};
 /// moves out when undistorted).
 const COARSE_FROM: f64 = -0.04;
 const COARSE_TO: f64 = 0.12;
-const COARSE_STEP: f64 = 0.005;
+const COARSE_STEP: f64 = 0.01;
 /// The fine search around the best coarse candidate.
-const FINE_STEP: f64 = 0.001;
+const FINE_STEP: f64 = 0.002;
+/// The vote takes every so many points of each curve: pieces are judged by their
+/// geometry, which a third of the points still show.
+const POINT_STRIDE: usize = 3;
 /// Grid of distorted points the Brown-Conrady fit runs over, per side.
 const FIT_GRID: usize = 24;
 
@@ -55,6 +58,14 @@ pub(crate) fn best_division(
     let (w, h) = (f64::from(size.width), f64::from(size.height));
     let diagonal = w.hypot(h);
     let corner = farthest_corner_radius(first, size);
+    let curves: Vec<Vec<DVec2>> = curves
+        .iter()
+        .map(|c| c.iter().step_by(POINT_STRIDE).copied().collect())
+        .collect();
+    let rule = &SegmentRule {
+        min_points: rule.min_points.div_ceil(POINT_STRIDE).max(3),
+        ..*rule
+    };
     let normalized: Vec<DVec2> = curves
         .iter()
         .flatten()
@@ -80,7 +91,7 @@ pub(crate) fn best_division(
         Candidate {
             corner_fraction: fraction,
             lambda,
-            support: support(&lines_of(curves, &ideal, rule), diagonal),
+            support: support(&lines_of(&curves, &ideal, rule), diagonal),
         }
     };
     let steps = ((COARSE_TO - COARSE_FROM) / COARSE_STEP).round() as usize;

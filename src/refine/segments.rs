@@ -157,19 +157,69 @@ impl Line {
 /// The total-least-squares line through `points` (the normal is the scatter matrix's
 /// eigenvector of the smaller eigenvalue).
 pub(crate) fn fit_line(points: &[DVec2]) -> Line {
-    let n = points.len().max(1) as f64;
-    let centroid = points.iter().copied().sum::<DVec2>() / n;
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for &p in points {
-        let d = p - centroid;
-        sxx += d.x * d.x;
-        sxy += d.x * d.y;
-        syy += d.y * d.y;
+    Moments::of(points).line()
+}
+
+/// The sums a total-least-squares line is fitted from, so that two sets of points can be
+/// joined without refitting either.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Moments {
+    n: f64,
+    /// Σ p, and the scatter Σ (p - p̄)(p - p̄)ᵀ about the running mean (Welford's update,
+    /// stable for points far from the origin).
+    mean: DVec2,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
+}
+
+impl Moments {
+    /// The moments of `points`.
+    pub(crate) fn of(points: &[DVec2]) -> Moments {
+        let n = points.len().max(1) as f64;
+        let mean = points.iter().copied().sum::<DVec2>() / n;
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for &p in points {
+            let d = p - mean;
+            sxx += d.x * d.x;
+            sxy += d.x * d.y;
+            syy += d.y * d.y;
+        }
+        Moments {
+            n: points.len() as f64,
+            mean,
+            sxx,
+            sxy,
+            syy,
+        }
     }
-    // Direction of the larger eigenvalue: angle θ with tan 2θ = 2 sxy / (sxx - syy).
-    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let normal = DVec2::new(-angle.sin(), angle.cos());
-    Line { centroid, normal }
+
+    /// The moments of both sets together (Chan's parallel update).
+    pub(crate) fn join(&self, other: &Moments) -> Moments {
+        let n = self.n + other.n;
+        if n == 0.0 {
+            return Moments::default();
+        }
+        let d = other.mean - self.mean;
+        let w = self.n * other.n / n;
+        Moments {
+            n,
+            mean: self.mean + d * (other.n / n),
+            sxx: self.sxx + other.sxx + w * d.x * d.x,
+            sxy: self.sxy + other.sxy + w * d.x * d.y,
+            syy: self.syy + other.syy + w * d.y * d.y,
+        }
+    }
+
+    /// The fitted line.
+    pub(crate) fn line(&self) -> Line {
+        // Direction of the larger eigenvalue: angle θ with tan 2θ = 2 sxy / (sxx - syy).
+        let angle = 0.5 * (2.0 * self.sxy).atan2(self.sxx - self.syy);
+        Line {
+            centroid: self.mean,
+            normal: DVec2::new(-angle.sin(), angle.cos()),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -63,6 +63,9 @@ pub(crate) struct Solution {
     pub iterations: u32,
     /// Standard deviation of the corner positions after the solve, relative to the prior's.
     pub posterior_ratio: f64,
+    /// Root-mean-square standard deviation of the ideal positions of the image corners
+    /// after the solve, pixels.
+    pub corner_sd_px: f64,
     /// Posterior standard deviation of each parameter, relative to its prior's (1 for a
     /// parameter held fixed).
     pub posterior_sd: [f64; PARAMETERS],
@@ -370,7 +373,12 @@ impl Problem<'_> {
                 _ => damping *= DAMPING_FACTOR,
             }
         }
-        let posterior_ratio = self.posterior_ratio(&normal.0, free, &camera);
+        let (corner_sd_px, prior_sd_px) = self.corner_spread(&normal.0, free, &camera);
+        let posterior_ratio = if prior_sd_px > 0.0 {
+            corner_sd_px / prior_sd_px
+        } else {
+            1.0
+        };
         let posterior_sd = core::array::from_fn(|j| {
             if !free[j] {
                 return 1.0;
@@ -384,6 +392,7 @@ impl Problem<'_> {
             u,
             iterations,
             posterior_ratio,
+            corner_sd_px,
             posterior_sd,
         })
     }
@@ -431,14 +440,14 @@ impl Problem<'_> {
         (a, g)
     }
 
-    /// How much the lines narrowed the corners' positions: the root of the trace of their
-    /// posterior covariance over that of their prior covariance.
-    fn posterior_ratio(
+    /// The root-mean-square standard deviations of the corners' ideal positions after the
+    /// solve (with `information`, prior included) and before it (the prior alone), pixels.
+    pub fn corner_spread(
         &self,
         information: &[[f64; PARAMETERS]; PARAMETERS],
         free: &Free,
         camera: &Camera<f64>,
-    ) -> f64 {
+    ) -> (f64, f64) {
         let criteria = Criteria::default();
         let (w, h) = (
             f64::from(self.size.width - 1),
@@ -470,11 +479,13 @@ impl Problem<'_> {
                     .sum::<f64>();
             }
         }
-        if prior > 0.0 {
-            (posterior.max(0.0) / prior).sqrt()
-        } else {
-            1.0
-        }
+        // Root mean square over the corners' two axes, pixels (the whitened units make
+        // the gradients pixels per prior deviation).
+        let samples = (4 * 2) as f64;
+        (
+            (posterior.max(0.0) / samples).sqrt(),
+            (prior / samples).sqrt(),
+        )
     }
 }
 
