@@ -143,15 +143,7 @@ impl Scene {
         let mut rays = vec![Vec2::ZERO; width * ss * ss];
         let criteria = Criteria::<f32>::default();
         for (y, row) in image.chunks_exact_mut(width * 3).enumerate() {
-            for (x, chunk) in rays.chunks_exact_mut(ss * ss).enumerate() {
-                for (k, ray) in chunk.iter_mut().enumerate() {
-                    let (i, j) = ((k % ss) as f32, (k / ss) as f32);
-                    *ray = Vec2::new(
-                        x as f32 + (i + 0.5) / ss as f32 - 0.5,
-                        y as f32 + (j + 0.5) / ss as f32 - 0.5,
-                    );
-                }
-            }
+            subpixel_rays::<f32>(&mut rays, y, ss);
             camera32
                 .undistort_pixels_in_place(&mut rays, &criteria)
                 .status()?;
@@ -172,6 +164,22 @@ impl Scene {
             }
         }
         Ok(image)
+    }
+}
+
+/// Fills `rays` with the `ss × ss` subpixel centres of each pixel of row `y`, pixel by
+/// pixel (pixel centres at integer coordinates).
+pub(super) fn subpixel_rays<T: crate::Real>(rays: &mut [T::Vec2], y: usize, ss: usize) {
+    let n = T::from_f64(ss as f64);
+    let half = T::HALF;
+    for (x, chunk) in rays.chunks_exact_mut(ss * ss).enumerate() {
+        for (k, ray) in chunk.iter_mut().enumerate() {
+            let (i, j) = (T::from_f64((k % ss) as f64), T::from_f64((k / ss) as f64));
+            *ray = T::vec2(
+                T::from_f64(x as f64) + (i + half) / n - half,
+                T::from_f64(y as f64) + (j + half) / n - half,
+            );
+        }
     }
 }
 

@@ -183,15 +183,7 @@ impl View {
         let mut rays = vec![DVec2::ZERO; w * ss * ss];
         let criteria = Criteria::<f64>::default();
         for (y, row) in image.chunks_exact_mut(w * 3).enumerate() {
-            for (x, chunk) in rays.chunks_exact_mut(ss * ss).enumerate() {
-                for (k, ray) in chunk.iter_mut().enumerate() {
-                    let (i, j) = ((k % ss) as f64, (k / ss) as f64);
-                    *ray = DVec2::new(
-                        x as f64 + (i + 0.5) / ss as f64 - 0.5,
-                        y as f64 + (j + 0.5) / ss as f64 - 0.5,
-                    );
-                }
-            }
+            super::render::subpixel_rays::<f64>(&mut rays, y, ss);
             self.camera
                 .undistort_pixels_in_place(&mut rays, &criteria)
                 .status()?;
