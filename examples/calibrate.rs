@@ -98,7 +98,7 @@ fn run(o: &Options) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     let (image, truth) = match &o.image {
         Some(path) => (
-            brown_conrady::image::open(path).map_err(|e| format!("{path}: {e}"))?,
+            brown_conrady::open_image(path).map_err(|e| format!("{path}: {e}"))?,
             None,
         ),
         None => {

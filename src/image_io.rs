@@ -107,3 +107,121 @@ where
     ImageBuffer::from_raw(w, h, out)
         .ok_or(Error::invalid("image", "buffer does not match its size"))
 }
+
+/// Decodes a PNG, JPEG or PNM image from memory, refusing one that is cut short: a JPEG
+/// whose data end before its end-of-image marker decodes (leniently) to an image with a
+/// gray or smeared rest, which an estimate would then be made of.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] (`image`) for a truncated JPEG, data that are not an image of
+/// a supported format, or data that do not decode.
+pub fn decode_image(bytes: &[u8]) -> Result<DynamicImage, Error> {
+    if bytes.starts_with(&[0xFF, 0xD8]) && !jpeg_is_complete(bytes) {
+        return Err(Error::invalid(
+            "image",
+            "JPEG data end before the end-of-image marker (the file is cut short)",
+        ));
+    }
+    image::load_from_memory(bytes).map_err(|e| match e {
+        image::ImageError::Unsupported(_) => {
+            Error::invalid("image", "not a PNG, JPEG or PNM image")
+        }
+        image::ImageError::Limits(_) => Error::invalid("image", "too large to decode"),
+        _ => Error::invalid(
+            "image",
+            "the image data do not decode (corrupt or cut short)",
+        ),
+    })
+}
+
+/// [`decode_image`] of a file.
+///
+/// # Errors
+/// As [`decode_image`], and [`Error::InvalidArgument`] (`path`) when the file cannot be read.
+pub fn open_image(path: impl AsRef<std::path::Path>) -> Result<DynamicImage, Error> {
+    let bytes =
+        std::fs::read(path).map_err(|_| Error::invalid("path", "the file cannot be read"))?;
+    decode_image(&bytes)
+}
+
+/// Whether the marker segments of a JPEG file reach its end-of-image marker: segments are
+/// skipped by their lengths (so a thumbnail inside APP1 does not count), and the
+/// entropy-coded data after each start of scan end at the next marker that is not a
+/// stuffed byte or a restart.
+fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    const SOS: u8 = 0xDA;
+    const EOI: u8 = 0xD9;
+    let mut i = 2;
+    while i + 1 < bytes.len() {
+        if bytes[i] != 0xFF {
+            return false;
+        }
+        let marker = bytes[i + 1];
+        match marker {
+            EOI => return true,
+            // Fill bytes before a marker.
+            0xFF => i += 1,
+            // Markers without a length.
+            0x01 | 0xD0..=0xD7 => i += 2,
+            _ => {
+                let Some(&[hi, lo]) = bytes.get(i + 2..i + 4) else {
+                    return false;
+                };
+                i += 2 + usize::from(u16::from_be_bytes([hi, lo]));
+                if marker == SOS {
+                    // The scan's data run to the next real marker.
+                    loop {
+                        match bytes.get(i..i + 2) {
+                            None => return false,
+                            Some(&[0xFF, next])
+                                if next != 0x00 && !(0xD0..=0xD7).contains(&next) =>
+                            {
+                                break
+                            }
+                            Some(_) => i += 1,
+                        }
+                    }
+                }
+            }
+        }
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jpeg(width: u32, height: u32) -> Vec<u8> {
+        let image = image::RgbImage::from_fn(width, height, |x, y| {
+            image::Rgb([(x * 7) as u8, (y * 5) as u8, ((x + y) * 3) as u8])
+        });
+        let mut bytes = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 85)
+            .encode_image(&image)
+            .unwrap();
+        bytes
+    }
+
+    #[test]
+    fn a_whole_jpeg_decodes_and_a_cut_one_is_an_error() {
+        let bytes = jpeg(64, 48);
+        assert_eq!(decode_image(&bytes).unwrap().width(), 64);
+        for keep in [bytes.len() - 2, bytes.len() / 2, 700, 4, 2] {
+            assert!(
+                matches!(
+                    decode_image(&bytes[..keep]),
+                    Err(Error::InvalidArgument { name: "image", .. })
+                ),
+                "{keep} of {} bytes",
+                bytes.len()
+            );
+        }
+        // Bytes after the end-of-image marker are allowed, as decoders allow them.
+        let mut padded = bytes.clone();
+        padded.extend_from_slice(&[0, 0, 0]);
+        assert!(decode_image(&padded).is_ok());
+        assert!(decode_image(b"not an image at all").is_err());
+        assert!(open_image("/nonexistent/photo.jpg").is_err());
+    }
+}

@@ -102,7 +102,7 @@ pub use error::Error;
 #[cfg(feature = "std")]
 pub use image;
 #[cfg(feature = "std")]
-pub use image_io::{distort_image, remap_buffer, undistort_image};
+pub use image_io::{decode_image, distort_image, open_image, remap_buffer, undistort_image};
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
 pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};

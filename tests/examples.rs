@@ -248,6 +248,26 @@ fn calibrate_prints_the_camera_file_and_writes_the_undistorted_photo() {
         .output()
         .expect("runs");
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("model_path"));
+
+    // A JPEG cut short is an error, not a camera of its gray remainder.
+    let jpeg = std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rocket.jpg"),
+    )
+    .unwrap();
+    let cut = dir.join("cut.jpg");
+    std::fs::write(&cut, &jpeg[..5000]).unwrap();
+    let truncated = Command::new(example("calibrate"))
+        .arg(&cut)
+        .arg("--json")
+        .output()
+        .expect("runs");
+    assert!(
+        !truncated.status.success()
+            && truncated.stdout.is_empty()
+            && String::from_utf8_lossy(&truncated.stderr).contains("cut short"),
+        "{}",
+        String::from_utf8_lossy(&truncated.stderr)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
