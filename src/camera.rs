@@ -74,6 +74,19 @@ impl ImageSize {
     pub fn pixel_count(&self) -> usize {
         self.width as usize * self.height as usize
     }
+
+    /// The centres of the four corner pixels: top left, top right, bottom left, bottom
+    /// right.
+    #[cfg(feature = "std")]
+    pub(crate) fn corner_pixels(&self) -> [glam::DVec2; 4] {
+        let (w, h) = (f64::from(self.width - 1), f64::from(self.height - 1));
+        [
+            glam::DVec2::ZERO,
+            glam::DVec2::new(w, 0.0),
+            glam::DVec2::new(0.0, h),
+            glam::DVec2::new(w, h),
+        ]
+    }
 }
 
 /// A validated camera: intrinsics and distortion, all finite, focal lengths positive.

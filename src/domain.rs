@@ -223,6 +223,41 @@ impl<T: Real> Camera<T> {
     }
 }
 
+#[cfg(feature = "std")]
+impl Camera<f64> {
+    /// Whether the valid domain holds the image grown by `margin` pixels on every side.
+    pub(crate) fn covers_with_margin(&self, size: ImageSize, margin: u32) -> bool {
+        self.with_margin(size, margin)
+            .is_some_and(|(c, grown)| c.image_in_domain(grown))
+    }
+
+    /// The image grown by `margin` pixels on each side, and the camera of that larger image
+    /// (its principal point moved by the margin); `None` when the sizes overflow.
+    pub(crate) fn with_margin(
+        &self,
+        size: ImageSize,
+        margin: u32,
+    ) -> Option<(Camera<f64>, ImageSize)> {
+        let k = self.intrinsics();
+        let m = f64::from(margin);
+        let shifted = Camera::new(
+            crate::Intrinsics {
+                cx: k.cx + m,
+                cy: k.cy + m,
+                ..*k
+            },
+            *self.distortion(),
+        )
+        .ok()?;
+        let grown = ImageSize::new(
+            size.width.checked_add(2 * margin)?,
+            size.height.checked_add(2 * margin)?,
+        )
+        .ok()?;
+        Some((shifted, grown))
+    }
+}
+
 /// Border pixels [`Camera::image_in_domain`] solves at a time, in a stack buffer.
 const DOMAIN_BLOCK: usize = 64;
 

@@ -137,10 +137,13 @@ fn radius_reaching(image: impl Fn(f64) -> f64, reach: f64, limit: f64) -> Option
 
 /// Solves the symmetric positive definite system `a·x = b` by Cholesky; `None` when `a` is
 /// not numerically positive definite.
-fn solve_symmetric(mut a: [[f64; TERMS]; TERMS], mut b: [f64; TERMS]) -> Option<[f64; TERMS]> {
+pub(crate) fn solve_symmetric<const N: usize>(
+    mut a: [[f64; N]; N],
+    mut b: [f64; N],
+) -> Option<[f64; N]> {
     let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(u, v)| u * v).sum::<f64>();
     // a = L·Lᵀ, L stored in the lower triangle of a.
-    for i in 0..TERMS {
+    for i in 0..N {
         for j in 0..=i {
             let sum = a[i][j] - dot(&a[i][..j], &a[j][..j]);
             if i == j {
@@ -154,11 +157,11 @@ fn solve_symmetric(mut a: [[f64; TERMS]; TERMS], mut b: [f64; TERMS]) -> Option<
         }
     }
     // L·z = b, then Lᵀ·x = z.
-    for i in 0..TERMS {
+    for i in 0..N {
         b[i] = (b[i] - dot(&a[i][..i], &b[..i])) / a[i][i];
     }
-    for i in (0..TERMS).rev() {
-        let column: [f64; TERMS] = core::array::from_fn(|k| a[k][i]);
+    for i in (0..N).rev() {
+        let column: [f64; N] = core::array::from_fn(|k| a[k][i]);
         b[i] = (b[i] - dot(&column[i + 1..], &b[i + 1..])) / a[i][i];
     }
     b.iter().all(|v| v.is_finite()).then_some(b)

@@ -20,16 +20,29 @@ const ANGLE_CELL: f64 = 2.0 * core::f64::consts::PI / 180.0;
 /// A straight piece of an edge curve.
 #[derive(Clone, Debug)]
 pub(crate) struct Piece {
-    /// Distorted edge points, in order.
+    /// Distorted edge points; the first and last are the two ends.
     pub points: Vec<DVec2>,
     /// The same undistorted.
     pub ideal: Vec<DVec2>,
 }
 
+impl Piece {
+    /// The two ends, undistorted.
+    fn ends(&self) -> (DVec2, DVec2) {
+        (self.ideal[0], self.ideal[self.ideal.len() - 1])
+    }
+
+    /// End-to-end length, undistorted.
+    fn length(&self) -> f64 {
+        let (a, b) = self.ends();
+        (b - a).length()
+    }
+}
+
 /// A line of joined pieces.
 #[derive(Clone, Debug)]
 pub(crate) struct JoinedLine {
-    /// Distorted edge points, in order along the line.
+    /// Distorted edge points, piece after piece as they joined.
     pub points: Vec<DVec2>,
     /// End-to-end length after undistortion, pixels.
     pub length_px: f64,
@@ -84,7 +97,7 @@ pub(crate) fn join_collinear(
     lines
         .into_iter()
         .map(|line| JoinedLine {
-            length_px: (line.ideal[line.ideal.len() - 1] - line.ideal[0]).length(),
+            length_px: line.length(),
             points: line.points,
         })
         .collect()
@@ -92,13 +105,12 @@ pub(crate) fn join_collinear(
 
 /// One pass of joining: pieces, longest first, join the line they fit or start one.
 fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<Piece> {
-    let length = |p: &Piece| (p.ideal[p.ideal.len() - 1] - p.ideal[0]).length();
-    pieces.sort_by(|a, b| length(b).total_cmp(&length(a)));
+    pieces.sort_by(|a, b| b.length().total_cmp(&a.length()));
     let mut groups: Vec<Group> = Vec::new();
     let mut grid = Grid::new(&pieces, tolerance_px);
     let mut candidates = Vec::new();
     for piece in pieces {
-        let (a, b) = (piece.ideal[0], piece.ideal[piece.ideal.len() - 1]);
+        let (a, b) = piece.ends();
         let moments = Moments::of(&piece.ideal);
         let line = moments.line();
         // A line that holds both ends of the piece within the tolerance differs from the
@@ -218,7 +230,7 @@ impl Grid {
     fn new(pieces: &[Piece], tolerance_px: f64) -> Grid {
         let (lo, hi) = pieces
             .iter()
-            .flat_map(|p| [p.ideal[0], p.ideal[p.ideal.len() - 1]])
+            .flat_map(|p| <[DVec2; 2]>::from(p.ends()))
             .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| {
                 (lo.min(p), hi.max(p))
             });

@@ -200,8 +200,8 @@ pub struct LineEvidence {
     /// Edge points of those pieces in the solve.
     pub points: usize,
     /// Robust RMS distance of the undistorted points from their lines through the first
-    /// estimate, pixels, over the judging evidence: the lines straight within 2 px through
-    /// the first estimate or through the refined camera, the same for both.
+    /// estimate, pixels, over the judging evidence: the lines straight within half a pixel
+    /// through the first estimate or through the refined camera, the same for both.
     pub rms_before_px: f64,
     /// The same through the refined camera.
     pub rms_after_px: f64,
@@ -331,7 +331,7 @@ pub(crate) fn refine_gray(
     let margin = DOMAIN_MARGIN_FRACTIONS
         .iter()
         .map(|f| (f * w).round() as u32)
-        .find(|&m| solve::covers_with_margin(initial, size, m))
+        .find(|&m| initial.covers_with_margin(size, m))
         .unwrap_or(0);
     let mut rule = SegmentRule {
         tolerance_px: SEARCH_TOLERANCE_PX,
@@ -345,7 +345,7 @@ pub(crate) fn refine_gray(
     // The start: the first estimate, or the radial distortion the lines themselves vote
     // for, whichever straightens more of them.
     let search_rule = rule;
-    let start_camera = evidence_start(&curves, initial, size, margin, &rule);
+    let start_camera = evidence_start(&curves, initial, size, margin, &search_rule);
     rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX);
     let first = straight_segments(&curves, &start_camera, &rule);
     result.evidence.lines = first.len();
@@ -438,7 +438,7 @@ fn evidence_start(
     let diagonal = f64::from(size.width).hypot(f64::from(size.height));
     let voted = search::best_division(curves, initial, size, rule);
     let Some(candidate) = search::brown_from_division(voted.lambda, initial, size)
-        .filter(|c| solve::covers_with_margin(c, size, margin))
+        .filter(|c| c.covers_with_margin(size, margin))
     else {
         return *initial;
     };
@@ -485,19 +485,14 @@ const IDENTITY: [[f64; PARAMETERS]; PARAMETERS] = {
 /// farthest image corner by `corner_px`.
 fn prior_sigmas(camera: &Camera<f64>, size: ImageSize, corner_px: f64) -> [f64; PARAMETERS] {
     let k = camera.intrinsics();
-    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
     let criteria = Criteria::default();
-    let radius = [
-        DVec2::ZERO,
-        DVec2::new(w, 0.0),
-        DVec2::new(0.0, h),
-        DVec2::new(w, h),
-    ]
-    .iter()
-    .filter_map(|&corner| camera.undistort_pixel(corner, &criteria).ok())
-    .map(|s| camera.to_normalized(s.point).length())
-    .fold(0.0f64, f64::max)
-    .max(1e-3);
+    let radius = size
+        .corner_pixels()
+        .iter()
+        .filter_map(|&corner| camera.undistort_pixel(corner, &criteria).ok())
+        .map(|s| camera.to_normalized(s.point).length())
+        .fold(0.0f64, f64::max)
+        .max(1e-3);
     let f = k.fx.max(k.fy);
     let radial = |power: i32| corner_px / (f * radius.powi(power));
     let tangential = TANGENTIAL_PRIOR_SHARE * corner_px / (3.0 * f * radius * radius);

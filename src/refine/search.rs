@@ -145,7 +145,7 @@ pub(crate) fn brown_from_division(
             }
         }
     }
-    let k = solve3(a, b)?;
+    let k = crate::inverse::solve_symmetric(a, b)?;
     let camera = first
         .with_distortion(Distortion {
             k1: k[0],
@@ -159,38 +159,10 @@ pub(crate) fn brown_from_division(
 
 /// The normalized radius of the image corner farthest from the principal point.
 fn farthest_corner_radius(camera: &Camera<f64>, size: ImageSize) -> f64 {
-    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
-    [
-        DVec2::ZERO,
-        DVec2::new(w, 0.0),
-        DVec2::new(0.0, h),
-        DVec2::new(w, h),
-    ]
-    .iter()
-    .map(|&c| camera.to_normalized(c).length())
-    .fold(1e-6, f64::max)
-}
-
-/// Solves a 3 × 3 system by Cramer's rule; `None` when it is singular.
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&a);
-    if !d.is_finite() || d.abs() <= 1e-300 {
-        return None;
-    }
-    let column = |c: usize| {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
-        }
-        det(&m) / d
-    };
-    let x = [column(0), column(1), column(2)];
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    size.corner_pixels()
+        .iter()
+        .map(|&c| camera.to_normalized(c).length())
+        .fold(1e-6, f64::max)
 }
 
 #[cfg(test)]

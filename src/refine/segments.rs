@@ -31,7 +31,7 @@ pub(crate) struct SegmentRule {
     pub max_gap_px: f64,
     /// Shortest line, end to end after undistortion, pixels.
     pub min_length_px: f64,
-    /// Most points kept per line (evenly spaced along it).
+    /// Most points kept per line (every so many of its points).
     pub max_points: usize,
     /// Most lines kept (the longest).
     pub max_segments: usize,
@@ -165,8 +165,8 @@ pub(crate) fn fit_line(points: &[DVec2]) -> Line {
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Moments {
     n: f64,
-    /// Σ p, and the scatter Σ (p - p̄)(p - p̄)ᵀ about the running mean (Welford's update,
-    /// stable for points far from the origin).
+    /// The mean p̄, and the scatter Σ (p - p̄)(p - p̄)ᵀ about it: sums about the mean join
+    /// stably (Chan's update) for points far from the origin.
     mean: DVec2,
     sxx: f64,
     sxy: f64,

@@ -91,16 +91,12 @@ struct Linearization {
 impl Problem<'_> {
     /// The prior's seven values.
     fn theta0(&self) -> [f64; PARAMETERS] {
-        let d = self.prior.distortion();
-        let k = self.prior.intrinsics();
-        [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy]
+        solved_values(self.prior)
     }
 
     /// The whitened offsets of `camera` (its focal lengths are not solved for).
     pub fn offsets(&self, camera: &Camera<f64>) -> [f64; PARAMETERS] {
-        let d = camera.distortion();
-        let k = camera.intrinsics();
-        let t = [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy];
+        let t = solved_values(camera);
         let t0 = self.theta0();
         core::array::from_fn(|j| (t[j] - t0[j]) / self.sigma[j])
     }
@@ -276,22 +272,19 @@ impl Problem<'_> {
     /// there is no camera at `u`.
     fn pulled_into_domain(&self, u: &[f64; PARAMETERS]) -> Option<[f64; PARAMETERS]> {
         let camera = self.camera(u)?;
-        let (shifted, grown) = with_margin(&camera, self.size, self.domain_margin_px)?;
+        let (shifted, grown) = camera.with_margin(self.size, self.domain_margin_px)?;
         let (scaled, factor) = shifted.scaled_into_domain(grown).ok()?;
         if factor == 1.0 {
             return Some(*u);
         }
-        let d = scaled.distortion();
-        let k = camera.intrinsics();
-        let t0 = self.theta0();
-        let theta = [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy];
-        Some(core::array::from_fn(|j| (theta[j] - t0[j]) / self.sigma[j]))
+        // The scaled coefficients at the unshifted principal point.
+        Some(self.offsets(&camera.with_distortion(*scaled.distortion()).ok()?))
     }
 
     /// The robust cost at `u`, or `None` outside the valid domain.
     fn cost(&self, u: &[f64; PARAMETERS]) -> Option<Evaluation> {
         let camera = self.camera(u)?;
-        if !covers_with_margin(&camera, self.size, self.domain_margin_px) {
+        if !camera.covers_with_margin(self.size, self.domain_margin_px) {
             return None;
         }
         self.cost_inside(u)
@@ -449,17 +442,8 @@ impl Problem<'_> {
         camera: &Camera<f64>,
     ) -> (f64, f64) {
         let criteria = Criteria::default();
-        let (w, h) = (
-            f64::from(self.size.width - 1),
-            f64::from(self.size.height - 1),
-        );
         let (mut prior, mut posterior) = (0.0, 0.0);
-        for corner in [
-            DVec2::ZERO,
-            DVec2::new(w, 0.0),
-            DVec2::new(0.0, h),
-            DVec2::new(w, h),
-        ] {
+        for corner in self.size.corner_pixels() {
             let Ok(s) = camera.undistort_normalized(camera.to_normalized(corner), &criteria) else {
                 continue;
             };
@@ -489,36 +473,11 @@ impl Problem<'_> {
     }
 }
 
-/// Whether the valid domain of `camera` covers the image of `size` grown by `margin`
-/// pixels on each side: the same camera, its principal point moved by the margin, over
-/// the larger image.
-pub(crate) fn covers_with_margin(camera: &Camera<f64>, size: ImageSize, margin: u32) -> bool {
-    with_margin(camera, size, margin).is_some_and(|(c, grown)| c.image_in_domain(grown))
-}
-
-/// The image grown by `margin` pixels on each side, and the camera of that larger image.
-fn with_margin(
-    camera: &Camera<f64>,
-    size: ImageSize,
-    margin: u32,
-) -> Option<(Camera<f64>, ImageSize)> {
+/// The values of the seven parameters the solve works on, in its order.
+fn solved_values(camera: &Camera<f64>) -> [f64; PARAMETERS] {
+    let d = camera.distortion();
     let k = camera.intrinsics();
-    let m = f64::from(margin);
-    let shifted = Camera::new(
-        Intrinsics {
-            cx: k.cx + m,
-            cy: k.cy + m,
-            ..*k
-        },
-        *camera.distortion(),
-    )
-    .ok()?;
-    let grown = ImageSize::new(
-        size.width.checked_add(2 * margin)?,
-        size.height.checked_add(2 * margin)?,
-    )
-    .ok()?;
-    Some((shifted, grown))
+    [d.k1, d.k2, d.k3, d.p1, d.p2, k.cx, k.cy]
 }
 
 /// Solves `a x = b` over the free indices by Cholesky (the others are 0). A matrix that is

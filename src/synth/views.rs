@@ -459,36 +459,18 @@ pub fn barrel_lens(
         let mid = 0.5 * (lo + hi);
         let camera = with_scale(mid)?;
         match corner_displacement(&camera, size) {
-            Some(d) if d < target && holds_grown_image(&camera, size) => lo = mid,
+            Some(d) if d < target && camera.covers_with_margin(size, DOMAIN_SLACK_PX) => lo = mid,
             _ => hi = mid,
         }
     }
     let camera = with_scale(lo)?;
-    if holds_grown_image(&camera, size) && corner_displacement(&camera, size).is_some() {
+    if camera.covers_with_margin(size, DOMAIN_SLACK_PX)
+        && corner_displacement(&camera, size).is_some()
+    {
         Ok(camera)
     } else {
         Err(Error::OutOfDomain)
     }
-}
-
-/// Whether the valid domain holds the image grown by [`DOMAIN_SLACK_PX`] on every side, so
-/// that supersampled renderers reach every subpixel (in `f32` too).
-fn holds_grown_image(camera: &Camera<f64>, size: ImageSize) -> bool {
-    let k = *camera.intrinsics();
-    let slack = f64::from(DOMAIN_SLACK_PX);
-    let shifted = Camera::new(
-        crate::Intrinsics {
-            cx: k.cx + slack,
-            cy: k.cy + slack,
-            ..k
-        },
-        *camera.distortion(),
-    );
-    let grown = ImageSize::new(
-        size.width + 2 * DOMAIN_SLACK_PX,
-        size.height + 2 * DOMAIN_SLACK_PX,
-    );
-    matches!((shifted, grown), (Ok(c), Ok(g)) if c.image_in_domain(g))
 }
 
 /// How far the farthest image corner moves when undistorted, pixels; `None` when one
@@ -498,22 +480,16 @@ pub fn corner_displacement(camera: &Camera<f64>, size: ImageSize) -> Option<f64>
     if !camera.image_in_domain(size) {
         return None;
     }
-    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
     let criteria = Criteria::default();
-    [
-        DVec2::ZERO,
-        DVec2::new(w, 0.0),
-        DVec2::new(0.0, h),
-        DVec2::new(w, h),
-    ]
-    .iter()
-    .map(|&c| {
-        camera
-            .undistort_pixel(c, &criteria)
-            .ok()
-            .map(|s| (s.point - c).length())
-    })
-    .try_fold(0.0f64, |m, d| d.map(|d| m.max(d)))
+    size.corner_pixels()
+        .iter()
+        .map(|&c| {
+            camera
+                .undistort_pixel(c, &criteria)
+                .ok()
+                .map(|s| (s.point - c).length())
+        })
+        .try_fold(0.0f64, |m, d| d.map(|d| m.max(d)))
 }
 
 #[cfg(test)]
