@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example evaluate -- --data DIR [--data DIR]...
-//!     [--split test] [--model MODEL.onnx] [--limit N] [--refine] [--json]
+//!     [--split test] [--model MODEL.onnx] [--limit N] [--refine [--paper-lenses]] [--json]
 //! ```
 //!
 //! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
@@ -13,11 +13,15 @@
 //! point, no distortion). With `--refine`, the untransformed images are also refined with
 //! their straight lines, and the refined cameras get a Table 2 of their own, beside how
 //! each refinement ended and how many images it made better (by their mean error map).
+//! The refinement assumes real lenses (`RefineOptions::real_lens_prior`); `--paper-lenses`
+//! tells it that the cameras were drawn from the paper's ranges, as `generate` draws them,
+//! with tangential terms no real lens has.
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
 
 use brown_conrady::estimator::Estimator;
+use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
     accumulate, error_map, line_profiles, Camera, CameraParameters, Distortion, ImageMut,
     ImageSize, Intrinsics, SplitMix64, Transform, TransformKind,
@@ -30,6 +34,7 @@ struct Options {
     model: Option<String>,
     limit: usize,
     refine: bool,
+    paper_lenses: bool,
     json: bool,
 }
 
@@ -40,6 +45,7 @@ fn parse() -> Result<Options, String> {
         model: None,
         limit: usize::MAX,
         refine: false,
+        paper_lenses: false,
         json: false,
     };
     let mut args = std::env::args().skip(1);
@@ -56,11 +62,12 @@ fn parse() -> Result<Options, String> {
             }
             "--json" => o.json = true,
             "--refine" => o.refine = true,
+            "--paper-lenses" => o.paper_lenses = true,
             other => return Err(format!("unknown argument {other}")),
         }
     }
     if o.data.is_empty() {
-        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--refine] [--json]".into());
+        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--refine [--paper-lenses]] [--json]".into());
     }
     Ok(o)
 }
@@ -176,7 +183,10 @@ fn run(o: &Options) -> Result<(), String> {
                             size.height,
                             stride,
                             3,
-                            &Default::default(),
+                            &RefineOptions {
+                                real_lens_prior: !o.paper_lenses,
+                                ..RefineOptions::default()
+                            },
                         )
                         .map_err(|e| format!("{file}: {e}"))?;
                     tally.seconds += clock.elapsed().as_secs_f64();

@@ -103,6 +103,8 @@ typedef struct bc_camera {
 
 // How [`bc_refine_u8`] and `bc_estimator_estimate_refined_u8` look for lines and how far
 // they trust them. Start from `bc_refine_options_default`; every field is validated.
+// The camera is taken for a real lens, whose tangential terms are of order 1e-3: the first
+// estimate's are doubted (Rust's `RefineOptions::real_lens_prior`).
 typedef struct bc_refine_options {
   // Standard deviation of the smoothing before edge detection, pixels (0, 10].
   double edge_sigma;

@@ -182,7 +182,8 @@ fn the_shipped_model_beats_the_mean_on_held_out_synthetic_images() {
 #[test]
 fn refinement_lowers_the_line_error_of_the_network_on_generated_streets() {
     // The paper's Table 2 metric (the rows of the mean error map) over test-split streets
-    // of an unseen seed, network alone against network plus plumb-line refinement.
+    // of an unseen seed, network alone against network plus plumb-line refinement. The
+    // cameras are the paper's sampler's, with tangential terms no real lens has.
     let estimator = Estimator::shipped().unwrap();
     let size = ImageSize::new(640, 360).unwrap();
     let config = DatasetConfig::new(size, 99);
@@ -203,7 +204,10 @@ fn refinement_lowers_the_line_error_of_the_network_on_generated_streets() {
                 360,
                 640 * 3,
                 3,
-                &RefineOptions::default(),
+                &RefineOptions {
+                    real_lens_prior: false,
+                    ..RefineOptions::default()
+                },
             )
             .unwrap();
         refined += usize::from(r.refinement.refined());

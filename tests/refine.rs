@@ -283,12 +283,10 @@ fn bad_input_is_an_error() {
     ));
 }
 
-#[test]
-fn chessboard_photos_with_a_dark_frame_keep_the_true_camera() {
-    // 640×480 chessboards at random poses through barrel lenses, with vignetting, noise,
-    // a 1-3 px dark frame and JPEG compression: the frame and the board's broken rows must
-    // not pull the true camera away (before the frame was excluded and the rows joined,
-    // |k1| shrank by a third to two thirds on such photos).
+/// Four 640×480 chessboards at random poses through barrel lenses (corner displacement
+/// 1.5-4.5 % of the width), with vignetting, noise, a 1-3 px dark frame and JPEG
+/// compression, with their true cameras.
+fn chessboard_photos() -> Vec<(DynamicImage, Camera<f64>)> {
     use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(640, 480).unwrap();
     let wall = brown_conrady::image::open(
@@ -296,28 +294,81 @@ fn chessboard_photos_with_a_dark_frame_keep_the_true_camera() {
     )
     .unwrap()
     .to_rgb8();
-    let mut sum = vec![0.0; size.pixel_count()];
+    (0..4u64)
+        .map(|seed| {
+            let pinhole = Camera::from_hfov(55.0 + 10.0 * seed as f64, size, 321.0, 238.5).unwrap();
+            let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * seed as f64, seed).unwrap();
+            let board = View::chessboard(truth, size, 0.45 + 0.1 * seed as f64, wall.clone(), seed)
+                .unwrap()
+                .render()
+                .unwrap();
+            let photo = PhotoArtifacts::random(seed).apply(&board, seed).unwrap();
+            (DynamicImage::ImageRgb8(photo), truth)
+        })
+        .collect()
+}
+
+/// The worst of the top, middle and bottom line maxima of the mean error map of the
+/// refinements of `photos` from `first` (the paper's metric, a fraction of the width).
+fn worst_line_after(
+    photos: &[(DynamicImage, Camera<f64>)],
+    first: impl Fn(&Camera<f64>) -> Camera<f64>,
+) -> (f64, f64) {
+    let size = ImageSize::new(640, 480).unwrap();
+    let mut before = vec![0.0; size.pixel_count()];
+    let mut after = vec![0.0; size.pixel_count()];
     let mut errors = vec![0.0; size.pixel_count()];
-    let cases = 4;
-    for seed in 0..cases {
-        let pinhole = Camera::from_hfov(55.0 + 10.0 * seed as f64, size, 321.0, 238.5).unwrap();
-        let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * seed as f64, seed).unwrap();
-        let board = View::chessboard(truth, size, 0.45 + 0.1 * seed as f64, wall.clone(), seed)
-            .unwrap()
-            .render()
-            .unwrap();
-        let photo = PhotoArtifacts::random(seed).apply(&board, seed).unwrap();
-        let r = refine_image(
-            &truth,
-            &DynamicImage::ImageRgb8(photo),
-            &RefineOptions::default(),
-        )
-        .unwrap();
-        error_map(&truth, &r.camera, size, &mut errors).unwrap();
-        brown_conrady::accumulate(&mut sum, &errors).unwrap();
+    for (photo, truth) in photos {
+        let start = first(truth);
+        let r = refine_image(&start, photo, &RefineOptions::default()).unwrap();
+        error_map(truth, &start, size, &mut errors).unwrap();
+        brown_conrady::accumulate(&mut before, &errors).unwrap();
+        error_map(truth, &r.camera, size, &mut errors).unwrap();
+        brown_conrady::accumulate(&mut after, &errors).unwrap();
     }
-    let mean: Vec<f64> = sum.iter().map(|s| s / cases as f64).collect();
-    let p = brown_conrady::line_profiles(&mean, size).unwrap();
-    let worst = p.top.max.max(p.middle.max).max(p.bottom.max);
+    let worst = |sum: &[f64]| {
+        let mean: Vec<f64> = sum.iter().map(|s| s / photos.len() as f64).collect();
+        let p = brown_conrady::line_profiles(&mean, size).unwrap();
+        p.top.max.max(p.middle.max).max(p.bottom.max)
+    };
+    (worst(&before), worst(&after))
+}
+
+#[test]
+fn chessboard_photos_with_a_dark_frame_keep_the_true_camera() {
+    // The frame and the board's broken rows must not pull the true camera away (before the
+    // frame was excluded and the rows joined, |k1| shrank by a third to two thirds on such
+    // photos).
+    let (_, worst) = worst_line_after(&chessboard_photos(), |truth| *truth);
     assert!(worst <= 3e-3, "worst line error {worst:.4} of the mean map");
+}
+
+#[test]
+fn a_first_estimate_that_bends_the_other_way_does_not_hold_the_lines_back() {
+    // A first estimate as the network gives on such photos: focal length a fifth short,
+    // principal point 12 px off, pincushion where the lens is barrel, and tangential terms
+    // ten times a real lens's. The lines must win over it.
+    let (before, after) = worst_line_after(&chessboard_photos(), |truth| {
+        let k = truth.intrinsics();
+        Camera::new(
+            brown_conrady::Intrinsics {
+                fx: 0.8 * k.fx,
+                fy: 0.8 * k.fy,
+                cx: k.cx + 12.0,
+                cy: k.cy - 6.0,
+            },
+            brown_conrady::Distortion {
+                k1: 0.05,
+                k2: -0.01,
+                k3: 0.0,
+                p1: 0.03,
+                p2: -0.02,
+            },
+        )
+        .unwrap()
+    });
+    assert!(
+        after <= 5e-3 && after < 0.2 * before,
+        "worst line error of the mean map {before:.4} -> {after:.4}"
+    );
 }

@@ -8,6 +8,8 @@ use crate::{bc_camera, bc_status};
 
 /// How [`bc_refine_u8`] and `bc_estimator_estimate_refined_u8` look for lines and how far
 /// they trust them. Start from `bc_refine_options_default`; every field is validated.
+/// The camera is taken for a real lens, whose tangential terms are of order 1e-3: the first
+/// estimate's are doubted (Rust's `RefineOptions::real_lens_prior`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct bc_refine_options {
@@ -92,6 +94,7 @@ impl bc_refine_options {
             prior_sigma: self.prior_sigma,
             min_confidence: self.min_confidence,
             max_iterations: self.max_iterations,
+            ..RefineOptions::default()
         }
     }
 }

@@ -7,7 +7,8 @@
 //!    orientation, so that a flip of contrast does not break them.
 //! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
 //!    of corner displacements, and the one whose undistorted curves form the longest
-//!    straight lines wins (unless the first estimate straightens more).
+//!    straight lines wins (unless the first estimate straightens more, or, for a real lens,
+//!    the first estimate without its tangential terms).
 //! 3. The curves are undistorted with the current camera, cut into straight pieces whose
 //!    points lie within a tolerance of a line, and pieces on one line are joined across
 //!    gaps (a chessboard row broken at every corner is one line); lines long enough are
@@ -16,7 +17,12 @@
 //!    lines straight, with a Gaussian prior around the first estimate so that weak
 //!    evidence cannot run away (a parameter the lines do not determine stays near its first
 //!    value), never leaving the valid domain of the whole image. As in Devernay and
-//!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance.
+//!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance. When the
+//!    lines voted against the first estimate, this runs twice, with the prior centred on
+//!    the vote's camera and on the first estimate, and the solution with the lower cost
+//!    under the first estimate's prior wins (for a real lens, under the nearer of that
+//!    prior and the one without tangential terms): a first estimate that bends the lines
+//!    the wrong way cannot hold them back, nor can a coarse vote discard what it knows.
 //! 5. The refined camera is kept only when it lowers the residual of lines judged the same
 //!    for both cameras (those straight through either).
 //!
@@ -35,7 +41,7 @@ mod solve;
 use glam::DVec2;
 
 use crate::gray::{luma_from_image, luma_from_u8};
-use crate::{Camera, Criteria, Error, ImageSize};
+use crate::{Camera, Criteria, Distortion, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
 use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
 
@@ -112,6 +118,11 @@ pub struct RefineOptions {
     pub min_confidence: f64,
     /// Most Levenberg-Marquardt iterations per round.
     pub max_iterations: u32,
+    /// Whether the camera is a real lens, whose tangential terms are of order 1e-3: the
+    /// first estimate's tangential terms are then doubted (a network's can be ten times
+    /// that), and a camera without them is as likely a priori. Turn it off for cameras
+    /// drawn as the paper's sampler draws them, with tangential terms up to 0.02 and more.
+    pub real_lens_prior: bool,
 }
 
 impl Default for RefineOptions {
@@ -124,6 +135,7 @@ impl Default for RefineOptions {
             prior_sigma: 0.03,
             min_confidence: 0.3,
             max_iterations: 30,
+            real_lens_prior: true,
         }
     }
 }
@@ -342,59 +354,61 @@ pub(crate) fn refine_gray(
         max_points: MAX_SEGMENT_POINTS,
         max_segments: MAX_SEGMENTS,
     };
-    // The start: the first estimate, or the radial distortion the lines themselves vote
-    // for, whichever straightens more of them.
     let search_rule = rule;
-    let start_camera = evidence_start(&curves, initial, size, margin, &search_rule);
-    rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX);
-    let first = straight_segments(&curves, &start_camera, &rule);
-    result.evidence.lines = first.len();
-    if first.len() < options.min_lines {
-        return Ok(result);
-    }
-    // Cut and solve, the tolerance shrinking as the camera improves; the last solve is on
-    // the last cut.
-    let mut segments = first;
-    let mut last = None;
-    let start_u = problem(&segments, size, margin, initial, sigma).offsets(&start_camera);
-    for round in 0..ROUNDS {
-        // The first, loosest cut still holds curves that are not lines: only k1 and k2 move.
-        let free = if round == 0 { RADIAL_PAIR } else { ALL };
-        let start = last.map_or(start_u, |s: solve::Solution| s.u);
-        let Some(solution) = problem(&segments, size, margin, initial, sigma).solve(
-            &start,
-            &free,
-            options.max_iterations,
-        ) else {
-            break;
-        };
-        result.iterations += solution.iterations;
-        last = Some(solution);
-        if rule.tolerance_px <= MIN_TOLERANCE_PX {
-            break;
-        }
-        rule.tolerance_px = (0.5 * rule.tolerance_px).max(MIN_TOLERANCE_PX);
-        let cut = straight_segments(&curves, &solution.camera, &rule);
-        if cut.len() < options.min_lines {
-            break;
-        }
-        segments = cut;
-    }
-    let problem = problem(&segments, size, margin, initial, sigma);
-    let Some(solution) = last else {
-        result.outcome = RefineOutcome::NoImprovement;
-        return Ok(result);
-    };
-    result.evidence.lines = segments.len();
-    result.evidence.points = problem.points();
-    // Both cameras are judged on the same lines: those either of them makes straight.
     let judge_rule = SegmentRule {
         tolerance_px: JUDGE_TOLERANCE_PX,
         ..search_rule
     };
+    rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX);
+    // Two priors are tried when the lines vote against the first estimate's distortion:
+    // centred on the first estimate, and on the camera the lines voted for. A first
+    // estimate that bends the lines the wrong way (a network's pincushion for a barrel
+    // lens, say) must not pull the solve back to it, nor may a coarse vote throw away what
+    // the first estimate knows (tangential terms, k3). The solution that makes the lines
+    // straighter wins.
+    let lens_like = options.real_lens_prior.then(|| without_tangential(initial));
+    let voted = evidence_start(&curves, initial, lens_like, size, margin, &search_rule);
+    let mut attempts = Vec::with_capacity(2);
+    for centre in core::iter::once(voted).chain((voted != *initial).then_some(*initial)) {
+        let attempt = cut_and_solve(&curves, &centre, size, margin, sigma, rule, options);
+        result.evidence.lines = result.evidence.lines.max(attempt.first_lines);
+        result.iterations += attempt.iterations;
+        if let Some(solution) = attempt.solution {
+            attempts.push((centre, solution, attempt.segments));
+        }
+    }
+    if result.evidence.lines < options.min_lines {
+        return Ok(result);
+    }
+    // The two solutions are compared as the solve compares cameras, on the lines straight
+    // through either of them, with the prior centred on the first estimate (or, for a real
+    // lens, on the first estimate without its tangential terms, whichever is the nearer):
+    // moving far from it must buy straighter lines.
+    if let [(_, one, _), (_, other, _)] = attempts.as_slice() {
+        let mut judging = straight_segments(&curves, &one.camera, &judge_rule);
+        judging.extend(straight_segments(&curves, &other.camera, &judge_rule));
+        let judges: Vec<_> = core::iter::once(*initial).chain(lens_like).collect();
+        let cost = |camera| {
+            judges
+                .iter()
+                .filter_map(|c| problem(&judging, size, margin, c, sigma).posterior_cost(camera))
+                .fold(f64::INFINITY, f64::min)
+        };
+        if cost(&other.camera) < cost(&one.camera) {
+            attempts.swap(0, 1);
+        }
+    }
+    let Some((prior, solution, segments)) = attempts.into_iter().next() else {
+        result.outcome = RefineOutcome::NoImprovement;
+        return Ok(result);
+    };
+    let problem = problem(&segments, size, margin, &prior, sigma);
+    result.evidence.lines = segments.len();
+    result.evidence.points = problem.points();
+    // Both cameras are judged on the same lines: those either of them makes straight.
     let mut judging = straight_segments(&curves, initial, &judge_rule);
     judging.extend(straight_segments(&curves, &solution.camera, &judge_rule));
-    let judge = self::problem(&judging, size, margin, initial, sigma);
+    let judge = self::problem(&judging, size, margin, &prior, sigma);
     result.evidence.rms_before_px = judge.rms(initial).unwrap_or(f64::NAN);
     result.evidence.rms_after_px = judge.rms(&solution.camera).unwrap_or(f64::NAN);
     result.confidence = (1.0 - solution.posterior_ratio).clamp(0.0, 1.0);
@@ -426,29 +440,106 @@ pub(crate) fn refine_gray(
     Ok(result)
 }
 
-/// The camera to start the solve from: `initial`, or the Brown-Conrady fit of the
-/// division model the lines vote for ([`search`]) when that straightens more of them.
+/// One solve: its last solution (none when the first failed), the lines of its last cut,
+/// how many lines the first cut found, and its iterations.
+struct Attempt {
+    solution: Option<solve::Solution>,
+    segments: Vec<segments::Segment>,
+    first_lines: usize,
+    iterations: u32,
+}
+
+/// Cuts the curves into lines through `prior` and solves with the prior centred on it,
+/// cutting and solving again with a shrinking tolerance (from `rule`'s) as the camera
+/// improves; the last solve is on the last cut.
+fn cut_and_solve(
+    curves: &[Vec<DVec2>],
+    prior: &Camera<f64>,
+    size: ImageSize,
+    margin: u32,
+    sigma: [f64; PARAMETERS],
+    mut rule: SegmentRule,
+    options: &RefineOptions,
+) -> Attempt {
+    let first = straight_segments(curves, prior, &rule);
+    let mut attempt = Attempt {
+        solution: None,
+        first_lines: first.len(),
+        segments: first,
+        iterations: 0,
+    };
+    if attempt.first_lines < options.min_lines {
+        return attempt;
+    }
+    for round in 0..ROUNDS {
+        // The first, loosest cut still holds curves that are not lines: only k1 and k2 move.
+        let free = if round == 0 { RADIAL_PAIR } else { ALL };
+        let start = attempt
+            .solution
+            .map_or([0.0; PARAMETERS], |s: solve::Solution| s.u);
+        let Some(solution) = problem(&attempt.segments, size, margin, prior, sigma).solve(
+            &start,
+            &free,
+            options.max_iterations,
+        ) else {
+            break;
+        };
+        attempt.iterations += solution.iterations;
+        attempt.solution = Some(solution);
+        if rule.tolerance_px <= MIN_TOLERANCE_PX {
+            break;
+        }
+        rule.tolerance_px = (0.5 * rule.tolerance_px).max(MIN_TOLERANCE_PX);
+        let cut = straight_segments(curves, &solution.camera, &rule);
+        if cut.len() < options.min_lines {
+            break;
+        }
+        attempt.segments = cut;
+    }
+    attempt
+}
+
+/// The camera to start the solve from and to centre its prior on, whichever straightens
+/// most of the lines: the first estimate, `lens_like` (the first estimate without its
+/// tangential terms, for a real lens), or the Brown-Conrady fit of the division model the
+/// lines vote for ([`search`]), which has no tangential terms.
 fn evidence_start(
     curves: &[Vec<DVec2>],
     initial: &Camera<f64>,
+    lens_like: Option<Camera<f64>>,
     size: ImageSize,
     margin: u32,
     rule: &SegmentRule,
 ) -> Camera<f64> {
     let diagonal = f64::from(size.width).hypot(f64::from(size.height));
     let voted = search::best_division(curves, initial, size, rule);
-    let Some(candidate) = search::brown_from_division(voted.lambda, initial, size)
-        .filter(|c| c.covers_with_margin(size, margin))
-    else {
-        return *initial;
-    };
+    let division = search::brown_from_division(voted.lambda, initial, size);
     let score =
         |camera: &Camera<f64>| search::support(&straight_segments(curves, camera, rule), diagonal);
-    if score(&candidate) > score(initial) {
-        candidate
-    } else {
-        *initial
+    let mut best = (*initial, score(initial));
+    for candidate in [lens_like, division]
+        .into_iter()
+        .flatten()
+        .filter(|c| c.covers_with_margin(size, margin))
+    {
+        let support = score(&candidate);
+        if support > best.1 {
+            best = (candidate, support);
+        }
     }
+    best.0
+}
+
+/// `camera` with its tangential terms set to zero; `camera` itself if that camera is
+/// invalid.
+fn without_tangential(camera: &Camera<f64>) -> Camera<f64> {
+    camera
+        .with_distortion(Distortion {
+            p1: 0.0,
+            p2: 0.0,
+            ..*camera.distortion()
+        })
+        .unwrap_or(*camera)
 }
 
 fn problem<'a>(

@@ -308,6 +308,12 @@ impl Problem<'_> {
         })
     }
 
+    /// The cost the solve minimizes (the lines' robust, weighted residuals and the prior's
+    /// penalty) at `camera`, or `None` when a point cannot be undistorted.
+    pub fn posterior_cost(&self, camera: &Camera<f64>) -> Option<f64> {
+        Some(self.cost_inside(&self.offsets(camera))?.cost)
+    }
+
     /// The robust root-mean-square line residual through `camera`, pixels (the Cauchy
     /// loss's equivalent), or `None` when a point cannot be undistorted.
     pub fn rms(&self, camera: &Camera<f64>) -> Option<f64> {
