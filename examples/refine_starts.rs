@@ -18,7 +18,8 @@
 //! Every image gets vignetting, sensor noise, a 1-3 px dark frame and JPEG compression
 //! (quality 70-90). For each set and start it prints the paper's metric (the worst of the
 //! top, middle and bottom line maxima of the mean error map, as a fraction of the width)
-//! before and after refinement, and how the refinements ended.
+//! before and after refinement, how the refinements ended, and the median relative error of
+//! the focal length before and after (and where the lines' vanishing points gave it).
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -149,6 +150,9 @@ struct Tally {
     /// Per image: the outcome, the confidence, the expected error and the actual worst line
     /// error of the returned camera's error map.
     images: Vec<(&'static str, f64, f64, f64)>,
+    /// Per image: the relative focal length error of the first estimate and of the returned
+    /// camera, and whether the lines gave the focal length.
+    focal: Vec<(f64, f64, bool)>,
 }
 
 fn run(o: &Options) -> Result<serde_json::Value, String> {
@@ -224,6 +228,12 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 error_map(&truth, &r.camera, s, &mut errors).map_err(|e| e.to_string())?;
                 accumulate(&mut tally.after, &errors).map_err(|e| e.to_string())?;
                 let actual = worst_line(&errors, 1, s);
+                let focal_error = |c: &Camera<f64>| (c.intrinsics().fx / k.fx - 1.0).abs();
+                tally.focal.push((
+                    focal_error(&first),
+                    focal_error(&r.camera),
+                    r.determined_parameters.contains(&"fx"),
+                ));
                 *tally.outcomes.entry(r.outcome.name()).or_default() += 1;
                 tally
                     .images
@@ -238,15 +248,27 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 worst_line(&t.before, n, size),
                 worst_line(&t.after, n, size),
             );
+            let median = |mut v: Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+            };
+            let focal_before = median(t.focal.iter().map(|f| f.0).collect());
+            let focal_after = median(t.focal.iter().map(|f| f.1).collect());
+            let from_lines: Vec<f64> = t.focal.iter().filter(|f| f.2).map(|f| f.1).collect();
+            let focal_count = from_lines.len();
+            let focal_from_lines = median(from_lines);
             if !o.json {
                 println!(
-                    "{set:8} start {start:8}: worst line error {before:.4} -> {after:.4}   {:?} ({n} images, {skipped} lenses skipped)",
+                    "{set:8} start {start:8}: worst line error {before:.4} -> {after:.4}   {:?} ({n} images, {skipped} lenses skipped); median focal error {focal_before:.3} -> {focal_after:.3}, from the lines on {focal_count} (median error there {focal_from_lines:.3})",
                     t.outcomes
                 );
             }
             set_report.insert(
                 (*start).into(),
                 json!({"before": before, "after": after, "outcomes": t.outcomes,
+                       "median_focal_error_before": focal_before,
+                       "median_focal_error_after": focal_after,
+                       "focal_from_lines": focal_count,
                        "count": n, "skipped": skipped,
                        "images": t.images.iter().map(|(outcome, confidence, expected, actual)| json!({
                            "outcome": outcome, "confidence": confidence,

@@ -287,6 +287,11 @@ fn bad_input_is_an_error() {
 /// 1.5-4.5 % of the width), with vignetting, noise, a 1-3 px dark frame and JPEG
 /// compression, with their true cameras.
 fn chessboard_photos() -> Vec<(DynamicImage, Camera<f64>)> {
+    chessboard_photos_of(0..4)
+}
+
+/// [`chessboard_photos`] of other seeds.
+fn chessboard_photos_of(seeds: core::ops::Range<u64>) -> Vec<(DynamicImage, Camera<f64>)> {
     use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(640, 480).unwrap();
     let wall = brown_conrady::image::open(
@@ -294,11 +299,12 @@ fn chessboard_photos() -> Vec<(DynamicImage, Camera<f64>)> {
     )
     .unwrap()
     .to_rgb8();
-    (0..4u64)
+    seeds
         .map(|seed| {
-            let pinhole = Camera::from_hfov(55.0 + 10.0 * seed as f64, size, 321.0, 238.5).unwrap();
-            let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * seed as f64, seed).unwrap();
-            let board = View::chessboard(truth, size, 0.45 + 0.1 * seed as f64, wall.clone(), seed)
+            let i = (seed % 4) as f64;
+            let pinhole = Camera::from_hfov(55.0 + 10.0 * i, size, 321.0, 238.5).unwrap();
+            let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * i, seed).unwrap();
+            let board = View::chessboard(truth, size, 0.45 + 0.1 * i, wall.clone(), seed)
                 .unwrap()
                 .render()
                 .unwrap();
@@ -343,30 +349,57 @@ fn chessboard_photos_with_a_dark_frame_keep_the_true_camera() {
     assert!(worst <= 3e-3, "worst line error {worst:.4} of the mean map");
 }
 
+/// A first estimate as the network gives on chessboard photos: focal length a fifth short,
+/// principal point 12 px off, pincushion where the lens is barrel, and tangential terms
+/// ten times a real lens's.
+fn network_like(truth: &Camera<f64>) -> Camera<f64> {
+    let k = truth.intrinsics();
+    Camera::new(
+        brown_conrady::Intrinsics {
+            fx: 0.8 * k.fx,
+            fy: 0.8 * k.fy,
+            cx: k.cx + 12.0,
+            cy: k.cy - 6.0,
+        },
+        brown_conrady::Distortion {
+            k1: 0.05,
+            k2: -0.01,
+            k3: 0.0,
+            p1: 0.03,
+            p2: -0.02,
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn tilted_boards_give_the_focal_length() {
+    // Where the vanishing points of the board's rows and columns give the focal length, it
+    // is within the 6 % that the estimate's own checks allow (the two halves of each line
+    // family, the principal point moved by its uncertainty), far closer than the first
+    // estimate's fifth; elsewhere the first estimate's stays. Two of these 16 boards are
+    // tilted enough.
+    let mut given = 0;
+    for (photo, truth) in chessboard_photos_of(0..16) {
+        let r = refine_image(&network_like(&truth), &photo, &RefineOptions::default()).unwrap();
+        let error = r.camera.intrinsics().fx / truth.intrinsics().fx - 1.0;
+        if r.determined_parameters.contains(&"fx") {
+            given += 1;
+            assert!(error.abs() < 0.06, "focal length {error:+.4} off");
+        } else {
+            assert!(
+                (error + 0.2).abs() < 1e-9,
+                "focal length moved without the lines"
+            );
+        }
+    }
+    assert!(given >= 1, "no board gave the focal length");
+}
+
 #[test]
 fn a_first_estimate_that_bends_the_other_way_does_not_hold_the_lines_back() {
-    // A first estimate as the network gives on such photos: focal length a fifth short,
-    // principal point 12 px off, pincushion where the lens is barrel, and tangential terms
-    // ten times a real lens's. The lines must win over it.
-    let (before, after) = worst_line_after(&chessboard_photos(), |truth| {
-        let k = truth.intrinsics();
-        Camera::new(
-            brown_conrady::Intrinsics {
-                fx: 0.8 * k.fx,
-                fy: 0.8 * k.fy,
-                cx: k.cx + 12.0,
-                cy: k.cy - 6.0,
-            },
-            brown_conrady::Distortion {
-                k1: 0.05,
-                k2: -0.01,
-                k3: 0.0,
-                p1: 0.03,
-                p2: -0.02,
-            },
-        )
-        .unwrap()
-    });
+    // The lines must win over a network-like first estimate.
+    let (before, after) = worst_line_after(&chessboard_photos(), network_like);
     assert!(
         after <= 5e-3 && after < 0.2 * before,
         "worst line error of the mean map {before:.4} -> {after:.4}"

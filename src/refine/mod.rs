@@ -26,12 +26,16 @@
 //! 5. The refined camera is kept only when it lowers the residual of lines judged the same
 //!    for both cameras (those straight through either).
 //!
-//! Focal length is not refined: straightness cannot tell it from the distortion scale.
+//! Straightness cannot tell the focal length from the distortion's scale: the focal length
+//! comes from the vanishing points of orthogonal line families where the image has them
+//! (a tilted chessboard, a Manhattan scene), and is the first estimate's
+//! otherwise.
 //! Without enough evidence the first estimate comes back unchanged, with the reason
 //! ([`RefineOutcome`]).
 
 mod chains;
 mod edges;
+mod focal;
 mod frame;
 mod lines;
 mod search;
@@ -240,8 +244,9 @@ pub struct Refinement {
     pub expected_error: f64,
     /// The parameters the lines determined (of `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy`):
     /// those whose posterior standard deviation is at most half the prior's. All seven are
-    /// refined; the others stay close to the first estimate. Empty when the first estimate
-    /// stands.
+    /// refined; the others stay close to the first estimate. `fx` and `fy` are added when
+    /// the vanishing points of two or three orthogonal line families gave the focal length
+    /// (otherwise it is the first estimate's). Empty when the first estimate stands.
     pub determined_parameters: Vec<&'static str>,
     /// Levenberg-Marquardt iterations, all rounds.
     pub iterations: u32,
@@ -436,8 +441,67 @@ pub(crate) fn refine_gray(
             .filter(|(_, sd)| *sd <= DETERMINED_SD)
             .map(|(name, _)| *name)
             .collect();
+        // The principal point's uncertainty after the solve, pixels.
+        let principal_sd = solution.posterior_sd[5].max(solution.posterior_sd[6]) * sigma[5];
+        if let Some(camera) =
+            focal_from_vanishing_points(&segments, &solution.camera, principal_sd, size)
+        {
+            result.camera = camera;
+            result.determined_parameters.extend(["fx", "fy"]);
+        }
     }
     Ok(result)
+}
+
+/// `camera` with the focal length the vanishing points of `lines` give (the aspect ratio
+/// kept, the distortion coefficients scaled so that every pixel undistorts to the same
+/// place, which leaves the lines as straight as they were); `None` when the lines do not
+/// give it ([`focal::focal_from_lines`]).
+fn focal_from_vanishing_points(
+    lines: &[segments::Segment],
+    camera: &Camera<f64>,
+    principal_sd_px: f64,
+    size: ImageSize,
+) -> Option<Camera<f64>> {
+    let image_lines: Vec<focal::ImageLine> = lines
+        .iter()
+        .filter_map(|line| {
+            let mut ideal = line.points.clone();
+            let report = camera.undistort_pixels_in_place(&mut ideal, &SOLVE_CRITERIA);
+            let failed = report.invalid + report.out_of_domain + report.not_converged;
+            (failed == 0)
+                .then(|| focal::ImageLine::through(&ideal))
+                .flatten()
+        })
+        .collect();
+    let k = camera.intrinsics();
+    let f = focal::focal_from_lines(
+        &image_lines,
+        DVec2::new(k.cx, k.cy),
+        principal_sd_px,
+        f64::from(size.width),
+        f64::from(size.height),
+    )?;
+    // With fx and fy scaled by s, normalized coordinates shrink by s: k_n scales by s^2n and
+    // the tangential terms by s.
+    let s = f / k.fx;
+    let d = camera.distortion();
+    Camera::new(
+        crate::Intrinsics {
+            fx: k.fx * s,
+            fy: k.fy * s,
+            ..*k
+        },
+        Distortion {
+            k1: d.k1 * s.powi(2),
+            k2: d.k2 * s.powi(4),
+            k3: d.k3 * s.powi(6),
+            p1: d.p1 * s,
+            p2: d.p2 * s,
+        },
+    )
+    .ok()
+    .filter(|c| c.image_in_domain(size))
 }
 
 /// One solve: its last solution (none when the first failed), the lines of its last cut,
