@@ -11,6 +11,16 @@
 #include <stdint.h>
 #include <stdbool.h>
 
+// Major version of the library this header belongs to (the number in the shared
+// library's name, libbrown_conrady.so.0): a change means an incompatible ABI.
+#define BC_VERSION_MAJOR 0
+
+// Minor version of the library this header belongs to.
+#define BC_VERSION_MINOR 1
+
+// Patch version of the library this header belongs to.
+#define BC_VERSION_PATCH 0
+
 // The result of every call. The numbers are part of the ABI and are never reused.
 typedef enum bc_status {
   // Success.
@@ -161,6 +171,11 @@ typedef struct bc_roi {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// The version of the library linked, "MAJOR.MINOR.PATCH": compare it with the
+// BC_VERSION_* macros of the header compiled against. A static string, never NULL;
+// reentrant.
+const char *bc_version(void);
 
 // A static, NUL-terminated description of a status code; never NULL.
 const char *bc_status_string(bc_status status);

@@ -5,10 +5,10 @@
  *
  *   calibrate IMAGE.ppm [MODEL.onnx]
  *
- * Build (the estimator needs the `onnx` feature): cargo build --release -p brown-conrady-ffi
- * --features onnx, then
- *   cc -std=c11 -DBC_FEATURE_ONNX -Iinclude examples/c/calibrate.c
- *      target/release/libbrown_conrady_ffi.a -lpthread -ldl -lm -o calibrate
+ * Build (the estimator needs the `onnx` feature, whose flags define BC_FEATURE_ONNX):
+ *   BC_FEATURES=onnx bash ffi/install.sh ~/.local && export PKG_CONFIG_PATH=~/.local/lib/pkgconfig
+ *   cc -std=c11 examples/c/calibrate.c $(pkg-config --cflags --libs brown-conrady-static) \
+ *      -lm -o calibrate
  */
 #include <stdio.h>
 #include <stdlib.h>

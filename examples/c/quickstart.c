@@ -2,9 +2,9 @@
  * brown-conrady from C: build a camera, sample a distortion like the paper, look at its
  * valid domain and ranges, and send a few points through the model and back.
  *
- *   cargo build --release -p brown-conrady-ffi
- *   cc -std=c11 -Iinclude examples/c/quickstart.c target/release/libbrown_conrady_ffi.a \
- *      -lpthread -ldl -lm -o quickstart && ./quickstart
+ *   bash ffi/install.sh ~/.local && export PKG_CONFIG_PATH=~/.local/lib/pkgconfig
+ *   cc -std=c11 examples/c/quickstart.c $(pkg-config --cflags --libs brown-conrady-static) \
+ *      -lm -o quickstart && ./quickstart
  */
 #include <math.h>
 #include <stdio.h>

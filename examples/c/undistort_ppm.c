@@ -5,9 +5,10 @@
  *
  *   undistort_ppm IN.ppm OUT.ppm [hfov_deg k1 k2 k3 p1 p2]      (defaults: 90 -0.2 0.05 0 0 0)
  *
- * Build: cargo build --release -p brown-conrady-ffi, then
- *   cc -std=c11 -Iinclude examples/c/undistort_ppm.c target/release/libbrown_conrady_ffi.a
- *      -lpthread -ldl -lm -o undistort_ppm
+ * Build:
+ *   bash ffi/install.sh ~/.local && export PKG_CONFIG_PATH=~/.local/lib/pkgconfig
+ *   cc -std=c11 examples/c/undistort_ppm.c $(pkg-config --cflags --libs brown-conrady-static) \
+ *      -lm -o undistort_ppm
  */
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,9 +1,7 @@
 // brown-conrady from C++: the quickstart of examples/c with the bc:: wrapper.
 //
-//   cargo build --release -p brown-conrady-ffi
-//   c++ -std=c++17 -Iinclude examples/cpp/quickstart.cpp
-//       target/release/libbrown_conrady_ffi.a -lpthread -ldl -lm -o quickstart
-//   ./quickstart
+//   bash ffi/install.sh ~/.local && export PKG_CONFIG_PATH=~/.local/lib/pkgconfig
+//   c++ -std=c++17 examples/cpp/quickstart.cpp $(pkg-config --cflags --libs brown-conrady-static) -o quickstart && ./quickstart
 #include <cmath>
 #include <cstdio>
 

@@ -3,9 +3,9 @@
 //
 //   undistort_image IN.ppm OUT.ppm [hfov_deg k1 k2 k3 p1 p2]   (defaults: 90 -0.2 0.05 0 0 0)
 //
-// Build: cargo build --release -p brown-conrady-ffi, then
-//   c++ -std=c++17 -Iinclude examples/cpp/undistort_image.cpp
-//       target/release/libbrown_conrady_ffi.a -lpthread -ldl -lm -o undistort_image
+// Build:
+//   bash ffi/install.sh ~/.local && export PKG_CONFIG_PATH=~/.local/lib/pkgconfig
+//   c++ -std=c++17 examples/cpp/undistort_image.cpp $(pkg-config --cflags --libs brown-conrady-static) -o undistort_image
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

@@ -32,6 +32,22 @@ pub use points::*;
 pub use ranges::*;
 pub use refine::*;
 
+/// Major version of the library this header belongs to (the number in the shared
+/// library's name, libbrown_conrady.so.0): a change means an incompatible ABI.
+pub const BC_VERSION_MAJOR: u32 = 0;
+/// Minor version of the library this header belongs to.
+pub const BC_VERSION_MINOR: u32 = 1;
+/// Patch version of the library this header belongs to.
+pub const BC_VERSION_PATCH: u32 = 0;
+
+/// The version of the library linked, "MAJOR.MINOR.PATCH": compare it with the
+/// BC_VERSION_* macros of the header compiled against. A static string, never NULL;
+/// reentrant.
+#[no_mangle]
+pub extern "C" fn bc_version() -> *const core::ffi::c_char {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+}
+
 /// A camera: pinhole intrinsics in pixels (pixel centres at integer coordinates) and the
 /// five Brown-Conrady coefficients in OpenCV's convention (barrel distortion is `k1 < 0`).
 #[repr(C)]
@@ -173,3 +189,17 @@ pub extern "C" fn bc_status_string(status: bc_status_value) -> *const core::ffi:
 }
 
 pub use guard::bc_last_error_message;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_version_macros_and_string_are_the_crate_version() {
+        let parts = [BC_VERSION_MAJOR, BC_VERSION_MINOR, BC_VERSION_PATCH].map(|v| v.to_string());
+        assert_eq!(parts.join("."), env!("CARGO_PKG_VERSION"));
+        // SAFETY: bc_version returns a static NUL-terminated string.
+        let text = unsafe { core::ffi::CStr::from_ptr(bc_version()) };
+        assert_eq!(text.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+    }
+}

@@ -211,43 +211,177 @@ fn cpp_quickstart_example_runs() {
     assert!(out.contains("a point beyond the fold is refused"), "{out}");
 }
 
-#[test]
-fn pkg_config_file_links_a_program_in_two_lines() {
-    let dir = scratch("pkg-config");
-    let template = std::fs::read_to_string(repo().join("ffi/brown-conrady.pc.in")).expect("pc.in");
-    let pc = template
-        .replace("@LIBDIR@", &library_dir().display().to_string())
-        .replace(
-            "@INCLUDEDIR@",
-            &repo().join("include").display().to_string(),
+/// Installs the library these tests were built with through `ffi/install.sh` into
+/// `prefix` (as given, from `cwd`), staged under `DESTDIR` = `stage` when given.
+fn install(cwd: &Path, prefix: &str, stage: Option<&Path>) {
+    let mut command = Command::new("bash");
+    command
+        .arg(repo().join("ffi/install.sh"))
+        .arg(prefix)
+        .current_dir(cwd)
+        .env("BC_LIB_DIR", library_dir())
+        .env(
+            "BC_FEATURES",
+            if cfg!(feature = "onnx") { "onnx" } else { "" },
         )
-        .replace("@VERSION@", env!("CARGO_PKG_VERSION"));
-    std::fs::write(dir.join("brown-conrady.pc"), pc).expect("write .pc");
-    let flags = Command::new("pkg-config")
-        .args(["--cflags", "--libs", "brown-conrady"])
-        .env("PKG_CONFIG_PATH", &dir)
-        .output()
-        .expect("pkg-config runs");
-    assert!(
-        flags.status.success(),
-        "{}",
-        String::from_utf8_lossy(&flags.stderr)
+        .env_remove("DESTDIR");
+    if let Some(stage) = stage {
+        command.env("DESTDIR", stage);
+    }
+    succeeds(&mut command);
+}
+
+/// Whether `exe` loads the shared library at run time.
+fn loads_shared_library(exe: &Path, library_path: &Path) -> bool {
+    let out = succeeds(
+        Command::new("ldd")
+            .arg(exe)
+            .env("LD_LIBRARY_PATH", library_path),
     );
-    let flags = String::from_utf8(flags.stdout).expect("UTF-8 flags");
-    let exe = dir.join("quickstart");
-    let status = Command::new("cc")
-        .arg(repo().join("examples/c/quickstart.c"))
-        .args(flags.split_whitespace())
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-        .expect("cc runs");
+    String::from_utf8_lossy(&out.stdout).contains("libbrown_conrady.so.0")
+}
+
+/// A C program that fails unless the library and the header it was compiled with have
+/// the same version.
+const VERSION_CHECK: &str = r#"#include <stdio.h>
+#include <string.h>
+#include "brown_conrady.h"
+#define TEXT(x) #x
+#define NUMBER(x) TEXT(x)
+int main(void) {
+    const char *header = NUMBER(BC_VERSION_MAJOR) "." NUMBER(BC_VERSION_MINOR) "." NUMBER(BC_VERSION_PATCH);
+    if (strcmp(bc_version(), header) != 0) {
+        fprintf(stderr, "library %s, header %s\n", bc_version(), header);
+        return 1;
+    }
+    printf("%s\n", bc_version());
+    return 0;
+}
+"#;
+
+#[test]
+fn the_installed_library_links_through_pkg_config_and_cmake_shared_and_static() {
+    let dir = scratch("install");
+    let _ = std::fs::remove_dir_all(dir.join("prefix"));
+    // A relative prefix, as a user types it: the files say where it really is.
+    install(&dir, "prefix", None);
+    let prefix = dir.join("prefix");
+    let lib = prefix.join("lib");
+    let pc = std::fs::read_to_string(lib.join("pkgconfig/brown-conrady.pc")).expect(".pc");
     assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
+        pc.contains(&format!("prefix={}\n", prefix.display())),
+        "{pc}"
     );
-    succeeds(Command::new(&exe).env("LD_LIBRARY_PATH", library_dir()));
+    std::fs::write(dir.join("version.c"), VERSION_CHECK).expect("write version.c");
+    let quickstart = repo().join("examples/c/quickstart.c");
+    if cfg!(feature = "onnx") {
+        // The estimator's declarations are visible through the installed flags alone.
+        assert!(pc.contains("-DBC_FEATURE_ONNX"), "{pc}");
+    }
+    for (package, shared) in [("brown-conrady", true), ("brown-conrady-static", false)] {
+        let flags = succeeds(
+            Command::new("pkg-config")
+                .args(["--cflags", "--libs", package])
+                .env("PKG_CONFIG_PATH", lib.join("pkgconfig")),
+        );
+        let flags = String::from_utf8(flags.stdout).expect("UTF-8 flags");
+        for source in [quickstart.clone(), dir.join("version.c")] {
+            let exe = dir.join(format!(
+                "{}-{package}",
+                source.file_stem().unwrap().to_string_lossy()
+            ));
+            succeeds(
+                Command::new("cc")
+                    .arg(&source)
+                    .args(flags.split_whitespace())
+                    .args(["-lm", "-o"])
+                    .arg(&exe),
+            );
+            succeeds(Command::new(&exe).env("LD_LIBRARY_PATH", &lib));
+            assert_eq!(
+                loads_shared_library(&exe, &lib),
+                shared,
+                "{package}: {exe:?}"
+            );
+        }
+    }
+    // The CMake package: both targets, from a consumer project.
+    let project = dir.join("cmake-consumer");
+    let build = dir.join("cmake-build");
+    let _ = std::fs::remove_dir_all(&build);
+    std::fs::create_dir_all(&project).expect("project dir");
+    std::fs::copy(&quickstart, project.join("quickstart.c")).expect("copy source");
+    std::fs::write(
+        project.join("CMakeLists.txt"),
+        "cmake_minimum_required(VERSION 3.16)\n\
+         project(consumer C)\n\
+         find_package(brown_conrady 0.1 CONFIG REQUIRED)\n\
+         add_executable(shared_app quickstart.c)\n\
+         target_link_libraries(shared_app PRIVATE brown_conrady::brown_conrady m)\n\
+         add_executable(static_app quickstart.c)\n\
+         target_link_libraries(static_app PRIVATE brown_conrady::static m)\n",
+    )
+    .expect("write CMakeLists.txt");
+    succeeds(
+        Command::new("cmake")
+            .arg("-S")
+            .arg(&project)
+            .arg("-B")
+            .arg(&build)
+            .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display())),
+    );
+    succeeds(Command::new("cmake").arg("--build").arg(&build));
+    // The shared program finds the library through the run path CMake gave it.
+    succeeds(&mut Command::new(build.join("shared_app")));
+    succeeds(&mut Command::new(build.join("static_app")));
+    assert!(loads_shared_library(&build.join("shared_app"), &lib));
+    assert!(!loads_shared_library(&build.join("static_app"), &lib));
+    // A newer major version than the installed one is refused.
+    std::fs::write(
+        project.join("CMakeLists.txt"),
+        "cmake_minimum_required(VERSION 3.16)\nproject(consumer C)\n\
+         find_package(brown_conrady 1.0 CONFIG REQUIRED)\n",
+    )
+    .expect("write CMakeLists.txt");
+    let _ = std::fs::remove_dir_all(&build);
+    let refused = Command::new("cmake")
+        .arg("-S")
+        .arg(&project)
+        .arg("-B")
+        .arg(&build)
+        .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display()))
+        .output()
+        .expect("cmake runs");
+    assert!(!refused.status.success());
+}
+
+#[test]
+fn install_stages_under_destdir_with_the_final_paths_and_a_versioned_soname() {
+    let dir = scratch("install-destdir");
+    let stage = dir.join("stage");
+    let _ = std::fs::remove_dir_all(&stage);
+    install(&dir, "/usr/local", Some(&stage));
+    let lib = stage.join("usr/local/lib");
+    let version = env!("CARGO_PKG_VERSION");
+    let real = lib.join(format!("libbrown_conrady.so.{version}"));
+    assert!(real.is_file(), "{real:?}");
+    for link in [
+        "libbrown_conrady.so.0",
+        "libbrown_conrady.so",
+        "libbrown_conrady_ffi.so",
+    ] {
+        let target = std::fs::canonicalize(lib.join(link)).expect(link);
+        assert_eq!(target, std::fs::canonicalize(&real).unwrap(), "{link}");
+    }
+    assert!(lib.join("libbrown_conrady.a").is_file());
+    let pc = std::fs::read_to_string(lib.join("pkgconfig/brown-conrady-static.pc")).expect(".pc");
+    assert!(pc.contains("prefix=/usr/local\n"), "{pc}");
+    let dynamic = succeeds(Command::new("readelf").arg("-d").arg(&real));
+    let dynamic = String::from_utf8_lossy(&dynamic.stdout);
+    assert!(
+        dynamic.contains("Library soname: [libbrown_conrady.so.0]"),
+        "{dynamic}"
+    );
 }
 
 /// A binary PPM of `w × h` RGB pixels with a texture, and its pixel bytes.
