@@ -348,6 +348,29 @@ enum bc_status bc_mesh_build(const struct bc_camera *cam, const struct bc_camera
 // `valid_roi` to a writable `bc_roi`.
 enum bc_status bc_optimal_new_camera(const struct bc_camera *cam, uint32_t width, uint32_t height, double alpha, uint32_t new_width, uint32_t new_height, struct bc_camera *new_cam, struct bc_roi *valid_roi);
 
+// A camera from OpenCV's camera matrix `K` (3×3, row-major: fx, 0, cx, 0, fy, cy, 0, 0, 1)
+// and distortion vector `D` of `n` coefficients in OpenCV's order: n = 4 (k1, k2, p1, p2),
+// 5 (k1, k2, p1, p2, k3) or 8 (the rational model's k4, k5, k6 after those, which must be
+// zero: the Brown-Conrady model has no denominator). `D` may be NULL when `n` is 0 (no
+// distortion).
+//
+// Returns `BC_INVALID_ARGUMENT` for another `n`, non-zero rational terms, a skew or a last
+// row other than (0, 0, 1), or a value that is not finite or a focal length not above
+// zero; `out` is written only on success. Reentrant.
+//
+// # Safety
+// `K` points to 9 readable doubles, `D` (unless NULL with `n` 0) to `n`; `out` to a
+// writable `bc_camera`.
+enum bc_status bc_camera_from_opencv(const double *K, const double *D, size_t n, struct bc_camera *out);
+
+// OpenCV's camera matrix `K` (3×3, row-major) and 5-coefficient distortion vector `D`
+// (k1, k2, p1, p2, k3) of `cam`: what `cv::initUndistortRectifyMap` and
+// `cv::undistortPoints` take. Both are written only on success. Reentrant.
+//
+// # Safety
+// `cam` points to a `bc_camera`; `K` to 9 writable doubles, `D` to 5, not overlapping.
+enum bc_status bc_camera_to_opencv(const struct bc_camera *cam, double *K, double *D);
+
 // Distorts `n` ideal (undistorted) pixels into distorted pixels. `xy_in` and `xy_out` hold
 // `2·n` values, x and y interleaved; they may be the same buffer (but not partly overlap).
 // `n = 0` does nothing and returns `BC_OK` (the point pointers may then be NULL).

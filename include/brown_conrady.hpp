@@ -51,6 +51,17 @@ public:
         return camera(c);
     }
 
+    /// A camera from OpenCV's camera matrix K (row-major 3x3) and distortion vector D of n
+    /// coefficients in OpenCV's order (n = 0, 4, 5 or 8; the rational terms must be zero).
+    static camera from_opencv(const double K[9], const double* D, std::size_t n) {
+        bc_camera c{};
+        check(bc_camera_from_opencv(K, D, n, &c));
+        return camera(c);
+    }
+
+    /// OpenCV's camera matrix K (row-major 3x3) and distortion vector D (k1, k2, p1, p2, k3).
+    void to_opencv(double K[9], double D[5]) const { check(bc_camera_to_opencv(&c_, K, D)); }
+
     const bc_camera& raw() const noexcept { return c_; }
 
     /// This camera with the five coefficients drawn by the paper's procedure.

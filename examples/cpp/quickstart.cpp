@@ -24,6 +24,13 @@ int main() {
     }
     std::printf("round-trip error: %.3g px\n", worst);
 
+    // Between OpenCV's K and D (k1, k2, p1, p2, k3) and a camera, without relying on field order.
+    double K[9], D[5];
+    cam.to_opencv(K, D);
+    const bc::camera same = bc::camera::from_opencv(K, D, 5);
+    std::printf("through OpenCV's K, D and back: k3 %s, p1 %s\n", same.raw().k3 == c.k3 ? "same" : "DIFFERENT",
+                same.raw().p1 == c.p1 ? "same" : "DIFFERENT");
+
     try {
         bc_camera zero_focal{};
         zero_focal.fy = 500.0;

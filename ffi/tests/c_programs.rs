@@ -209,6 +209,10 @@ fn cpp_quickstart_example_runs() {
     );
     let out = run(&[], &exe);
     assert!(out.contains("a point beyond the fold is refused"), "{out}");
+    assert!(
+        out.contains("through OpenCV's K, D and back: k3 same, p1 same"),
+        "{out}"
+    );
 }
 
 /// Installs the library these tests were built with through `ffi/install.sh` into

@@ -69,6 +69,32 @@ static void camera_construction(void) {
     EXPECT_STATUS(bc_camera_validate(&good), BC_OK);
     EXPECT(strcmp(bc_status_string(BC_OUT_OF_DOMAIN), bc_status_string(BC_NOT_CONVERGED)) != 0);
     EXPECT(strcmp(bc_status_string((bc_status)999), "unknown status") == 0);
+
+    /* OpenCV's K and D (k1, k2, p1, p2, k3) into a bc_camera (k1, k2, k3, p1, p2) and back. */
+    const double K[9] = {500.0, 0.0, 320.5, 0.0, 505.0, 240.25, 0.0, 0.0, 1.0};
+    const double D[8] = {-0.2, 0.05, 0.001, -0.002, 0.01, 0.0, 0.0, 0.0};
+    bc_camera cv_cam;
+    EXPECT_STATUS(bc_camera_from_opencv(K, D, 5, &cv_cam), BC_OK);
+    EXPECT(cv_cam.k3 == 0.01 && cv_cam.p1 == 0.001 && cv_cam.p2 == -0.002 && cv_cam.fy == 505.0);
+    EXPECT_STATUS(bc_camera_from_opencv(K, D, 8, &cv_cam), BC_OK);
+    EXPECT_STATUS(bc_camera_from_opencv(K, NULL, 0, &cv_cam), BC_OK);
+    EXPECT(cv_cam.k1 == 0.0);
+    const double rational[8] = {-0.2, 0.05, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0};
+    EXPECT_STATUS(bc_camera_from_opencv(K, rational, 8, &cv_cam), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_opencv(K, D, 6, &cv_cam), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_camera_from_opencv(NULL, D, 5, &cv_cam), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_camera_from_opencv(K, NULL, 5, &cv_cam), BC_NULL_POINTER);
+    double K2[9], D2[5];
+    EXPECT_STATUS(bc_camera_from_opencv(K, D, 5, &cv_cam), BC_OK);
+    EXPECT_STATUS(bc_camera_to_opencv(&cv_cam, K2, D2), BC_OK);
+    EXPECT(memcmp(K2, K, sizeof K2) == 0 && memcmp(D2, D, sizeof D2) == 0);
+    EXPECT_STATUS(bc_camera_to_opencv(&cv_cam, NULL, D2), BC_NULL_POINTER);
+
+    /* The library and the header are the same version. */
+    char header_version[32];
+    snprintf(header_version, sizeof header_version, "%d.%d.%d", BC_VERSION_MAJOR, BC_VERSION_MINOR,
+             BC_VERSION_PATCH);
+    EXPECT(strcmp(bc_version(), header_version) == 0);
 }
 
 static void points(void) {
