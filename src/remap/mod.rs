@@ -151,6 +151,10 @@ impl Sample for u8 {
 }
 
 /// The four bytes at `at`, little-endian, if there are four.
+#[cfg(all(
+    any(target_arch = "x86", target_arch = "x86_64"),
+    target_feature = "sse2"
+))]
 #[inline(always)]
 fn word(bytes: &[u8], at: usize) -> Option<u32> {
     let four: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
