@@ -10,6 +10,7 @@ an RGB frame at 1920x1080. Prints the ratios (ours / OpenCV in throughput, > 1 i
     python3 benches/compare_opencv.py            # add --skip-cargo to reuse the last run
 """
 import json
+import os
 import math
 import pathlib
 import subprocess
@@ -143,6 +144,21 @@ def maps_and_remap(d):
         ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3"), "remap INTER_LINEAR, float maps", t_remap * 1e3),
     ]
     print(f"\n{W}x{H}, one thread; milliseconds per frame (ratio: OpenCV time / ours, > 1 is faster)")
+    print(f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}")
+    for ours_name, ours_ms, cv_name, cv_ms in rows:
+        print(f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x")
+    # Every core: ours in row bands (remap_parallel, threads 0), OpenCV at its default threads.
+    cv2.setNumThreads(-1)
+    threads = cv2.getNumThreads()
+    t_remap_all = best_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
+    t_remap16_all = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
+    cv2.setNumThreads(1)
+    rows = [
+        ("remap RGB, float map", ms("remap-rgb8", "float-map-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3),
+        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map-all-cores"), "remap INTER_LINEAR, fixed maps", t_remap16_all * 1e3),
+        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3),
+    ]
+    print(f"\n{W}x{H}, every core (ours: {os.cpu_count()} bands; OpenCV: {threads} threads); milliseconds per frame")
     print(f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}")
     for ours_name, ours_ms, cv_name, cv_ms in rows:
         print(f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x")

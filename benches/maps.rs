@@ -1,4 +1,4 @@
-//! Map generation and remap at 1920×1080, single thread.
+//! Map generation and remap at 1920×1080, single thread, and the remaps on every core.
 //!
 //! `cargo bench --bench maps` measures this crate; `python3 benches/compare_opencv.py` runs
 //! it and OpenCV in the same session and prints the ratios.
@@ -6,8 +6,9 @@
 use std::hint::black_box;
 
 use brown_conrady::{
-    remap, remap_fixed, remap_mesh, Border, Camera, Distortion, ImageMut, ImageRef, ImageSize,
-    Interpolation, Mesh, MeshFormat, MeshGrid, OutputCamera, Real,
+    remap, remap_fixed, remap_fixed_parallel, remap_mesh, remap_mesh_parallel, remap_parallel,
+    Border, Camera, Distortion, ImageMut, ImageRef, ImageSize, Interpolation, Mesh, MeshFormat,
+    MeshGrid, OutputCamera, Real,
 };
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -128,6 +129,42 @@ fn maps(c: &mut Criterion) {
             dst,
             Interpolation::Bilinear,
             Border::Constant(0),
+        )
+        .expect("remap")
+    });
+    // The same on every core (row bands; the same bytes as one thread).
+    run("float-map-all-cores", &|dst| {
+        remap_parallel(
+            &src,
+            &mx,
+            &my,
+            dst,
+            Interpolation::Bilinear,
+            Border::Constant(0),
+            0,
+        )
+        .expect("remap")
+    });
+    run("fixed-map-all-cores", &|dst| {
+        remap_fixed_parallel(
+            &src,
+            &xy,
+            &frac,
+            dst,
+            Interpolation::Bilinear,
+            Border::Constant(0),
+            0,
+        )
+        .expect("remap")
+    });
+    run("ti-ldc-mesh-m3-all-cores", &|dst| {
+        remap_mesh_parallel(
+            &src,
+            &Mesh::TiLdc(grid, &ti),
+            dst,
+            Interpolation::Bilinear,
+            Border::Constant(0),
+            0,
         )
         .expect("remap")
     });

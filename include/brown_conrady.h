@@ -314,6 +314,15 @@ enum bc_status bc_undistort_map_fixed(const struct bc_camera *cam, const struct 
 // floats each.
 enum bc_status bc_remap_u8(const uint8_t *src, uint32_t src_w, uint32_t src_h, size_t src_stride, uint32_t channels, const float *map_x, const float *map_y, uint8_t *dst, uint32_t dst_w, uint32_t dst_h, size_t dst_stride);
 
+// `bc_remap_u8` on `threads` threads (0: one per available core): the destination is cut
+// into bands of rows, one per thread, started and joined within the call; the result is
+// the same to the bit as with one thread. Reentrant: calls on other threads may run at
+// the same time.
+//
+// # Safety
+// As `bc_remap_u8`.
+enum bc_status bc_remap_u8_parallel(const uint8_t *src, uint32_t src_w, uint32_t src_h, size_t src_stride, uint32_t channels, const float *map_x, const float *map_y, uint8_t *dst, uint32_t dst_w, uint32_t dst_h, size_t dst_stride, uint32_t threads);
+
 // The size of a mesh table before filling it: the grid is `cols × rows` vertices, `2^step_log2`
 // output pixels apart (`cols = ⌈width / 2^m⌉ + 1`, `rows = ⌈height / 2^m⌉ + 1`), and the table
 // holds `*elements` values of the format's element type (`float`, `int16_t` or

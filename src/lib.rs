@@ -105,6 +105,8 @@ pub use image;
 pub use image_io::{decode_image, distort_image, open_image, remap_buffer, undistort_image};
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
+#[cfg(feature = "std")]
+pub use mesh::remap_mesh_parallel;
 pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
 pub use metrics::{
     accumulate, error_map, line_profiles, ErrorMapSummary, LineProfiles, RowRange,
@@ -117,6 +119,8 @@ pub use parameters::{
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
 pub use remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
+#[cfg(feature = "std")]
+pub use remap::{remap_fixed_parallel, remap_parallel};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 #[cfg(feature = "std")]
 pub use transforms::{Transform, TransformKind};

@@ -461,6 +461,32 @@ pub fn remap_mesh<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
+    let band = mesh_band(mesh, dst)?;
+    remap_mesh_rows(src, mesh, 0, dst, interpolation, border, band)
+}
+
+/// [`remap_mesh`] on `threads` threads (0: one per available core; feature `std`), in bands
+/// of whole mesh blocks: bit for bit the same result.
+///
+/// # Errors
+/// As [`remap_mesh`].
+#[cfg(feature = "std")]
+pub fn remap_mesh_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    mesh: &Mesh<'_>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    let band = mesh_band(mesh, dst)?;
+    crate::remap::in_bands(dst, threads, band, |first, rows| {
+        remap_mesh_rows(src, mesh, first, rows, interpolation, border, band)
+    })
+}
+
+/// Checks that `mesh` fits `dst`; the rows of one block of it.
+fn mesh_band<S>(mesh: &Mesh<'_>, dst: &ImageMut<'_, S>) -> Result<usize, Error> {
     mesh.validate()?;
     let grid = mesh.grid();
     let size = ImageSize::new(dst.width, dst.height)?;
@@ -470,10 +496,23 @@ pub fn remap_mesh<S: Sample>(
             "its grid does not match the destination size",
         ));
     }
+    Ok(1usize << grid.step_log2)
+}
+
+/// Remaps `dst`, the destination's rows from `first` on, from `mesh`.
+fn remap_mesh_rows<S: Sample>(
+    src: &ImageRef<'_, S>,
+    mesh: &Mesh<'_>,
+    first: usize,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    band: usize,
+) -> Result<(), Error> {
     let mut vertices = SegmentVertices::new();
-    let band = 1usize << grid.step_log2;
-    let positions =
-        Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| vertices.row_sources(mesh, v, u0, xs, ys));
+    let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
+        vertices.row_sources(mesh, first + v, u0, xs, ys)
+    });
     remap_with(src, dst, interpolation, border, band, positions)
 }
 
@@ -500,6 +539,63 @@ mod tests {
         let top = lerp(at(col, row), at(col + 1, row), fu);
         let bottom = lerp(at(col, row + 1), at(col + 1, row + 1), fu);
         lerp(top, bottom, fv)
+    }
+
+    #[cfg(feature = "std")]
+    #[test]
+    fn mesh_bands_give_the_single_thread_result_to_the_bit() {
+        use crate::remap::{Border, ImageMut, ImageRef, Interpolation};
+        let size = ImageSize::new(301, 123).unwrap();
+        let camera = Camera::from_hfov(80.0, size, 150.0, 61.0)
+            .unwrap()
+            .with_distortion(crate::Distortion {
+                k1: -0.15,
+                k2: 0.03,
+                ..crate::Distortion::NONE
+            })
+            .unwrap();
+        let output = OutputCamera::same_as(&camera);
+        let (w, h) = (size.width as usize, size.height as usize);
+        let src_data: Vec<u8> = (0..w * h).map(|i| ((i * 31) ^ (i / 5)) as u8).collect();
+        let src = ImageRef {
+            data: &src_data,
+            width: size.width,
+            height: size.height,
+            stride: w,
+            channels: 1,
+        };
+        for step_log2 in [3, 4, 5] {
+            let grid = MeshGrid::new(size, step_log2).unwrap();
+            let mut table = vec![0i16; grid.table_len(MeshFormat::TiLdc)];
+            camera
+                .mesh_ti_ldc(&output, size, step_log2, &mut table)
+                .unwrap();
+            let mesh = Mesh::TiLdc(grid, &table);
+            let run = |threads: Option<usize>| {
+                let mut out = vec![0u8; w * h];
+                let mut dst = ImageMut {
+                    data: &mut out,
+                    width: size.width,
+                    height: size.height,
+                    stride: w,
+                    channels: 1,
+                };
+                let (i, b) = (Interpolation::Bilinear, Border::Constant(0));
+                match threads {
+                    None => remap_mesh(&src, &mesh, &mut dst, i, b),
+                    Some(t) => remap_mesh_parallel(&src, &mesh, &mut dst, i, b, t),
+                }
+                .unwrap();
+                out
+            };
+            let one = run(None);
+            for threads in [0, 1, 2, 3, 7, 100] {
+                assert!(
+                    run(Some(threads)) == one,
+                    "step 2^{step_log2}, {threads} threads"
+                );
+            }
+        }
     }
 
     #[test]

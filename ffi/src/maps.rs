@@ -1,7 +1,8 @@
 //! Undistortion maps and remap.
 
 use brown_conrady::{
-    remap, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera,
+    remap_parallel, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation,
+    OutputCamera,
 };
 
 use crate::guard::{
@@ -146,6 +147,36 @@ pub unsafe extern "C" fn bc_remap_u8(
     dst_h: u32,
     dst_stride: usize,
 ) -> bc_status {
+    // SAFETY: the caller's contract, passed on.
+    unsafe {
+        bc_remap_u8_parallel(
+            src, src_w, src_h, src_stride, channels, map_x, map_y, dst, dst_w, dst_h, dst_stride, 1,
+        )
+    }
+}
+
+/// `bc_remap_u8` on `threads` threads (0: one per available core): the destination is cut
+/// into bands of rows, one per thread, started and joined within the call; the result is
+/// the same to the bit as with one thread. Reentrant: calls on other threads may run at
+/// the same time.
+///
+/// # Safety
+/// As `bc_remap_u8`.
+#[no_mangle]
+pub unsafe extern "C" fn bc_remap_u8_parallel(
+    src: *const u8,
+    src_w: u32,
+    src_h: u32,
+    src_stride: usize,
+    channels: u32,
+    map_x: *const f32,
+    map_y: *const f32,
+    dst: *mut u8,
+    dst_w: u32,
+    dst_h: u32,
+    dst_stride: usize,
+    threads: u32,
+) -> bc_status {
     boundary(|| {
         let extent = |w, h, stride, name| image_extent(w, h, stride, channels, name);
         if !matches!(channels, 1 | 3 | 4) {
@@ -199,13 +230,14 @@ pub unsafe extern "C" fn bc_remap_u8(
             stride: dst_stride,
             channels,
         };
-        Ok(remap(
+        Ok(remap_parallel(
             &src,
             mx,
             my,
             &mut dst,
             Interpolation::Bilinear,
             Border::Constant(0),
+            threads as usize,
         )?)
     })
 }

@@ -4,11 +4,17 @@
 use crate::error::{ensure_capacity, Error};
 use crate::Real;
 
+#[cfg(feature = "std")]
+mod parallel;
 #[cfg(all(
     any(target_arch = "x86", target_arch = "x86_64"),
     target_feature = "sse2"
 ))]
 mod sse2;
+#[cfg(feature = "std")]
+pub(crate) use parallel::in_bands;
+#[cfg(feature = "std")]
+pub use parallel::{remap_fixed_parallel, remap_parallel};
 
 mod sealed {
     pub trait Sealed {}

@@ -265,6 +265,20 @@ static void maps_and_remap(void) {
     EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, my, (uint8_t *)&src[0][0], W, H, W * 3), BC_INVALID_ARGUMENT);
     EXPECT_STATUS(bc_remap_u8(NULL, W, H, W * 3, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_NULL_POINTER);
     EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, NULL, &dst[0][0], W, H, W * 3 + 5), BC_NULL_POINTER);
+
+    /* On several threads: the same bytes as one thread. */
+    static uint8_t banded[H][W * 3 + 5];
+    EXPECT_STATUS(bc_remap_u8(&src[0][0], W, H, W * 3, 3, mx, my, &dst[0][0], W, H, W * 3 + 5), BC_OK);
+    const uint32_t thread_counts[4] = {0, 2, 3, 64};
+    for (int t = 0; t < 4; ++t) {
+        memset(banded, 0, sizeof banded);
+        EXPECT_STATUS(bc_remap_u8_parallel(&src[0][0], W, H, W * 3, 3, mx, my, &banded[0][0], W, H, W * 3 + 5,
+                                           thread_counts[t]),
+                      BC_OK);
+        for (int v = 0; v < H; ++v) EXPECT(memcmp(banded[v], dst[v], W * 3) == 0);
+    }
+    EXPECT_STATUS(bc_remap_u8_parallel(&src[0][0], W, H, W * 3, 3, mx, NULL, &banded[0][0], W, H, W * 3 + 5, 2),
+                  BC_NULL_POINTER);
 }
 
 static void meshes_and_new_camera(void) {

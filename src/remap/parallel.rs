@@ -1,0 +1,230 @@
+//! One remap on several threads (feature `std`): the destination is cut into bands of whole
+//! rows, one per thread (`std::thread::scope`, no pool to keep), and each band is remapped
+//! on its own. Every destination pixel depends only on its own source position, so the
+//! result is the same to the bit as one thread's.
+
+use super::{check_layout, remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
+use crate::error::{ensure_capacity, Error};
+
+/// The threads to use for `requested` (0: one per available core) on `rows` rows.
+fn thread_count(requested: usize, rows: usize) -> usize {
+    let wanted = if requested == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        requested
+    };
+    wanted.clamp(1, rows.max(1))
+}
+
+/// Runs `work(first_row, band)` on bands of `dst`'s rows, one thread each (the calling
+/// thread takes the first); band heights are multiples of `align` except the last. The
+/// first error of any band is returned.
+pub(crate) fn in_bands<S: Sample + Send>(
+    dst: &mut ImageMut<'_, S>,
+    threads: usize,
+    align: usize,
+    work: impl Fn(usize, &mut ImageMut<'_, S>) -> Result<(), Error> + Sync,
+) -> Result<(), Error> {
+    check_layout(
+        dst.width,
+        dst.height,
+        dst.stride,
+        dst.channels,
+        dst.data.len(),
+    )?;
+    let (height, stride) = (dst.height as usize, dst.stride);
+    let align = align.max(1);
+    let threads = thread_count(threads, height.div_ceil(align));
+    let rows = height.div_ceil(threads).div_ceil(align) * align;
+    let mut bands = Vec::with_capacity(threads);
+    let mut rest: &mut [S] = dst.data;
+    for first in (0..height).step_by(rows) {
+        let count = rows.min(height - first);
+        let data = if first + count < height {
+            let (band, tail) = rest.split_at_mut(count * stride);
+            rest = tail;
+            band
+        } else {
+            core::mem::take(&mut rest)
+        };
+        bands.push((
+            first,
+            ImageMut {
+                data,
+                width: dst.width,
+                height: count as u32,
+                stride,
+                channels: dst.channels,
+            },
+        ));
+    }
+    let work = &work;
+    std::thread::scope(|scope| {
+        let mut bands = bands.into_iter();
+        let own = bands.next();
+        let others: Vec<_> = bands
+            .map(|(first, mut band)| scope.spawn(move || work(first, &mut band)))
+            .collect();
+        let mut result = own.map_or(Ok(()), |(first, mut band)| work(first, &mut band));
+        for handle in others {
+            let band = handle
+                .join()
+                .unwrap_or_else(|_| Err(Error::invalid("threads", "a remap thread panicked")));
+            result = result.and(band);
+        }
+        result
+    })
+}
+
+/// [`remap`] on `threads` threads (0: one per available core), bit for bit the same result.
+///
+/// # Errors
+/// As [`remap`].
+pub fn remap_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    map_x: &[f32],
+    map_y: &[f32],
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    let width = dst.width as usize;
+    let n = width * dst.height as usize;
+    ensure_capacity(n, map_x.len())?;
+    ensure_capacity(n, map_y.len())?;
+    in_bands(dst, threads, 1, |first, band| {
+        let rows = first * width..(first + band.height as usize) * width;
+        remap(
+            src,
+            &map_x[rows.clone()],
+            &map_y[rows],
+            band,
+            interpolation,
+            border,
+        )
+    })
+}
+
+/// [`remap_fixed`] on `threads` threads (0: one per available core), bit for bit the same
+/// result.
+///
+/// # Errors
+/// As [`remap_fixed`].
+pub fn remap_fixed_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    xy: &[i16],
+    frac: &[u16],
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    let width = dst.width as usize;
+    let n = width * dst.height as usize;
+    ensure_capacity(2 * n, xy.len())?;
+    ensure_capacity(n, frac.len())?;
+    in_bands(dst, threads, 1, |first, band| {
+        let rows = first * width..(first + band.height as usize) * width;
+        remap_fixed(
+            src,
+            &xy[2 * rows.start..2 * rows.end],
+            &frac[rows],
+            band,
+            interpolation,
+            border,
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The samples of a test image of `h` rows, `stride` samples apart.
+    fn image(h: usize, stride: usize) -> Vec<u8> {
+        (0..h * stride)
+            .map(|i| ((i * 37) ^ (i / 7)) as u8)
+            .collect()
+    }
+
+    #[test]
+    fn bands_give_the_single_thread_result_to_the_bit() {
+        let (w, h) = (203usize, 77usize);
+        let src_data = image(h, w * 3);
+        let src = ImageRef {
+            data: &src_data,
+            width: w as u32,
+            height: h as u32,
+            stride: w * 3,
+            channels: 3,
+        };
+        let map_x: Vec<f32> = (0..w * h).map(|i| (i % w) as f32 * 0.97 + 2.3).collect();
+        let map_y: Vec<f32> = (0..w * h).map(|i| (i / w) as f32 * 1.03 - 1.7).collect();
+        let xy: Vec<i16> = map_x
+            .iter()
+            .zip(&map_y)
+            .flat_map(|(&x, &y)| [x.floor() as i16, y.floor() as i16])
+            .collect();
+        let frac: Vec<u16> = map_x
+            .iter()
+            .zip(&map_y)
+            .map(|(&x, &y)| ((x.fract() * 32.0) as u16) | (((y.fract() * 32.0) as u16) << 5))
+            .collect();
+        // A padded destination stride: the padding stays untouched.
+        let stride = w * 3 + 5;
+        let run = |threads: Option<usize>, fixed: bool| {
+            let mut out = vec![9u8; h * stride];
+            let mut dst = ImageMut {
+                data: &mut out,
+                width: w as u32,
+                height: h as u32,
+                stride,
+                channels: 3,
+            };
+            let (i, b) = (Interpolation::Bilinear, Border::Constant(7));
+            match (threads, fixed) {
+                (None, false) => remap(&src, &map_x, &map_y, &mut dst, i, b),
+                (None, true) => remap_fixed(&src, &xy, &frac, &mut dst, i, b),
+                (Some(t), false) => remap_parallel(&src, &map_x, &map_y, &mut dst, i, b, t),
+                (Some(t), true) => remap_fixed_parallel(&src, &xy, &frac, &mut dst, i, b, t),
+            }
+            .unwrap();
+            out
+        };
+        for fixed in [false, true] {
+            let one = run(None, fixed);
+            for threads in [0, 1, 2, 3, 8, 77, 1000] {
+                assert!(
+                    run(Some(threads), fixed) == one,
+                    "{threads} threads, fixed {fixed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn short_maps_and_bad_layouts_are_errors() {
+        let data = [0u8; 12];
+        let src = ImageRef {
+            data: &data,
+            width: 4,
+            height: 3,
+            stride: 4,
+            channels: 1,
+        };
+        let mut out = [0u8; 12];
+        let mut dst = ImageMut {
+            data: &mut out,
+            width: 4,
+            height: 3,
+            stride: 4,
+            channels: 1,
+        };
+        let (i, b) = (Interpolation::Nearest, Border::Replicate);
+        assert!(remap_parallel(&src, &[0.0; 11], &[0.0; 12], &mut dst, i, b, 2).is_err());
+        assert!(remap_fixed_parallel(&src, &[0; 23], &[0; 12], &mut dst, i, b, 2).is_err());
+        dst.stride = 3;
+        assert!(remap_parallel(&src, &[0.0; 12], &[0.0; 12], &mut dst, i, b, 2).is_err());
+    }
+}
