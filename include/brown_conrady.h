@@ -285,7 +285,8 @@ const char *bc_last_error_message(void);
 // `new_cam` NULL means the same intrinsics as `cam` (as `cv::undistort`); only its fx, fy,
 // cx, cy are used. `len` is the element count of each map and must be at least
 // `width · height` (else `BC_BUFFER_TOO_SMALL`); the maps are row-major and must not
-// overlap. Nothing is written on failure.
+// overlap. Nothing is written on failure. The camera is evaluated in f32, as the map is
+// stored (within 1e-3 px of the f64 evaluation on a 1920 px image, and faster).
 //
 // # Safety
 // `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `map_x` and `map_y` to `len`

@@ -448,14 +448,57 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         })
         .unwrap();
     let new = cam.optimal_new_intrinsics(size, 0.0, size).unwrap();
-    let photo = brown_conrady::image::RgbImage::from_raw(w, h, pixels).expect("RGB buffer");
-    let undistorted = brown_conrady::undistort_image(
-        &cam,
-        &brown_conrady::image::DynamicImage::ImageRgb8(photo),
-        &OutputCamera::new(new.intrinsics),
+    // The C map is f32 and evaluated in f32: the same camera and view, narrowed.
+    let narrow = |k: &brown_conrady::Intrinsics<f64>| brown_conrady::Intrinsics {
+        fx: k.fx as f32,
+        fy: k.fy as f32,
+        cx: k.cx as f32,
+        cy: k.cy as f32,
+    };
+    let d = cam.distortion();
+    let cam32 = Camera::<f32>::new(
+        narrow(cam.intrinsics()),
+        Distortion {
+            k1: d.k1 as f32,
+            k2: d.k2 as f32,
+            k3: d.k3 as f32,
+            p1: d.p1 as f32,
+            p2: d.p2 as f32,
+        },
     )
     .unwrap();
-    let expected = undistorted.as_rgb8().expect("RGB stays RGB").as_raw();
+    let n = size.pixel_count();
+    let (mut map_x, mut map_y) = (vec![0f32; n], vec![0f32; n]);
+    cam32
+        .undistort_map(
+            &OutputCamera::new(narrow(&new.intrinsics)),
+            size,
+            &mut map_x,
+            &mut map_y,
+        )
+        .unwrap();
+    let mut expected = vec![0u8; pixels.len()];
+    brown_conrady::remap(
+        &brown_conrady::ImageRef {
+            data: &pixels,
+            width: w,
+            height: h,
+            stride: 3 * w as usize,
+            channels: 3,
+        },
+        &map_x,
+        &map_y,
+        &mut brown_conrady::ImageMut {
+            data: &mut expected,
+            width: w,
+            height: h,
+            stride: 3 * w as usize,
+            channels: 3,
+        },
+        brown_conrady::Interpolation::Bilinear,
+        brown_conrady::Border::Constant(0),
+    )
+    .unwrap();
     assert!(
         body == expected.as_slice(),
         "the C example and the library disagree"
