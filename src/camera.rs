@@ -104,6 +104,40 @@ pub struct Camera<T: Real = f64> {
     inv_focal: (T, T),
 }
 
+impl Intrinsics<f64> {
+    /// The same intrinsics in f32, each value rounded to the nearest f32.
+    #[must_use]
+    pub fn to_f32(&self) -> Intrinsics<f32> {
+        Intrinsics {
+            fx: self.fx as f32,
+            fy: self.fy as f32,
+            cx: self.cx as f32,
+            cy: self.cy as f32,
+        }
+    }
+}
+
+impl Camera<f64> {
+    /// The same camera in f32 (each value rounded to the nearest f32): for f32 maps and
+    /// firmware tables, which are faster to compute in f32.
+    ///
+    /// # Errors
+    /// As [`Camera::new`]: a value beyond f32's range becomes infinite.
+    pub fn to_f32(&self) -> Result<Camera<f32>, Error> {
+        let d = &self.distortion;
+        Camera::new(
+            self.intrinsics.to_f32(),
+            Distortion {
+                k1: d.k1 as f32,
+                k2: d.k2 as f32,
+                k3: d.k3 as f32,
+                p1: d.p1 as f32,
+                p2: d.p2 as f32,
+            },
+        )
+    }
+}
+
 impl<T: Real> Camera<T> {
     /// A camera from intrinsics and distortion.
     ///

@@ -29,6 +29,17 @@ pub struct OutputCamera<T: Real = f64> {
     pub rotation: [[T; 3]; 3],
 }
 
+impl OutputCamera<f64> {
+    /// The same output in f32, each value rounded to the nearest f32.
+    #[must_use]
+    pub fn to_f32(&self) -> OutputCamera<f32> {
+        OutputCamera {
+            intrinsics: self.intrinsics.to_f32(),
+            rotation: self.rotation.map(|row| row.map(|v| v as f32)),
+        }
+    }
+}
+
 impl<T: Real> OutputCamera<T> {
     /// The identity rotation.
     pub const IDENTITY: [[T; 3]; 3] = [

@@ -83,36 +83,9 @@ pub unsafe extern "C" fn bc_undistort_map_f32(
         };
         // The map is f32: evaluated in f32 (within 1e-3 px of f64 at 1920 px, about 1.6
         // times faster).
-        let (camera, output) = in_f32(&camera, &output)?;
+        let (camera, output) = (camera.to_f32()?, output.to_f32());
         Ok(camera.undistort_map(&output, size, mx, my)?)
     })
-}
-
-/// A validated camera and output view in f32.
-fn in_f32(
-    camera: &Camera<f64>,
-    output: &OutputCamera<f64>,
-) -> Result<(Camera<f32>, OutputCamera<f32>), Failure> {
-    let narrow = |k: &brown_conrady::Intrinsics<f64>| brown_conrady::Intrinsics {
-        fx: k.fx as f32,
-        fy: k.fy as f32,
-        cx: k.cx as f32,
-        cy: k.cy as f32,
-    };
-    let d = camera.distortion();
-    let camera = Camera::new(
-        narrow(camera.intrinsics()),
-        brown_conrady::Distortion {
-            k1: d.k1 as f32,
-            k2: d.k2 as f32,
-            k3: d.k3 as f32,
-            p1: d.p1 as f32,
-            p2: d.p2 as f32,
-        },
-    )?;
-    let mut view = OutputCamera::new(narrow(&output.intrinsics));
-    view.rotation = output.rotation.map(|row| row.map(|v| v as f32));
-    Ok((camera, view))
 }
 
 /// [`bc_undistort_map_f32`] in OpenCV's fixed-point layout (`CV_16SC2` + `CV_16UC1`, for

@@ -4,7 +4,7 @@
 
 use brown_conrady::{Camera, Distortion, Intrinsics};
 
-use crate::guard::{boundary, output, slice, slice_mut, Failure};
+use crate::guard::{boundary, ensure_disjoint, output, slice, slice_mut, Failure};
 use crate::{bc_camera, bc_status};
 
 /// A camera from OpenCV's camera matrix `K` (3×3, row-major: fx, 0, cx, 0, fy, cy, 0, 0, 1)
@@ -60,9 +60,11 @@ pub unsafe extern "C" fn bc_camera_to_opencv(
     boundary(|| {
         let camera = crate::guard::input!(cam).to_camera()?;
         let (matrix, coefficients) = to_opencv(&camera);
-        if (K as usize) < (D as usize) + 5 * 8 && (D as usize) < (K as usize) + 9 * 8 {
-            return Err(Failure::invalid("`K` and `D` overlap".into()));
-        }
+        ensure_disjoint(
+            (K as usize, 9 * size_of::<f64>()),
+            (D as usize, 5 * size_of::<f64>()),
+            "`K` and `D`",
+        )?;
         // SAFETY: the caller passes 9 writable doubles at K and 5 at D; they do not
         // overlap (checked).
         let (k, d) = unsafe { (slice_mut(K, 9, "K")?, slice_mut(D, 5, "D")?) };

@@ -449,29 +449,12 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         .unwrap();
     let new = cam.optimal_new_intrinsics(size, 0.0, size).unwrap();
     // The C map is f32 and evaluated in f32: the same camera and view, narrowed.
-    let narrow = |k: &brown_conrady::Intrinsics<f64>| brown_conrady::Intrinsics {
-        fx: k.fx as f32,
-        fy: k.fy as f32,
-        cx: k.cx as f32,
-        cy: k.cy as f32,
-    };
-    let d = cam.distortion();
-    let cam32 = Camera::<f32>::new(
-        narrow(cam.intrinsics()),
-        Distortion {
-            k1: d.k1 as f32,
-            k2: d.k2 as f32,
-            k3: d.k3 as f32,
-            p1: d.p1 as f32,
-            p2: d.p2 as f32,
-        },
-    )
-    .unwrap();
+    let cam32 = cam.to_f32().unwrap();
     let n = size.pixel_count();
     let (mut map_x, mut map_y) = (vec![0f32; n], vec![0f32; n]);
     cam32
         .undistort_map(
-            &OutputCamera::new(narrow(&new.intrinsics)),
+            &OutputCamera::new(new.intrinsics).to_f32(),
             size,
             &mut map_x,
             &mut map_y,
