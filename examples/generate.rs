@@ -4,8 +4,13 @@
 //! ```text
 //! cargo run --release --example generate -- --out DIR --count N --width W --height H --seed S
 //!     [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F]
-//!     [--max-shift F] [--zero-share F] [--supersampling N] [--noise SIGMA] [--quiet]
+//!     [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S]
+//!     [--supersampling N] [--noise SIGMA] [--quiet]
 //! ```
+//!
+//! `--real-lens-share F` draws that share of the distorted cameras from real lenses (the
+//! lensfun profiles of `brown_conrady::synth::real_lenses`, tangential terms of standard
+//! deviation `--tangential-sigma`, default 5e-4) instead of the paper's adaptive ranges.
 //!
 //! Writes `DIR/images/<index>.png` and `DIR/labels.jsonl`, one JSON object per image in
 //! index order: `index`, `file` (relative to DIR), `width`, `height`, `hfov_deg`, `fx`,
@@ -21,6 +26,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use brown_conrady::image::RgbImage;
+use brown_conrady::synth::real_lenses::{parse_profiles, LensProfile};
 use brown_conrady::synth::{shard_range, DatasetConfig, Sample};
 use brown_conrady::ImageSize;
 use serde_json::json;
@@ -37,7 +43,14 @@ struct Options {
 
 const USAGE: &str = "usage: generate --out DIR --count N --width W --height H --seed S \
 [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F] \
-[--max-shift F] [--zero-share F] [--supersampling N] [--noise SIGMA] [--quiet]";
+[--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S] \
+[--supersampling N] [--noise SIGMA] [--quiet]";
+
+/// The repository's lensfun table (CC BY-SA 3.0), for the program's life.
+fn real_lenses() -> Result<&'static [LensProfile], String> {
+    let table = include_str!("../training/lensfun.tsv");
+    Ok(parse_profiles(table).map_err(|e| e.to_string())?.leak())
+}
 
 fn parse() -> Result<Options, String> {
     fn number<T: std::str::FromStr>(flag: &str, value: Option<String>) -> Result<T, String> {
@@ -81,6 +94,8 @@ fn parse() -> Result<Options, String> {
             "--principal-offset" => c.cameras.principal_offset = number(f, args.next())?,
             "--max-shift" => c.cameras.max_shift_fraction = number(f, args.next())?,
             "--zero-share" => c.cameras.zero_distortion_share = number(f, args.next())?,
+            "--real-lens-share" => c.cameras.real_lens_share = number(f, args.next())?,
+            "--tangential-sigma" => c.cameras.tangential_sigma = number(f, args.next())?,
             "--supersampling" => c.render.supersampling = number(f, args.next())?,
             "--noise" => c.render.noise_sigma = number(f, args.next())?,
             "--quiet" => options.quiet = true,
@@ -96,6 +111,9 @@ fn parse() -> Result<Options, String> {
     )
     .map_err(|e| e.to_string())?;
     c.seed = seed.ok_or_else(|| missing("--seed"))?;
+    if c.cameras.real_lens_share > 0.0 {
+        c.cameras.real_lenses = real_lenses()?;
+    }
     c.cameras.validate().map_err(|e| e.to_string())?;
     Ok(options)
 }

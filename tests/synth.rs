@@ -3,8 +3,10 @@
 
 use brown_conrady::glam::{DVec2, Vec3};
 use brown_conrady::image::{DynamicImage, RgbImage};
+use brown_conrady::synth::real_lenses::{parse_profiles, LensProfile, LensfunModel};
 use brown_conrady::synth::{
-    CameraRanges, City, CityLayout, DatasetConfig, Look, Pose, RenderOptions, Scene, Split,
+    corner_displacement, CameraRanges, City, CityLayout, DatasetConfig, Look, Pose, RenderOptions,
+    Scene, Split,
 };
 use brown_conrady::{undistort_image, Camera, Distortion, ImageSize, OutputCamera};
 
@@ -161,6 +163,7 @@ fn sampled_cameras_honour_their_ranges() {
         principal_offset: 0.03,
         max_shift_fraction: 0.08,
         zero_distortion_share: 0.2,
+        ..CameraRanges::default()
     };
     let budget = config.cameras.shift_budget(size);
     assert_eq!(budget.max_shift_px, 0.08 * 480.0);
@@ -188,6 +191,86 @@ fn sampled_cameras_honour_their_ranges() {
     );
     // The draw is reproducible.
     assert_eq!(config.camera_of(5).unwrap(), config.camera_of(5).unwrap());
+}
+
+/// The repository's lensfun table.
+fn real_lenses() -> &'static [LensProfile] {
+    parse_profiles(include_str!("../training/lensfun.tsv"))
+        .unwrap()
+        .leak()
+}
+
+#[test]
+fn every_lensfun_profile_converts_to_brown_conrady_closely() {
+    let profiles = real_lenses();
+    assert_eq!(profiles.len(), 5264);
+    let lenses: std::collections::HashSet<_> = profiles.iter().map(|p| p.lens).collect();
+    assert_eq!(lenses.len(), 1044);
+    let mut ptlens = Vec::new();
+    for p in profiles {
+        assert!(
+            p.crop_factor > 0.3 && p.crop_factor < 10.0 && p.focal_mm > 1.0,
+            "{p:?}"
+        );
+        let fit = p.radial_fit().unwrap();
+        assert!((fit.focal_scale - 1.0).abs() < 0.3, "{p:?} {fit:?}");
+        match p.model {
+            // Odd powers of the radius: Brown-Conrady cannot follow them exactly.
+            LensfunModel::PtLens { .. } => ptlens.push(fit.max_error),
+            // Even powers only: the same polynomial in other units.
+            _ => assert!(fit.max_error < 1e-9, "{p:?} {fit:?}"),
+        }
+    }
+    ptlens.sort_by(f64::total_cmp);
+    let at = |q: f64| ptlens[(q * (ptlens.len() - 1) as f64) as usize];
+    // In half-diagonals: 1e-3 is about 1 px of a 1920 × 1080 frame.
+    assert!(at(0.5) < 5e-4, "median {}", at(0.5));
+    assert!(at(0.99) < 5e-3, "99th percentile {}", at(0.99));
+    assert!(at(1.0) < 2e-2, "worst {}", at(1.0));
+}
+
+#[test]
+fn real_lens_cameras_look_like_real_lenses() {
+    let size = ImageSize::new(1280, 720).unwrap();
+    let mut config = DatasetConfig::new(size, 21);
+    let paper = config;
+    config.cameras.zero_distortion_share = 0.0;
+    config.cameras.real_lens_share = 1.0;
+    config.cameras.real_lenses = real_lenses();
+    let sigma = config.cameras.tangential_sigma;
+    let corner_shares = |config: &DatasetConfig| {
+        let mut shares: Vec<f64> = (0..300)
+            .map(|i| {
+                let camera = config.camera_of(i).unwrap();
+                assert!(camera.image_in_domain(size));
+                let hfov = camera.hfov_deg(size.width);
+                assert!((30.0 - 1e-9..=150.0 + 1e-9).contains(&hfov), "{hfov}");
+                corner_displacement(&camera, size).unwrap() / 1280.0
+            })
+            .collect();
+        shares.sort_by(f64::total_cmp);
+        shares[shares.len() / 2]
+    };
+    for i in 0..300 {
+        let d = *config.camera_of(i).unwrap().distortion();
+        assert!(
+            d.p1.abs() < 6.0 * sigma && d.p2.abs() < 6.0 * sigma,
+            "{d:?}"
+        );
+    }
+    // Real lenses move the corner by about 1.5 % of the width, the paper's sampler by 9 %.
+    let (real, drawn) = (corner_shares(&config), corner_shares(&paper));
+    assert!(
+        (0.005..0.03).contains(&real),
+        "real lenses: median corner shift {real}"
+    );
+    assert!(drawn > 0.05, "paper's sampler: median corner shift {drawn}");
+    assert_eq!(config.camera_of(7).unwrap(), config.camera_of(7).unwrap());
+    config.cameras.real_lens_share = 1.5;
+    assert!(config.camera_of(0).is_err());
+    config.cameras.real_lens_share = 0.5;
+    config.cameras.real_lenses = &[];
+    assert!(config.camera_of(0).is_err(), "a share needs profiles");
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Cameras drawn as in the paper: H-FOV from a range, a principal point near the centre,
-//! the five coefficients from the adaptive ranges, and a share without distortion.
+//! the five coefficients from the adaptive ranges, and a share without distortion; or, for
+//! a share of them, from real lenses (the lensfun profiles of [`super::real_lenses`]).
 
 use super::random::Rng;
+use super::real_lenses::LensProfile;
 use crate::{Camera, Distortion, Error, ImageSize, ShiftBudget};
 
 /// The ranges cameras are drawn from.
@@ -17,23 +19,44 @@ pub struct CameraRanges {
     pub max_shift_fraction: f64,
     /// Share of cameras with no distortion at all, in `[0, 1]`.
     pub zero_distortion_share: f64,
+    /// Share of the *distorted* cameras drawn from [`Self::real_lenses`] instead of the
+    /// adaptive ranges, in `[0, 1]` (0: the paper's sampler only). A real-lens camera takes
+    /// a profile at random, its focal length (H-FOV at this image's aspect, on the
+    /// crop factor's frame) within ±5 %, its radial terms ([`RadialFit`]) scaled by
+    /// `e^u`, `u` uniform in ±0.2, and tangential terms of standard deviation
+    /// [`Self::tangential_sigma`]; profiles whose H-FOV falls outside [`Self::hfov_deg`]
+    /// are drawn again.
+    ///
+    /// [`RadialFit`]: super::real_lenses::RadialFit
+    pub real_lens_share: f64,
+    /// The lens profiles real-lens cameras come from (the lensfun table, parsed by
+    /// [`parse_profiles`](super::real_lenses::parse_profiles)); empty by default.
+    pub real_lenses: &'static [LensProfile],
+    /// Standard deviation of `p1` and `p2` of real-lens cameras (calibrated lenses have
+    /// tangential terms of order 1e-3 and less).
+    pub tangential_sigma: f64,
 }
 
 impl Default for CameraRanges {
     /// 30°-150°, principal point within ±5 %, top-left shift up to 10 % of the width, one
-    /// camera in ten without distortion.
+    /// camera in ten without distortion, no real lenses (the paper's recipe).
     fn default() -> Self {
         CameraRanges {
             hfov_deg: [30.0, 150.0],
             principal_offset: 0.05,
             max_shift_fraction: 0.1,
             zero_distortion_share: 0.1,
+            real_lens_share: 0.0,
+            real_lenses: &[],
+            tangential_sigma: 5e-4,
         }
     }
 }
 
 /// Most cameras [`DatasetConfig::camera_of`](super::DatasetConfig::camera_of) draws before giving up.
 pub const MAX_CAMERA_ATTEMPTS: u32 = 20;
+/// Most lens profiles one real-lens draw tries for one inside the H-FOV range.
+const MAX_PROFILE_DRAWS: u32 = 200;
 
 impl CameraRanges {
     /// Checks the ranges.
@@ -56,6 +79,21 @@ impl CameraRanges {
         }
         if !(0.0..=1.0).contains(&self.zero_distortion_share) {
             return Err(Error::invalid("zero_distortion_share", "must be in [0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&self.real_lens_share) {
+            return Err(Error::invalid("real_lens_share", "must be in [0, 1]"));
+        }
+        if self.real_lens_share > 0.0 && self.real_lenses.is_empty() {
+            return Err(Error::invalid(
+                "real_lenses",
+                "a positive real_lens_share needs lens profiles",
+            ));
+        }
+        if !(self.tangential_sigma >= 0.0 && self.tangential_sigma.is_finite()) {
+            return Err(Error::invalid(
+                "tangential_sigma",
+                "must be non-negative and finite",
+            ));
         }
         Ok(())
     }
@@ -81,11 +119,59 @@ impl CameraRanges {
             if rng.unit() < self.zero_distortion_share {
                 return pinhole.with_distortion(Distortion::NONE);
             }
-            match pinhole.sample_distortion(size, &self.shift_budget(size), rng.inner()) {
+            // Only a positive share draws here, so the paper's recipe keeps its streams.
+            let drawn = if self.real_lens_share > 0.0 && rng.unit() < self.real_lens_share {
+                self.real_lens(size, cx, cy, rng)
+            } else {
+                pinhole.sample_distortion(size, &self.shift_budget(size), rng.inner())
+            };
+            match drawn {
                 Ok(camera) => return Ok(camera),
                 Err(e) => last = e,
             }
         }
         Err(last)
+    }
+
+    /// A camera of a real lens, as [`Self::real_lens_share`] describes.
+    fn real_lens(
+        &self,
+        size: ImageSize,
+        cx: f64,
+        cy: f64,
+        rng: &mut Rng,
+    ) -> Result<Camera<f64>, Error> {
+        let profiles = self.real_lenses;
+        let (w, h) = (f64::from(size.width), f64::from(size.height));
+        // Half the width in half-diagonals.
+        let half_width = w / w.hypot(h);
+        for _ in 0..MAX_PROFILE_DRAWS {
+            let profile = &profiles[rng.below(profiles.len() as u32) as usize];
+            let jitter = rng.uniform_f64(-0.05, 0.05).exp();
+            let Ok(fit) = profile.radial_fit() else {
+                continue;
+            };
+            let focal = profile.focal_over_half_diagonal() * fit.focal_scale * jitter;
+            let hfov = 2.0 * (half_width / focal).atan().to_degrees();
+            if !(self.hfov_deg[0]..=self.hfov_deg[1]).contains(&hfov) {
+                continue;
+            }
+            let scale = rng.uniform_f64(-0.2, 0.2).exp();
+            let radial = fit.at_focal(focal);
+            let distortion = Distortion {
+                k1: radial.k1 * scale,
+                k2: radial.k2 * scale,
+                k3: radial.k3 * scale,
+                p1: self.tangential_sigma * rng.normal(),
+                p2: self.tangential_sigma * rng.normal(),
+            };
+            let camera = Camera::from_hfov(hfov, size, cx, cy)?.with_distortion(distortion)?;
+            return if camera.image_in_domain(size) {
+                Ok(camera)
+            } else {
+                Err(Error::OutOfDomain)
+            };
+        }
+        Err(Error::OutOfDomain)
     }
 }

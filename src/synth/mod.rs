@@ -8,7 +8,8 @@
 //!
 //! - [`CameraRanges`]: H-FOV from a range, principal-point offsets, the five coefficients
 //!   from the adaptive ranges of [`Camera::sample_distortion`](crate::Camera::sample_distortion),
-//!   a share with zero distortion.
+//!   a share with zero distortion, and a share from real lenses ([`real_lenses`]: the
+//!   lensfun database's measured profiles).
 //! - [`Scene`]: a city of blocks with raised sidewalks, box buildings with window grids,
 //!   poles and signs, lane markings and zebra crossings; a camera pose on a vehicle;
 //!   sun, sky and fog. Rendering casts one ray per distorted (sub)pixel through the
@@ -31,6 +32,7 @@ mod cameras;
 mod city;
 mod dataset;
 mod random;
+pub mod real_lenses;
 mod render;
 mod shading;
 mod views;

@@ -41,6 +41,13 @@ impl Rng {
     pub(crate) fn below(&mut self, n: u32) -> u32 {
         self.0.next_below(n)
     }
+
+    /// A standard normal draw (Box-Muller).
+    pub(crate) fn normal(&mut self) -> f64 {
+        let u = self.unit().max(1e-12);
+        let v = self.unit();
+        (-2.0 * u.ln()).sqrt() * (core::f64::consts::TAU * v).cos()
+    }
 }
 
 /// `x.floor()` without a libm call (baseline x86-64 has no rounding instruction), for

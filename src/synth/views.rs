@@ -393,7 +393,7 @@ impl PhotoArtifacts {
                 || x + self.frame_px >= w
                 || y + self.frame_px >= h;
             for c in pixel.0.iter_mut() {
-                let noise = self.noise_sigma * gaussian(&mut rng);
+                let noise = self.noise_sigma * rng.normal() as f32;
                 let v = if frame {
                     f32::from(self.frame_level) + noise
                 } else {
@@ -413,13 +413,6 @@ impl PhotoArtifacts {
             .map_err(|_| Error::invalid("image", "JPEG decoding failed"))?
             .to_rgb8())
     }
-}
-
-/// A standard normal draw (Box-Muller).
-fn gaussian(rng: &mut Rng) -> f32 {
-    let u = rng.unit().max(1e-12);
-    let v = rng.unit();
-    ((-2.0 * u.ln()).sqrt() * (core::f64::consts::TAU * v).cos()) as f32
 }
 
 /// A barrel lens as real ones are: the image corner displaced by `corner_fraction` of the
