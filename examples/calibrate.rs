@@ -17,7 +17,9 @@
 //! `inconsistent`), `refine_confidence`, `refine_expected_error` (the error to expect at
 //! the image corners, a fraction of the width), the evidence `line_curves`, `line_segments`,
 //! `line_points`, `line_rms_before_px`, `line_rms_after_px`, `determined_parameters`, and
-//! `network`: the network's own camera (same keys) with its `distortion_scale`.
+//! `network`: the network's own camera (same keys) with its `distortion_scale`, and, for a
+//! model that predicts its uncertainty, `sigma`: one standard deviation of each of
+//! `hfov_deg`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (pixels).
 
 use std::process::ExitCode;
 
@@ -74,6 +76,15 @@ fn camera_json(camera: &Camera<f64>, size: ImageSize) -> serde_json::Value {
     })
 }
 
+/// The network's standard deviations in the camera file's units (degrees, pixels).
+fn sigma_json(sigma: &[f64; 8], size: ImageSize) -> serde_json::Value {
+    json!({
+        "hfov_deg": sigma[0].to_degrees(),
+        "k1": sigma[1], "k2": sigma[2], "k3": sigma[3], "p1": sigma[4], "p2": sigma[5],
+        "cx": sigma[6] * f64::from(size.width), "cy": sigma[7] * f64::from(size.height),
+    })
+}
+
 fn describe(label: &str, camera: &Camera<f64>, size: ImageSize) {
     let k = camera.intrinsics();
     let d = camera.distortion();
@@ -126,6 +137,9 @@ fn run(o: &Options) -> Result<(), String> {
         let mut v = camera_json(&camera, size);
         let mut network = camera_json(&estimate.camera, size);
         network["distortion_scale"] = json!(estimate.distortion_scale);
+        if let Some(sigma) = estimate.sigma {
+            network["sigma"] = sigma_json(&sigma, size);
+        }
         match &refinement {
             Some(r) => {
                 let e = &r.evidence;
@@ -150,6 +164,19 @@ fn run(o: &Options) -> Result<(), String> {
             println!("no IMAGE given: a synthetic street rendered through a known camera");
         }
         describe("network estimate", &estimate.camera, size);
+        if let Some(sigma) = estimate.sigma {
+            let v = sigma_json(&sigma, size);
+            println!(
+                "  one standard deviation: H-FOV {:.1}°, k1 {:.3}, k2 {:.3}, p1 {:.4}, p2 {:.4}, cx {:.1} px, cy {:.1} px",
+                v["hfov_deg"].as_f64().unwrap_or(f64::NAN),
+                sigma[1],
+                sigma[2],
+                sigma[4],
+                sigma[5],
+                v["cx"].as_f64().unwrap_or(f64::NAN),
+                v["cy"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
         if estimate.distortion_scale < 1.0 {
             println!(
                 "  (the predicted coefficients folded inside the image; scaled by {:.3} to keep it invertible)",

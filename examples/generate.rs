@@ -5,8 +5,14 @@
 //! cargo run --release --example generate -- --out DIR --count N --width W --height H --seed S
 //!     [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F]
 //!     [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S]
+//!     [--photo PHOTO]... [--photo-share F] [--artifact-share F]
 //!     [--supersampling N] [--noise SIGMA] [--quiet]
 //! ```
+//!
+//! `--photo-share F` re-images one of the `--photo` files (a random crop, scale and turn)
+//! through the camera instead of rendering a street for that share of the images;
+//! `--artifact-share F` gives that share a camera pipeline's vignetting, noise, thin dark
+//! frame and JPEG.
 //!
 //! `--real-lens-share F` draws that share of the distorted cameras from real lenses (the
 //! lensfun profiles of `brown_conrady::synth::real_lenses`, tangential terms of standard
@@ -38,12 +44,14 @@ struct Options {
     shard: (u64, u64),
     jobs: usize,
     textures: Vec<String>,
+    photos: Vec<String>,
     quiet: bool,
 }
 
 const USAGE: &str = "usage: generate --out DIR --count N --width W --height H --seed S \
 [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F] \
 [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S] \
+[--photo PHOTO]... [--photo-share F] [--artifact-share F] \
 [--supersampling N] [--noise SIGMA] [--quiet]";
 
 /// The repository's lensfun table (CC BY-SA 3.0), for the program's life.
@@ -66,6 +74,7 @@ fn parse() -> Result<Options, String> {
         shard: (0, 1),
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
         textures: Vec::new(),
+        photos: Vec::new(),
         quiet: false,
     };
     let c = &mut options.config;
@@ -96,6 +105,11 @@ fn parse() -> Result<Options, String> {
             "--zero-share" => c.cameras.zero_distortion_share = number(f, args.next())?,
             "--real-lens-share" => c.cameras.real_lens_share = number(f, args.next())?,
             "--tangential-sigma" => c.cameras.tangential_sigma = number(f, args.next())?,
+            "--photo" => options
+                .photos
+                .push(args.next().ok_or("--photo needs a file")?),
+            "--photo-share" => c.photo_share = number(f, args.next())?,
+            "--artifact-share" => c.artifact_share = number(f, args.next())?,
             "--supersampling" => c.render.supersampling = number(f, args.next())?,
             "--noise" => c.render.noise_sigma = number(f, args.next())?,
             "--quiet" => options.quiet = true,
@@ -167,16 +181,20 @@ impl Progress {
     }
 }
 
-fn run(options: &Options) -> Result<(), String> {
-    let textures = options
-        .textures
+fn open_all(paths: &[String]) -> Result<Vec<RgbImage>, String> {
+    paths
         .iter()
         .map(|path| {
             brown_conrady::image::open(path)
                 .map(|i| i.to_rgb8())
                 .map_err(|e| format!("{path}: {e}"))
         })
-        .collect::<Result<Vec<RgbImage>, String>>()?;
+        .collect()
+}
+
+fn run(options: &Options) -> Result<(), String> {
+    let textures = open_all(&options.textures)?;
+    let photos = open_all(&options.photos)?;
     let (shard, shards) = options.shard;
     let range = shard_range(options.count, shard, shards).map_err(|e| e.to_string())?;
     let images = std::path::Path::new(&options.out).join("images");
@@ -203,7 +221,7 @@ fn run(options: &Options) -> Result<(), String> {
                 let path = std::path::Path::new(&options.out).join(&file);
                 let written = options
                     .config
-                    .sample(index, &textures)
+                    .sample_with_photos(index, &textures, &photos)
                     .map_err(|e| format!("image {index}: {e}"))
                     .and_then(|s| {
                         s.image

@@ -4,8 +4,13 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
-//!     [--set boards|photos|streets]... [--dump DIR] [--json]
+//!     [--set boards|photos|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
 //! ```
+//!
+//! `--model` starts from another network than the shipped one. Each set also reports the
+//! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
+//! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width),
+//! the one whose mean error map scores best, as the baseline a network must beat.
 //!
 //! Each set draws barrel lenses as real ones are (corner displacement 1-5 % of the width,
 //! H-FOV 45-100°, k2 and k3 in calibrated proportions, tangential terms below 2e-3):
@@ -38,6 +43,7 @@ struct Options {
     seed: u64,
     sets: Vec<String>,
     dump: Option<String>,
+    model: Option<String>,
     json: bool,
 }
 
@@ -47,6 +53,7 @@ fn parse() -> Result<Options, String> {
         seed: 1,
         sets: Vec::new(),
         dump: None,
+        model: None,
         json: false,
     };
     let mut args = std::env::args().skip(1);
@@ -67,6 +74,7 @@ fn parse() -> Result<Options, String> {
             }
             "--dump" => o.dump = Some(args.next().ok_or("--dump needs a directory")?),
             "--json" => o.json = true,
+            "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             other => return Err(format!("unknown argument {other}")),
         }
     }
@@ -135,6 +143,22 @@ fn case(
     Ok(Some((image, camera)))
 }
 
+/// The fixed guesses for images of `size`: H-FOV, corner displacement (fraction of the
+/// width), the camera, and a zeroed sum of error maps.
+fn fixed_guesses(size: ImageSize) -> Result<Vec<(f64, f64, Camera<f64>, Vec<f64>)>, String> {
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let mut guesses = Vec::new();
+    for hfov in [50.0, 60.0, 70.0, 80.0, 90.0] {
+        let pinhole = Camera::from_hfov(hfov, size, 0.5 * (w - 1.0), 0.5 * (h - 1.0))
+            .map_err(|e| e.to_string())?;
+        for corner in [0.01, 0.02, 0.03, 0.04] {
+            let camera = barrel_lens(&pinhole, size, corner, 0).map_err(|e| e.to_string())?;
+            guesses.push((hfov, corner, camera, vec![0.0; size.pixel_count()]));
+        }
+    }
+    Ok(guesses)
+}
+
 /// The paper's figure for a sum of error maps over `n` images.
 fn worst_line(sum: &[f64], n: usize, size: ImageSize) -> f64 {
     let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1) as f64).collect();
@@ -156,7 +180,11 @@ struct Tally {
 }
 
 fn run(o: &Options) -> Result<serde_json::Value, String> {
-    let estimator = Estimator::shipped().map_err(|e| e.to_string())?;
+    let estimator = match &o.model {
+        Some(path) => Estimator::from_path(path),
+        None => Estimator::shipped(),
+    }
+    .map_err(|e| e.to_string())?;
     let photos = [
         data("brick.png")?,
         data("rocket.jpg")?,
@@ -167,6 +195,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
         let mut size = None;
         let (mut n, mut skipped) = (0, 0);
+        let mut guesses: Vec<(f64, f64, Camera<f64>, Vec<f64>)> = Vec::new();
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
             let Some((image, truth)) = case(set, seed, &photos)? else {
@@ -203,6 +232,13 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 .map_err(|e| e.to_string())?
                 .camera;
             let mut errors = vec![0.0; s.pixel_count()];
+            if guesses.is_empty() {
+                guesses = fixed_guesses(s)?;
+            }
+            for (_, _, guess, sum) in &mut guesses {
+                error_map(&truth, guess, s, &mut errors).map_err(|e| e.to_string())?;
+                accumulate(sum, &errors).map_err(|e| e.to_string())?;
+            }
             for (start, first) in STARTS.iter().zip([zero, truth, network]) {
                 let tally = tallies.entry(start).or_default();
                 if tally.before.is_empty() {
@@ -243,6 +279,21 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         }
         let Some(size) = size else { continue };
         let mut set_report = serde_json::Map::new();
+        let (hfov, corner, best) = guesses
+            .iter()
+            .map(|(hfov, corner, _, sum)| (*hfov, *corner, worst_line(sum, n, size)))
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        if !o.json {
+            println!(
+                "{set:8} best fixed guess (H-FOV {hfov}°, corner {:.0} % of the width): worst line error {best:.4}",
+                corner * 100.0
+            );
+        }
+        set_report.insert(
+            "best_fixed_guess".into(),
+            json!({"hfov_deg": hfov, "corner_fraction": corner, "worst_line_error": best}),
+        );
         for (start, t) in &tallies {
             let (before, after) = (
                 worst_line(&t.before, n, size),

@@ -256,6 +256,27 @@ enum bc_status bc_estimator_estimate_u8(const struct bc_estimator *est, const ui
 #endif
 
 #if defined(BC_FEATURE_ONNX)
+// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
+// and the network's standard deviation of each of its eight parameters into `sigma[0..8]`
+// (may be NULL): H-FOV in radians, k1, k2, k3, p1, p2, then cx / width and cy / height.
+// Models without an uncertainty output (`bc_estimator_has_uncertainty` is 0) write NaN
+// there: the model does not say. Nothing is written on failure.
+//
+// # Safety
+// As `bc_estimator_estimate_u8`; `sigma` is NULL or points to 8 writable doubles.
+enum bc_status bc_estimator_estimate_sigma_u8(const struct bc_estimator *est, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, struct bc_camera *out, double *sigma);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+// 1 when the estimator's model predicts its own uncertainty (a second output `sigma`),
+// 0 when it does not or `est` is NULL.
+//
+// # Safety
+// `est` is NULL or comes from `bc_estimator_new` and is not freed.
+int32_t bc_estimator_has_uncertainty(const struct bc_estimator *est);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
 // Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does, then refines
 // the prediction with the photo's straight lines (`bc_refine_u8`), into `*out`. `options`
 // NULL means the defaults; `report` may be NULL, and otherwise also receives the

@@ -36,6 +36,13 @@ pub struct ModelInfo {
     pub normalization: ParameterNormalization,
     /// The backbone's name (`compact`, `resnet34`), if the file says.
     pub backbone: Option<String>,
+    /// Whether the graph has a second output, `sigma` `[1, 8]`: a standard deviation per
+    /// parameter, in the units of the normalized outputs.
+    pub uncertainty: bool,
+    /// How the photo becomes the input (metadata `resize`): `true` for `letterbox` (scaled
+    /// to fit, aspect kept, centred on mid-grey 0.5), `false` for `squash` or no key
+    /// (scaled to the input size whatever the aspect).
+    pub letterbox: bool,
 }
 
 /// One prediction.
@@ -52,6 +59,10 @@ pub struct Estimate {
     /// factor in `[0, 1)` they were scaled by to make it so
     /// ([`Camera::scaled_into_domain`]).
     pub distortion_scale: f64,
+    /// The network's standard deviation of each of `parameters`, in their units (radians
+    /// for the H-FOV, fractions of the size for the principal point), for models that
+    /// predict one ([`ModelInfo::uncertainty`]); `None` otherwise.
+    pub sigma: Option<[f64; PARAMETER_COUNT]>,
 }
 
 /// A network prediction and its plumb-line refinement.
@@ -122,16 +133,17 @@ impl Estimator {
         let proto = onnx
             .proto_model_for_read(&mut &bytes[..])
             .map_err(|_| invalid_model("not an ONNX file (truncated or corrupt)"))?;
-        let info = read_metadata(&proto.metadata_props)?;
+        let mut info = read_metadata(&proto.metadata_props)?;
         check_declared_inputs(&proto, &info)?;
         let model = onnx
             .model_for_proto_model(&proto)
             .map_err(|_| invalid_model("the graph cannot be read"))?;
-        if model.inputs.len() != 2 || model.outputs.len() != 1 {
+        if model.inputs.len() != 2 || !(1..=2).contains(&model.outputs.len()) {
             return Err(invalid_model(
-                "needs two inputs (image, size) and one output",
+                "needs two inputs (image, size) and one output (or two, with sigma)",
             ));
         }
+        info.uncertainty = model.outputs.len() == 2;
         let (w, h) = (info.input_width as usize, info.input_height as usize);
         let typed = model
             .with_input_fact(0, f32::fact([1, 1, h, w]).into())
@@ -142,12 +154,13 @@ impl Estimator {
                     "inputs are not image [1, 1, H, W] and size [1, 2] as the metadata says",
                 )
             })?;
-        let output = typed
-            .output_fact(0)
-            .map_err(|_| invalid_model("the output cannot be typed"))?;
-        let shape = output.shape.as_concrete();
-        if shape != Some(&[1, PARAMETER_COUNT][..]) {
-            return Err(invalid_model("the output is not [1, 8]"));
+        for slot in 0..typed.outputs.len() {
+            let output = typed
+                .output_fact(slot)
+                .map_err(|_| invalid_model("the output cannot be typed"))?;
+            if output.shape.as_concrete() != Some(&[1, PARAMETER_COUNT][..]) {
+                return Err(invalid_model("an output is not [1, 8]"));
+            }
         }
         let plan = typed
             .into_runnable()
@@ -252,6 +265,18 @@ impl Estimator {
         image: &[f32],
         size: [f32; 2],
     ) -> Result<[f32; PARAMETER_COUNT], Error> {
+        Ok(self.run_network_with_sigma(image, size)?.0)
+    }
+
+    /// [`Estimator::run_network`], with the `sigma` output of a model that has one.
+    ///
+    /// # Errors
+    /// As [`Estimator::run_network`].
+    pub fn run_network_with_sigma(
+        &self,
+        image: &[f32],
+        size: [f32; 2],
+    ) -> Result<([f32; PARAMETER_COUNT], Option<[f32; PARAMETER_COUNT]>), Error> {
         let (w, h) = (
             self.info.input_width as usize,
             self.info.input_height as usize,
@@ -275,26 +300,42 @@ impl Estimator {
                 Tensor::from(size_input).into()
             ))
             .map_err(|_| invalid_model("the network failed to run"))?;
-        let view = outputs[0]
-            .to_array_view::<f32>()
-            .map_err(|_| invalid_model("the output is not f32"))?;
-        let mut out = [0f32; PARAMETER_COUNT];
-        for (slot, value) in out.iter_mut().zip(view.iter()) {
-            *slot = *value;
-        }
-        Ok(out)
+        let read = |slot: usize| -> Result<[f32; PARAMETER_COUNT], Error> {
+            let view = outputs[slot]
+                .to_array_view::<f32>()
+                .map_err(|_| invalid_model("the output is not f32"))?;
+            let mut out = [0f32; PARAMETER_COUNT];
+            for (value, got) in out.iter_mut().zip(view.iter()) {
+                *value = *got;
+            }
+            Ok(out)
+        };
+        let sigma = if outputs.len() > 1 {
+            Some(read(1)?)
+        } else {
+            None
+        };
+        Ok((read(0)?, sigma))
     }
 
     /// The estimate from a luma plane (`f32` grey levels in `[0, 255]`).
     pub(crate) fn estimate_gray(&self, gray: &[f32], size: ImageSize) -> Result<Estimate, Error> {
         let input = network_input(gray, size, &self.info);
         let s = self.info.size_scale;
-        let raw = self.run_network(
+        let (raw, raw_sigma) = self.run_network_with_sigma(
             &input,
             [size.width as f32 / s[0], size.height as f32 / s[1]],
         )?;
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
+        let scale = self.info.normalization.scale;
+        let sigma: Option<[f64; PARAMETER_COUNT]> =
+            raw_sigma.map(|v| core::array::from_fn(|i| f64::from(v[i]) * scale[i]));
+        if sigma.is_some_and(|v| !v.iter().all(|s| s.is_finite() && *s >= 0.0)) {
+            return Err(invalid_model(
+                "the network predicted a negative or non-finite sigma",
+            ));
+        }
         let predicted = parameters
             .to_camera(size)
             .map_err(|_| invalid_model("the network predicted an impossible camera"))?;
@@ -304,12 +345,14 @@ impl Estimator {
             size,
             parameters,
             distortion_scale,
+            sigma,
         })
     }
 }
 
 /// The network's input: gray (ITU-R 601 luma, as PIL's `L`), area-averaged down to the
-/// model's input size, scaled to `[0, 1]`.
+/// model's input size (or, for a letterbox model, to the largest size of the photo's aspect
+/// that fits it, centred on mid-grey: see [`letterbox_placement`]), scaled to `[0, 1]`.
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] for a bad layout or too short a buffer.
@@ -324,24 +367,46 @@ pub fn preprocess(
     Ok(network_input(&gray, size, info))
 }
 
-/// A luma plane area-averaged down to the model's input size, scaled to `[0, 1]`.
+/// The grey level of a letterbox model's padding, in `[0, 1]`.
+pub const LETTERBOX_PAD: f32 = 0.5;
+
+/// Where a letterbox model puts a photo of `size` in its `input_width × input_height`
+/// input: `(x, y, width, height)`, the photo scaled by `min(W/w, H/h)`, each side rounded
+/// half up and at least 1, placed at the centre (offsets rounded down). `training/train.py`
+/// does the same.
+#[must_use]
+pub fn letterbox_placement(size: ImageSize, info: &ModelInfo) -> (usize, usize, usize, usize) {
+    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (ow, oh) = (info.input_width as usize, info.input_height as usize);
+    let scale = (ow as f64 / w).min(oh as f64 / h);
+    let side = |v: f64, max: usize| ((v * scale + 0.5).floor() as usize).clamp(1, max);
+    let (cw, ch) = (side(w, ow), side(h, oh));
+    ((ow - cw) / 2, (oh - ch) / 2, cw, ch)
+}
+
+/// A luma plane area-averaged down to the model's input, scaled to `[0, 1]`.
 fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     let (w, h) = (size.width as usize, size.height as usize);
     let (ow, oh) = (info.input_width as usize, info.input_height as usize);
-    let horizontal = box_weights(w, ow);
-    let vertical = box_weights(h, oh);
+    let (x0, y0, cw, ch) = if info.letterbox {
+        letterbox_placement(size, info)
+    } else {
+        (0, 0, ow, oh)
+    };
+    let horizontal = box_weights(w, cw);
+    let vertical = box_weights(h, ch);
     // Rows first, then columns: a separable box filter with fractional coverage.
-    let mut rows = vec![0f32; ow * h];
+    let mut rows = vec![0f32; cw * h];
     for y in 0..h {
         for (x, taps) in horizontal.iter().enumerate() {
-            rows[y * ow + x] = taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum();
+            rows[y * cw + x] = taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum();
         }
     }
-    let mut out = vec![0f32; ow * oh];
+    let mut out = vec![LETTERBOX_PAD; ow * oh];
     for (y, taps) in vertical.iter().enumerate() {
-        for x in 0..ow {
-            let v: f32 = taps.iter().map(|&(i, wt)| wt * rows[i * ow + x]).sum();
-            out[y * ow + x] = v / 255.0;
+        for x in 0..cw {
+            let v: f32 = taps.iter().map(|&(i, wt)| wt * rows[i * cw + x]).sum();
+            out[(y0 + y) * ow + x0 + x] = v / 255.0;
         }
     }
     out
@@ -449,6 +514,16 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
         size_scale: [sw as f32, sh as f32],
         normalization,
         backbone: get("backbone").map(str::to_owned),
+        uncertainty: false,
+        letterbox: match get("resize").map(str::trim) {
+            None | Some("squash") => false,
+            Some("letterbox") => true,
+            Some(_) => {
+                return Err(invalid_model(
+                    "metadata `resize` is neither `squash` nor `letterbox`",
+                ))
+            }
+        },
     })
 }
 
@@ -541,5 +616,37 @@ mod tests {
         assert_eq!(parse_number_list("1, 2"), None);
         assert_eq!(parse_number_list("[1, x]"), None);
         assert_eq!(parse_number_list("[1, NaN]"), None);
+    }
+
+    #[test]
+    fn a_letterbox_keeps_the_aspect_and_pads_with_mid_grey() {
+        let mut info = Estimator::shipped().unwrap().info().clone();
+        info.input_width = 192;
+        info.input_height = 108;
+        info.letterbox = true;
+        let at = |w, h| letterbox_placement(ImageSize::new(w, h).unwrap(), &info);
+        assert_eq!(at(640, 480), (24, 0, 144, 108));
+        assert_eq!(at(1920, 1080), (0, 0, 192, 108));
+        assert_eq!(at(480, 640), (55, 0, 81, 108));
+        assert_eq!(at(4000, 10), (0, 53, 192, 1));
+        // A 4:3 photo, left half black and right half white: the content keeps the edge in
+        // its middle, the bars are mid-grey.
+        let size = ImageSize::new(640, 480).unwrap();
+        let gray: Vec<f32> = (0..640 * 480)
+            .map(|i| if i % 640 < 320 { 0.0 } else { 255.0 })
+            .collect();
+        let input = network_input(&gray, size, &info);
+        let row = &input[50 * 192..51 * 192];
+        assert!(row[..24]
+            .iter()
+            .chain(&row[168..])
+            .all(|&v| v == LETTERBOX_PAD));
+        assert!(row[24..96].iter().all(|&v| v == 0.0), "{:?}", &row[24..100]);
+        assert!(row[96..168].iter().all(|&v| v == 1.0));
+        // Squashed, the same photo fills the width.
+        info.letterbox = false;
+        let squashed = network_input(&gray, size, &info);
+        assert_eq!(squashed[50 * 192], 0.0);
+        assert_eq!(squashed[50 * 192 + 191], 1.0);
     }
 }

@@ -19,26 +19,78 @@ fn check_input(width: u32, height: u32) -> Vec<f32> {
         .collect()
 }
 
-fn pytorch_output(check_json: &std::path::Path) -> Vec<f32> {
+/// PyTorch's `key` output (`output`, or `sigma` where the model has one) of a check file.
+fn pytorch_output(check_json: &std::path::Path, key: &str) -> Option<Vec<f32>> {
     let text = std::fs::read_to_string(check_json).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["output"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() as f32)
-        .collect()
+    Some(
+        v.get(key)?
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap() as f32)
+            .collect(),
+    )
 }
 
 fn assert_agrees_with_pytorch(estimator: &Estimator, check_json: &std::path::Path) {
     let info = estimator.info();
     let input = check_input(info.input_width, info.input_height);
-    let got = estimator.run_network(&input, [0.25, 0.25]).unwrap();
-    let want = pytorch_output(check_json);
+    let (got, got_sigma) = estimator
+        .run_network_with_sigma(&input, [0.25, 0.25])
+        .unwrap();
+    let want = pytorch_output(check_json, "output").unwrap();
     assert_eq!(want.len(), 8);
     for (g, w) in got.iter().zip(&want) {
         assert!((g - w).abs() <= 1e-4, "tract {got:?} vs torch {want:?}");
     }
+    let want_sigma = pytorch_output(check_json, "sigma");
+    assert_eq!(got_sigma.is_some(), want_sigma.is_some());
+    assert_eq!(info.uncertainty, want_sigma.is_some());
+    if let (Some(got), Some(want)) = (got_sigma, want_sigma) {
+        for (g, w) in got.iter().zip(&want) {
+            assert!(
+                (g - w).abs() <= 1e-4 * w.abs().max(1.0),
+                "sigma {got:?} vs {want:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_model_with_uncertainty_reports_sigma_in_the_parameters_units() {
+    let estimator = Estimator::from_path(models_dir().join("tiny-sigma.onnx")).unwrap();
+    let info = estimator.info().clone();
+    assert!(info.uncertainty && info.letterbox);
+    assert_agrees_with_pytorch(&estimator, &models_dir().join("tiny-sigma.check.json"));
+    // A 4:3 photo through the letterbox: the sigma output times the metadata's scale.
+    let (w, h) = (64u32, 48u32);
+    let photo: Vec<u8> = (0..w * h).map(|i| (i * 37 % 251) as u8).collect();
+    let estimate = estimator.estimate_u8(&photo, w, h, w as usize, 1).unwrap();
+    let size = ImageSize::new(w, h).unwrap();
+    let input = preprocess(&photo, size, w as usize, 1, &info).unwrap();
+    let s = info.size_scale;
+    let (_, raw) = estimator
+        .run_network_with_sigma(&input, [w as f32 / s[0], h as f32 / s[1]])
+        .unwrap();
+    let sigma = estimate.sigma.unwrap();
+    for i in 0..8 {
+        let want = f64::from(raw.unwrap()[i]) * info.normalization.scale[i];
+        assert!(
+            (sigma[i] - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{sigma:?}"
+        );
+        assert!(sigma[i] > 0.0);
+    }
+    // The shipped model (without the output) says so.
+    assert!(Estimator::shipped().unwrap().info().uncertainty == shipped_check_has_sigma());
+}
+
+/// Whether the shipped model's check file has a `sigma` output.
+fn shipped_check_has_sigma() -> bool {
+    let check =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/dbc-compact.check.json");
+    pytorch_output(&check, "sigma").is_some()
 }
 
 #[test]

@@ -30,6 +30,18 @@ class Tiny(nn.Module):
         return self.head(torch.cat([x, size], dim=1))
 
 
+class TinySigma(nn.Module):
+    """Tiny with a second output: a standard deviation per parameter."""
+
+    def __init__(self):
+        super().__init__()
+        self.net = Tiny(outputs=16)
+
+    def forward(self, image, size):
+        out = self.net(image, size)
+        return out[:, :8], torch.exp(out[:, 8:])
+
+
 def main():
     torch.manual_seed(7)
     os.makedirs(OUT, exist_ok=True)
@@ -45,6 +57,10 @@ def main():
     wrong_size = dict(meta, input_width="40")
     train.export_onnx(tiny, os.path.join(OUT, "wrong-input-size.onnx"), WIDTH, HEIGHT,
                       wrong_size)
+    sigma_meta = train.metadata_for(WIDTH, HEIGHT, mean, scale, "tiny-sigma",
+                                    {"note": "test model"}, letterbox=True)
+    train.export_onnx(TinySigma().eval(), os.path.join(OUT, "tiny-sigma.onnx"), WIDTH, HEIGHT,
+                      sigma_meta)
     for name in ["missing-mean", "five-outputs", "wrong-input-size"]:
         os.remove(os.path.join(OUT, name + ".check.json"))
 

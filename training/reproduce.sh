@@ -1,19 +1,31 @@
 #!/usr/bin/env bash
-# Reproduces models/dbc-compact.onnx from the data generator: two datasets of the
-# generate example (mixed sizes), then training/train.py with the shipped settings.
+# Reproduces models/dbc-compact.onnx: the training photographs (training/photos.sh, from
+# PyPI wheels), three datasets of the generate example (16:9, 4:3 and 3:2; streets and
+# re-imaged photographs through real lenses and the paper's ranges, with camera artifacts),
+# then training/train.py with the shipped settings.
 #
 #   bash training/reproduce.sh [DATA_DIR]      (default: target/dbc-data)
 #
-# On the 2-core CPU of our CI machine: about 4 minutes of generation, about 35 minutes of
-# training. With a GPU or under torchrun the same command line of train.py works.
+# Resumable: datasets already written are kept, and training resumes from its checkpoint
+# (DATA_DIR/checkpoint.pt, written after every epoch), so a session that stops can run the
+# same command again. On the 2-core CPU of our CI machine: about 5 minutes of generation,
+# about 40 minutes of training. With a GPU or under torchrun the same train.py line works.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data="${1:-target/dbc-data}"
 cargo build --release --example generate
-./target/release/examples/generate --out "$data/dbc" --count 6000 --width 320 --height 180 --seed 2026
-./target/release/examples/generate --out "$data/dbc43" --count 3000 --width 256 --height 192 --seed 2027
-./target/release/examples/generate --out "$data/dbc-b" --count 6000 --width 320 --height 180 --seed 2030
-./target/release/examples/generate --out "$data/dbc43-b" --count 3000 --width 256 --height 192 --seed 2031
-python3 training/train.py --data "$data/dbc" "$data/dbc43" "$data/dbc-b" "$data/dbc43-b" \
+[ -d "$data/photos" ] || bash training/photos.sh "$data/photos"
+photos=()
+for p in "$data"/photos/*; do photos+=(--photo "$p" --texture "$p"); done
+mix=(--real-lens-share 0.7 --photo-share 0.5 --artifact-share 0.5 "${photos[@]}")
+dataset() { # DIR COUNT WIDTH HEIGHT SEED
+    [ -f "$data/$1/labels.jsonl" ] && return
+    ./target/release/examples/generate --out "$data/$1" --count "$2" --width "$3" \
+        --height "$4" --seed "$5" "${mix[@]}" --quiet
+}
+dataset real169 8000 320 180 3026
+dataset real43 4000 256 192 3027
+dataset real32 2000 288 192 3028
+python3 training/train.py --data "$data/real169" "$data/real43" "$data/real32" \
     --out models/dbc-compact.onnx --epochs 20 --batch 64 --lr 2e-3 --seed 2026 --threads 2 \
-    --targets corner --target-clip 4
+    --targets corner --target-clip 4 --letterbox --uncertainty --checkpoint "$data/checkpoint.pt"

@@ -26,20 +26,47 @@ import torch.nn as nn
 import torch.nn.functional as F
 from PIL import Image
 
-# Network input: grayscale, area-downscaled to this size whatever the photo's size; the
-# photo's own size reaches the head as (width / SIZE_SCALE[0], height / SIZE_SCALE[1]).
+# Network input: grayscale, area-downscaled to this size (squashed, or with --letterbox
+# scaled to fit with the aspect kept and centred on mid-grey); the photo's own size reaches
+# the head as (width / SIZE_SCALE[0], height / SIZE_SCALE[1]).
 INPUT_WIDTH, INPUT_HEIGHT = 192, 108
+LETTERBOX_PAD = 0.5
 SIZE_SCALE = (1920.0, 1080.0)
 PIXEL_MEAN, PIXEL_STD = 0.5, 0.25
 OUTPUT_ORDER = ["hfov_rad", "k1", "k2", "k3", "p1", "p2", "cx_over_width", "cy_over_height"]
 
 
-def preprocess(image: Image.Image) -> np.ndarray:
-    """Grayscale (ITU-R 601 luma), box-filtered resize, scaled to [0, 1]: the same steps
-    as `brown_conrady::estimator::preprocess`."""
+def letterbox_placement(width, height):
+    """(x, y, w, h) of a photo in a letterbox input, as
+    `brown_conrady::estimator::letterbox_placement`: scaled by min(W/w, H/h), each side
+    rounded half up and at least 1, centred (offsets rounded down)."""
+    scale = min(INPUT_WIDTH / width, INPUT_HEIGHT / height)
+    cw = min(max(int(math.floor(width * scale + 0.5)), 1), INPUT_WIDTH)
+    ch = min(max(int(math.floor(height * scale + 0.5)), 1), INPUT_HEIGHT)
+    return (INPUT_WIDTH - cw) // 2, (INPUT_HEIGHT - ch) // 2, cw, ch
+
+
+def preprocess(image: Image.Image, letterbox: bool) -> np.ndarray:
+    """Grayscale (ITU-R 601 luma), box-filtered resize: the same steps as
+    `brown_conrady::estimator::preprocess`, as uint8 levels. With `letterbox` the photo
+    fills only its placement; `pad` sets the rest to LETTERBOX_PAD at batch time."""
     gray = image.convert("L")
-    small = gray.resize((INPUT_WIDTH, INPUT_HEIGHT), Image.Resampling.BOX)
-    return np.asarray(small, dtype=np.uint8)
+    x, y, w, h = (letterbox_placement(*gray.size) if letterbox
+                  else (0, 0, INPUT_WIDTH, INPUT_HEIGHT))
+    canvas = np.zeros((INPUT_HEIGHT, INPUT_WIDTH), dtype=np.uint8)
+    canvas[y:y + h, x:x + w] = np.asarray(gray.resize((w, h), Image.Resampling.BOX))
+    return canvas
+
+
+def pad(batch: torch.Tensor, width, height, letterbox: bool) -> torch.Tensor:
+    """Sets a batch's letterbox bars (all its images have the size width x height) to
+    LETTERBOX_PAD."""
+    if letterbox:
+        x, y, w, h = letterbox_placement(width, height)
+        inside = torch.zeros_like(batch, dtype=torch.bool)
+        inside[..., y:y + h, x:x + w] = True
+        batch = torch.where(inside, batch, torch.full_like(batch, LETTERBOX_PAD))
+    return batch
 
 
 def targets_of(label: dict) -> list:
@@ -50,7 +77,7 @@ def targets_of(label: dict) -> list:
     ]
 
 
-def load(dirs):
+def load(dirs, letterbox):
     """All images of the given dataset directories, preprocessed, with their labels."""
     images, sizes, targets, splits = [], [], [], []
     for d in dirs:
@@ -58,7 +85,7 @@ def load(dirs):
             for line in f:
                 label = json.loads(line)
                 with Image.open(os.path.join(d, label["file"])) as im:
-                    images.append(preprocess(im))
+                    images.append(preprocess(im, letterbox))
                 sizes.append((label["width"], label["height"]))
                 targets.append(targets_of(label))
                 splits.append(label["split"])
@@ -131,19 +158,46 @@ class ResNet34(nn.Module):
         return torch.flatten(self.pool(self.blocks(self.stem(x))), 1)
 
 
-class DeepBrownConrady(nn.Module):
-    """Backbone features ++ normalized image size -> regression head (normalized targets)."""
+N_OUT = len(OUTPUT_ORDER)
+LOG_SIGMA_RANGE = (-7.0, 3.0)
 
-    def __init__(self, backbone: str):
+
+class DeepBrownConrady(nn.Module):
+    """Backbone features ++ normalized image size -> regression head (normalized targets).
+    With `uncertainty` the head also gives a log standard deviation per target: in eval
+    mode the model returns (targets, standard deviations)."""
+
+    def __init__(self, backbone: str, uncertainty: bool = False):
         super().__init__()
         self.backbone = CompactNet() if backbone == "compact" else ResNet34()
+        self.uncertainty = uncertainty
         n = self.backbone.feature_count + 2
         self.head = nn.Sequential(nn.Linear(n, 256), nn.ReLU(inplace=True),
-                                  nn.Linear(256, len(OUTPUT_ORDER)))
+                                  nn.Linear(256, N_OUT * (2 if uncertainty else 1)))
 
-    def forward(self, image, size):
+    def raw(self, image, size):
+        """Means, then log standard deviations (with `uncertainty`)."""
         x = (image - PIXEL_MEAN) / PIXEL_STD
         return self.head(torch.cat([self.backbone(x), size], dim=1))
+
+    def forward(self, image, size):
+        out = self.raw(image, size)
+        if self.training or not self.uncertainty:
+            return out
+        return out[:, :N_OUT], torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE))
+
+
+def loss_of(out, y):
+    """MSE on the means; with standard deviations, plus their Gaussian negative
+    log-likelihood given the means held fixed, so the uncertainty does not change what
+    the means learn."""
+    mu = out[:, :N_OUT]
+    loss = F.mse_loss(mu, y)
+    if out.shape[1] > N_OUT:
+        log_sigma = out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE)
+        z2 = (y - mu.detach()) ** 2 * torch.exp(-2 * log_sigma)
+        loss = loss + (log_sigma + 0.5 * z2).mean()
+    return loss
 
 
 def corner_powers(hfov, aspect):
@@ -171,15 +225,22 @@ class CornerTargets(nn.Module):
 
     def forward(self, image, size):
         """In training mode the normalized corner effects (what the loss sees); in eval mode
-        (validation, export) the paper's normalized targets."""
+        (validation, export) the paper's normalized targets (and, with uncertainty, their
+        standard deviations in the same units, through the predicted H-FOV's powers)."""
+        out = self.net.raw(image, size)
         if self.training:
-            return self.net(image, size)
-        c = self.net(image, size) * self.corner_scale + self.corner_mean
+            return out
+        c = out[:, :N_OUT] * self.corner_scale + self.corner_mean
         hfov = c[:, 0].clamp(0.05, 3.0)
         aspect = (size[:, 1] / size[:, 0]) * (SIZE_SCALE[1] / SIZE_SCALE[0])
-        values = c / corner_powers(hfov, aspect)
+        powers = corner_powers(hfov, aspect)
+        values = c / powers
         values = torch.cat([hfov[:, None], values[:, 1:]], dim=1)
-        return (values - self.mean) / self.scale
+        normalized = (values - self.mean) / self.scale
+        if not self.net.uncertainty:
+            return normalized
+        sigma = torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE)) * self.corner_scale
+        return normalized, sigma / powers / self.scale
 
 
 def batches_by_size(indices, sizes, batch, rng):
@@ -206,7 +267,14 @@ def main():
     ap.add_argument("--weight-decay", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--threads", type=int, default=0, help="CPU threads (0: torch default)")
-    ap.add_argument("--checkpoint", help="also save the PyTorch weights here")
+    ap.add_argument("--checkpoint", help="save the PyTorch weights, optimizer and schedule "
+                    "here after every epoch, and resume from it when it exists")
+    ap.add_argument("--uncertainty", action="store_true",
+                    help="also predict a standard deviation per target (Gaussian negative "
+                         "log-likelihood; a second ONNX output `sigma`)")
+    ap.add_argument("--letterbox", action="store_true",
+                    help="keep the photo's aspect: scale it to fit the input, centred on "
+                         "mid-grey (metadata resize=letterbox); default: squash")
     ap.add_argument("--targets", choices=["paper", "corner"], default="corner",
                     help="regress the paper's coefficients, or their effect at the image corner "
                          "(converted back inside the exported graph)")
@@ -229,7 +297,7 @@ def main():
     torch.manual_seed(args.seed)
     rng = random.Random(args.seed)
 
-    images, sizes, targets, splits = load(args.data)
+    images, sizes, targets, splits = load(args.data, args.letterbox)
     train = np.flatnonzero(splits == "train")
     val = np.flatnonzero(splits == "val")
     mean = targets[train].mean(axis=0)
@@ -249,7 +317,7 @@ def main():
         print(f"{len(images)} images: {len(train)} train, {len(val)} val; device {device}, "
               f"{world} process(es), backbone {args.backbone}", flush=True)
 
-    model = DeepBrownConrady(args.backbone)
+    model = DeepBrownConrady(args.backbone, args.uncertainty)
     if args.targets == "corner":
         model = CornerTargets(model, fit_mean, fit_scale, mean, scale)
     model = model.to(device)
@@ -258,13 +326,25 @@ def main():
     milestones = [args.epochs // 3, 2 * args.epochs // 3]  # the paper: 20 and 40 of 60
     sched = torch.optim.lr_scheduler.MultiStepLR(opt, milestones, gamma=0.1)
     to_tensor = lambda idx: (  # noqa: E731
-        torch.from_numpy(images[idx]).float().div_(255).unsqueeze(1).to(device),
+        pad(torch.from_numpy(images[idx]).float().div_(255).unsqueeze(1),
+            *sizes[idx[0]], args.letterbox).to(device),
         torch.from_numpy(size_input[idx]).to(device),
         torch.from_numpy(fit_normalized[idx]).to(device),
         torch.from_numpy(normalized[idx]).to(device))
 
-    start = time.time()
-    for epoch in range(args.epochs):
+    start, first_epoch, spent = time.time(), 0, 0.0
+    if args.checkpoint and os.path.exists(args.checkpoint):
+        state = torch.load(args.checkpoint, weights_only=False)
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        sched.load_state_dict(state["schedule"])
+        rng.setstate(state["rng"])
+        torch.set_rng_state(state["torch_rng"])
+        first_epoch, spent = state["epoch"], state["seconds"]
+        if rank == 0:
+            print(f"resumed from {args.checkpoint} after epoch {first_epoch}", flush=True)
+    start -= spent
+    for epoch in range(first_epoch, args.epochs):
         net.train()
         plan = batches_by_size(list(train), sizes, args.batch, rng)
         # Every process takes the same number of batches (DDP synchronizes each step).
@@ -272,7 +352,7 @@ def main():
         total, count = 0.0, 0
         for idx in plan:
             x, s, y, _ = to_tensor(idx)
-            loss = F.mse_loss(net(x, s), y)
+            loss = loss_of(net(x, s), y)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -280,21 +360,33 @@ def main():
         sched.step()
         net.eval()
         with torch.no_grad():
-            val_loss = 0.0
+            val_loss, z2 = 0.0, torch.zeros(N_OUT)
             for idx in batches_by_size(list(val), sizes, 256, rng):
                 x, s, _, y = to_tensor(idx)
-                val_loss += F.mse_loss(model(x, s), y, reduction="sum").item() / len(OUTPUT_ORDER)
+                out = model(x, s)
+                pred = out[0] if isinstance(out, tuple) else out
+                val_loss += F.mse_loss(pred, y, reduction="sum").item() / N_OUT
+                if isinstance(out, tuple):
+                    z2 += (((y - pred) / out[1]) ** 2).clamp(max=100).sum(dim=0).cpu()
             val_loss /= len(val)
+            calibration = ("" if not args.uncertainty else
+                           ", val mean z² per target " +
+                           " ".join(f"{v:.2f}" for v in (z2 / len(val)).tolist()))
         if rank == 0:
             print(f"epoch {epoch + 1}/{args.epochs}: train loss {total / count:.4f}, "
-                  f"val mse {val_loss:.4f} (paper targets), {time.time() - start:.0f} s",
-                  flush=True)
+                  f"val mse {val_loss:.4f} (paper targets){calibration}, "
+                  f"{time.time() - start:.0f} s", flush=True)
+            if args.checkpoint:
+                # Written whole, then renamed: a session that stops mid-write keeps the last.
+                torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(),
+                            "schedule": sched.state_dict(), "rng": rng.getstate(),
+                            "torch_rng": torch.get_rng_state(), "epoch": epoch + 1,
+                            "seconds": time.time() - start, "mean": mean, "scale": scale,
+                            "args": vars(args)}, args.checkpoint + ".tmp")
+                os.replace(args.checkpoint + ".tmp", args.checkpoint)
 
     if rank == 0:
         model = model.cpu().eval()
-        if args.checkpoint:
-            torch.save({"model": model.state_dict(), "mean": mean, "scale": scale,
-                        "args": vars(args)}, args.checkpoint)
         export(model, mean, scale, args, time.time() - start, len(train))
     if distributed:
         dist.destroy_process_group()
@@ -314,26 +406,34 @@ def export_onnx(model, path, width, height, metadata):
     import onnxruntime as ort
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     image, size = check_input(width, height)
+    with torch.no_grad():
+        want = model(image, size)
+    # A model with uncertainty has a second output, `sigma`: standard deviations in the
+    # units of `parameters` (normalized targets).
+    want = [t.numpy() for t in (want if isinstance(want, tuple) else (want,))]
+    names = ["parameters", "sigma"][:len(want)]
     torch.onnx.export(model, (image, size), path, input_names=["image", "size"],
-                      output_names=["parameters"], opset_version=17, dynamo=False)
+                      output_names=names, opset_version=17, dynamo=False)
     proto = onnx.load(path)
     for k, v in metadata.items():
         entry = proto.metadata_props.add()
         entry.key, entry.value = k, v
     onnx.save(proto, path)
-    with torch.no_grad():
-        want = model(image, size).numpy()
-    got = ort.InferenceSession(path).run(None, {"image": image.numpy(), "size": size.numpy()})[0]
-    err = float(np.abs(got - want).max())
+    got = ort.InferenceSession(path).run(None, {"image": image.numpy(), "size": size.numpy()})
+    err = max(float(np.abs(g - w).max()) for g, w in zip(got, want))
     assert err < 1e-4, err
+    check = {"input": "image[y][x] = ((7x + 13y) mod 256) / 255, size = [0.25, 0.25]",
+             "output": [float(v) for v in want[0].reshape(-1)]}
+    if len(want) > 1:
+        check["sigma"] = [float(v) for v in want[1].reshape(-1)]
     with open(os.path.splitext(path)[0] + ".check.json", "w") as f:
-        json.dump({"input": "image[y][x] = ((7x + 13y) mod 256) / 255, size = [0.25, 0.25]",
-                   "output": [float(v) for v in want.reshape(-1)]}, f, indent=1)
+        json.dump(check, f, indent=1)
     print(f"wrote {path}; onnxruntime vs torch max difference {err:.2e}", flush=True)
 
 
-def metadata_for(width, height, mean, scale, backbone, training):
+def metadata_for(width, height, mean, scale, backbone, training, letterbox=False):
     return {
+        "resize": "letterbox" if letterbox else "squash",
         "brown_conrady.format": "1",
         "input_width": str(width),
         "input_height": str(height),
@@ -351,9 +451,11 @@ def export(model, mean, scale, args, seconds, train_count):
     training = {"epochs": args.epochs, "batch": args.batch, "lr": args.lr, "seed": args.seed,
                 "target_clip": args.target_clip, "targets": args.targets,
                 "train_images": train_count, "seconds": round(seconds),
+                "letterbox": args.letterbox, "uncertainty": args.uncertainty,
                 "data": [os.path.basename(os.path.normpath(d)) for d in args.data]}
     export_onnx(model, args.out, INPUT_WIDTH, INPUT_HEIGHT,
-                metadata_for(INPUT_WIDTH, INPUT_HEIGHT, mean, scale, args.backbone, training))
+                metadata_for(INPUT_WIDTH, INPUT_HEIGHT, mean, scale, args.backbone, training,
+                             args.letterbox))
 
 
 if __name__ == "__main__":

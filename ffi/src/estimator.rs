@@ -4,7 +4,7 @@ use std::ffi::{c_char, CStr};
 
 use brown_conrady::estimator::Estimator;
 
-use crate::guard::{boundary, output, photo, Failure};
+use crate::guard::{boundary, output, photo, slice_mut, Failure};
 use crate::refine::{options_or_default, write_report};
 use crate::{bc_camera, bc_refine_options, bc_refine_report, bc_status};
 
@@ -71,6 +71,61 @@ pub unsafe extern "C" fn bc_estimator_estimate_u8(
         *out = bc_camera::from_camera(&estimate.camera);
         Ok(())
     })
+}
+
+/// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
+/// and the network's standard deviation of each of its eight parameters into `sigma[0..8]`
+/// (may be NULL): H-FOV in radians, k1, k2, k3, p1, p2, then cx / width and cy / height.
+/// Models without an uncertainty output (`bc_estimator_has_uncertainty` is 0) write NaN
+/// there: the model does not say. Nothing is written on failure.
+///
+/// # Safety
+/// As `bc_estimator_estimate_u8`; `sigma` is NULL or points to 8 writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_estimate_sigma_u8(
+    est: *const bc_estimator,
+    pixels: *const u8,
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    out: *mut bc_camera,
+    sigma: *mut f64,
+) -> bc_status {
+    boundary(|| {
+        crate::guard::check_pointer(est, "est")?;
+        // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+        let estimator = unsafe { &(*est).inner };
+        let out = output!(out);
+        let sigma = if sigma.is_null() {
+            None
+        } else {
+            // SAFETY: the caller's contract: 8 writable doubles at `sigma`.
+            Some(unsafe { slice_mut(sigma, 8, "sigma")? })
+        };
+        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
+        let data = unsafe { photo(pixels, width, height, stride, channels)? };
+        let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
+        *out = bc_camera::from_camera(&estimate.camera);
+        if let Some(sigma) = sigma {
+            sigma.copy_from_slice(&estimate.sigma.unwrap_or([f64::NAN; 8]));
+        }
+        Ok(())
+    })
+}
+
+/// 1 when the estimator's model predicts its own uncertainty (a second output `sigma`),
+/// 0 when it does not or `est` is NULL.
+///
+/// # Safety
+/// `est` is NULL or comes from `bc_estimator_new` and is not freed.
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_has_uncertainty(est: *const bc_estimator) -> i32 {
+    if est.is_null() || (est as usize) % align_of::<bc_estimator>() != 0 {
+        return 0;
+    }
+    // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+    i32::from(unsafe { (*est).inner.info().uncertainty })
 }
 
 /// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does, then refines

@@ -105,6 +105,10 @@ fn run(wrapper: &[&str], exe: &Path) -> String {
     let tiny_model = repo().join("tests/data/models/tiny.onnx");
     let out = command
         .env("BC_TINY_MODEL", tiny_model)
+        .env(
+            "BC_SIGMA_MODEL",
+            repo().join("tests/data/models/tiny-sigma.onnx"),
+        )
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", exe.display()));
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();

@@ -166,7 +166,11 @@ impl CameraRanges {
                 p2: self.tangential_sigma * rng.normal(),
             };
             let camera = Camera::from_hfov(hfov, size, cx, cy)?.with_distortion(distortion)?;
-            return if camera.image_in_domain(size) {
+            // The street renderer works in f32: its camera must hold the image too.
+            let in_f32 = camera
+                .convert::<f32>()
+                .is_ok_and(|c| c.image_in_domain(size));
+            return if camera.image_in_domain(size) && in_f32 {
                 Ok(camera)
             } else {
                 Err(Error::OutOfDomain)

@@ -8,6 +8,7 @@ use image::RgbImage;
 use super::cameras::CameraRanges;
 use super::random::Rng;
 use super::render::{RenderOptions, Scene};
+use super::views::{PhotoArtifacts, View};
 use crate::remap::ImageMut;
 use crate::{Camera, Error, ImageSize, Transform};
 
@@ -49,11 +50,19 @@ pub struct DatasetConfig {
     pub blur_share: f32,
     /// Largest Gaussian blur σ of those, pixels.
     pub max_blur_sigma: f32,
+    /// Share of images that re-image a photograph ([`View::photo`]: a random crop, scale
+    /// and turn of one of the photos passed to [`DatasetConfig::sample_with_photos`])
+    /// instead of rendering a street, in `[0, 1]`. Cameras whose valid domain ends within
+    /// 2 px of the image show a street.
+    pub photo_share: f64,
+    /// Share of images given a camera pipeline's artifacts ([`PhotoArtifacts::random`]:
+    /// vignetting, noise, a thin dark frame, JPEG), in `[0, 1]`.
+    pub artifact_share: f64,
 }
 
 impl DatasetConfig {
     /// The paper's recipe at `size` for `seed`: default camera ranges and render options,
-    /// a third of the images blurred by σ up to 1 px.
+    /// a third of the images blurred by σ up to 1 px, streets only, no artifacts.
     #[must_use]
     pub fn new(size: ImageSize, seed: u64) -> DatasetConfig {
         DatasetConfig {
@@ -63,6 +72,8 @@ impl DatasetConfig {
             render: RenderOptions::default(),
             blur_share: 1.0 / 3.0,
             max_blur_sigma: 1.0,
+            photo_share: 0.0,
+            artifact_share: 0.0,
         }
     }
 
@@ -96,16 +107,56 @@ impl DatasetConfig {
     /// As [`DatasetConfig::camera_of`] and [`Scene::render`]; [`Error::InvalidArgument`]
     /// for a blur share outside `[0, 1]` or a negative or non-finite blur σ.
     pub fn sample(&self, index: u64, textures: &[RgbImage]) -> Result<Sample, Error> {
+        self.sample_with_photos(index, textures, &[])
+    }
+
+    /// Renders image `index` as [`DatasetConfig::sample`] does, re-imaging one of `photos`
+    /// for a [`DatasetConfig::photo_share`] of the images.
+    ///
+    /// # Errors
+    /// As [`DatasetConfig::sample`]; [`Error::InvalidArgument`] for a photo or artifact
+    /// share outside `[0, 1]`, or a positive photo share without photos.
+    pub fn sample_with_photos(
+        &self,
+        index: u64,
+        textures: &[RgbImage],
+        photos: &[RgbImage],
+    ) -> Result<Sample, Error> {
         if !(0.0..=1.0).contains(&self.blur_share) {
             return Err(Error::invalid("blur_share", "must be in [0, 1]"));
         }
+        for (name, share) in [
+            ("photo_share", self.photo_share),
+            ("artifact_share", self.artifact_share),
+        ] {
+            if !(0.0..=1.0).contains(&share) {
+                return Err(Error::invalid(name, "must be in [0, 1]"));
+            }
+        }
+        if self.photo_share > 0.0 && photos.is_empty() {
+            return Err(Error::invalid(
+                "photos",
+                "a positive photo_share needs photos",
+            ));
+        }
         crate::error::ensure_finite("max_blur_sigma", self.max_blur_sigma)?;
         let camera = self.camera_of(index)?;
-        let scene = Scene::random(&mut Rng::stream(self.seed, index, STREAM_SCENE));
+        let mut scene_rng = Rng::stream(self.seed, index, STREAM_SCENE);
         let noise_seed = Rng::stream(self.seed, index, STREAM_NOISE)
             .inner()
             .next_u64();
-        let mut image = scene.render(&camera, self.size, &self.render, textures, noise_seed)?;
+        // Only a positive share draws here, so the street-only recipe keeps its streams.
+        let mut photo = Rng::stream(self.seed, index, STREAM_PHOTO);
+        // A photo view undistorts the pixels' outer edges too: cameras whose valid domain
+        // ends right at the image's pixel centres show a street instead.
+        let photo_fits = camera.covers_with_margin(self.size, PHOTO_DOMAIN_SLACK_PX);
+        let mut image = if self.photo_share > 0.0 && photo.unit() < self.photo_share && photo_fits {
+            let chosen = photos[photo.below(photos.len() as u32) as usize].clone();
+            View::photo(camera, self.size, chosen, photo.inner().next_u64())?.render()?
+        } else {
+            let scene = Scene::random(&mut scene_rng);
+            scene.render(&camera, self.size, &self.render, textures, noise_seed)?
+        };
         let mut post = Rng::stream(self.seed, index, STREAM_POST);
         if post.unit() < f64::from(self.blur_share) && self.max_blur_sigma > 0.0 {
             let sigma = post.uniform(0.3, 1.0) * self.max_blur_sigma;
@@ -118,6 +169,12 @@ impl DatasetConfig {
                 channels: 3,
             };
             Transform::GaussianBlur { sigma }.apply(&mut { view }, post.inner())?;
+        }
+        // Optics first, then the camera's pipeline.
+        if self.artifact_share > 0.0 && photo.unit() < self.artifact_share {
+            let mut seeds = Rng::stream(self.seed, index, STREAM_ARTIFACTS);
+            let artifacts = PhotoArtifacts::random(seeds.inner().next_u64());
+            image = artifacts.apply(&image, seeds.inner().next_u64())?;
         }
         Ok(Sample {
             index,
@@ -133,6 +190,10 @@ const STREAM_SCENE: u64 = 2;
 const STREAM_NOISE: u64 = 3;
 const STREAM_POST: u64 = 4;
 const STREAM_SPLIT: u64 = 5;
+const STREAM_PHOTO: u64 = 6;
+/// Pixels around the image a camera's valid domain must hold for a photo view.
+const PHOTO_DOMAIN_SLACK_PX: u32 = 2;
+const STREAM_ARTIFACTS: u64 = 7;
 
 /// One generated image and its label.
 #[derive(Clone, Debug)]

@@ -135,17 +135,26 @@ impl LensProfile {
             let at = |j: usize, half: f64| (j as f64 + 0.5) / FIT_GRID as f64 * half;
             at(x, half_w).hypot(at(y, half_h))
         });
-        // lensfun(q) ≈ a1·q + a3·q³ + a5·q⁵ + a7·q⁷.
+        // lensfun(q) ≈ a1·q + a3·q³ + a5·q⁵ + a7·q⁷, with only the powers the model has
+        // (poly3 and poly5 are exact; the others stay exactly zero).
+        let terms = match self.model {
+            LensfunModel::Poly3 { .. } => 2,
+            LensfunModel::Poly5 { .. } => 3,
+            LensfunModel::PtLens { .. } => 4,
+        };
         let (mut normal, mut rhs) = ([[0.0; 4]; 4], [0.0; 4]);
         for q in radii.clone() {
             let basis = [q, q.powi(3), q.powi(5), q.powi(7)];
             let target = lensfun(q);
-            for i in 0..4 {
+            for i in 0..terms {
                 rhs[i] += basis[i] * target;
-                for j in 0..4 {
+                for j in 0..terms {
                     normal[i][j] += basis[i] * basis[j];
                 }
             }
+        }
+        for (i, row) in normal.iter_mut().enumerate().skip(terms) {
+            row[i] = 1.0;
         }
         let singular = Error::invalid("profile", "the radial fit is singular");
         let [a1, a3, a5, a7] = crate::inverse::solve_symmetric(normal, rhs).ok_or(singular)?;
@@ -241,7 +250,7 @@ mod tests {
         let s2 = 1.0 + 1.5f64 * 1.5;
         assert!((fit.k[0] - (-0.03 * s2)).abs() < 1e-9, "{fit:?}");
         assert!((fit.k[1] - 0.004 * s2 * s2).abs() < 1e-9, "{fit:?}");
-        assert!(fit.k[2].abs() < 1e-9 && fit.max_error < 1e-12, "{fit:?}");
+        assert!(fit.k[2] == 0.0 && fit.max_error < 1e-12, "{fit:?}");
         assert!((fit.focal_scale - 1.0).abs() < 1e-12);
     }
 

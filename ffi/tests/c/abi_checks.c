@@ -425,7 +425,25 @@ static void estimator(void) {
     bad.prior_sigma = -1.0;
     EXPECT_STATUS(bc_estimator_estimate_refined_u8(est, pixels, 64, 48, 64 * 3, 3, &bad, &untouched, NULL), BC_INVALID_ARGUMENT);
     EXPECT(untouched.fx == 0.0);
+    /* The tiny model has no uncertainty output: NaN, the model does not say. */
+    double sigma[8] = {0};
+    EXPECT(bc_estimator_has_uncertainty(est) == 0 && bc_estimator_has_uncertainty(NULL) == 0);
+    bc_camera same = {0};
+    EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, &same, sigma), BC_OK);
+    EXPECT(same.fx == cam.fx && same.k1 == cam.k1);
+    for (int i = 0; i < 8; ++i) EXPECT(isnan(sigma[i]));
+    EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, &same, NULL), BC_OK);
+    EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, sigma), BC_NULL_POINTER);
     bc_estimator_free(est);
+    /* One that has: positive, finite standard deviations. */
+    const char *with_sigma = getenv("BC_SIGMA_MODEL");
+    if (with_sigma) {
+        EXPECT_STATUS(bc_estimator_new(with_sigma, &est), BC_OK);
+        EXPECT(bc_estimator_has_uncertainty(est) == 1);
+        EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, &same, sigma), BC_OK);
+        for (int i = 0; i < 8; ++i) EXPECT(sigma[i] > 0.0 && isfinite(sigma[i]));
+        bc_estimator_free(est);
+    }
     bc_estimator_free(NULL);
 }
 #endif
