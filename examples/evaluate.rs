@@ -24,7 +24,7 @@ use brown_conrady::estimator::Estimator;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
     accumulate, error_map, line_profiles, Camera, CameraParameters, Distortion, ImageMut,
-    ImageSize, Intrinsics, SplitMix64, Transform, TransformKind,
+    ImageSize, Intrinsics, SplitMix64, Transform, TransformKind, PARAMETER_NAMES,
 };
 use serde_json::{json, Value};
 
@@ -137,6 +137,10 @@ fn run(o: &Options) -> Result<(), String> {
     let mut maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
     let mut pinhole_maps: BTreeMap<(u32, u32), MeanMap> = BTreeMap::new();
     let mut tally = RefineTally::default();
+    // Per parameter: |error| / sigma of each untransformed estimate, for models with sigma.
+    let mut z: Vec<[f64; 8]> = Vec::new();
+    let mut sigmas: Vec<[f64; 8]> = Vec::new();
+    let mut abs_errors: Vec<[f64; 8]> = Vec::new();
     let mut pinhole_guess = norm.mean;
     pinhole_guess[1..6].fill(0.0);
     let start = std::time::Instant::now();
@@ -208,6 +212,14 @@ fn run(o: &Options) -> Result<(), String> {
                     .mse(&truth_p, &estimate.parameters)
                     .map_err(|e| e.to_string())?;
                 if kind.is_none() {
+                    if let Some(sigma) = estimate.sigma {
+                        let error: [f64; 8] = core::array::from_fn(|i| {
+                            (estimate.parameters.0[i] - truth_p.0[i]).abs()
+                        });
+                        z.push(core::array::from_fn(|i| error[i] / sigma[i]));
+                        sigmas.push(sigma);
+                        abs_errors.push(error);
+                    }
                     scaled += usize::from(estimate.distortion_scale < 1.0);
                     if !o.refine {
                         add_error_map(&mut maps, &truth, &estimate.camera, size)?;
@@ -239,6 +251,9 @@ fn run(o: &Options) -> Result<(), String> {
         "scaled_into_domain_fraction": scaled as f64 / n,
         "pinhole_guess_line_errors": pinhole_table2,
     });
+    if !z.is_empty() {
+        report["sigma_calibration"] = sigma_calibration(&z, &sigmas, &abs_errors);
+    }
     let refined_table2 = line_table(&tally.maps)?;
     if o.refine {
         report["refined_line_errors"] = json!(refined_table2);
@@ -280,6 +295,21 @@ fn run(o: &Options) -> Result<(), String> {
             }
         }
     }
+    if let (false, Some(c)) = (o.json, report.get("sigma_calibration")) {
+        println!(
+            "predicted sigma against actual error (Gaussian: 68 % within 1 sigma, 95 % within 2):"
+        );
+        for name in PARAMETER_NAMES {
+            let p = &c[name];
+            println!(
+                "  {name:<15} within 1 sigma {:.1} %, within 2 sigma {:.1} %; median sigma {:.3e}, median |error| {:.3e}",
+                100.0 * p["within_1_sigma"].as_f64().unwrap_or(f64::NAN),
+                100.0 * p["within_2_sigma"].as_f64().unwrap_or(f64::NAN),
+                p["median_sigma"].as_f64().unwrap_or(f64::NAN),
+                p["median_abs_error"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
+    }
     if o.refine && !o.json {
         println!(
             "refinement: {:?}; better on {} images, worse on {} (mean error map); {:.1} ms per estimate with refinement",
@@ -290,6 +320,29 @@ fn run(o: &Options) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// Per parameter: the shares of estimates within one and two predicted sigmas of the
+/// truth, the median sigma and the median absolute error.
+fn sigma_calibration(z: &[[f64; 8]], sigmas: &[[f64; 8]], errors: &[[f64; 8]]) -> Value {
+    let median = |rows: &[[f64; 8]], i: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let share = |i: usize, k: f64| z.iter().filter(|r| r[i] <= k).count() as f64 / z.len() as f64;
+    PARAMETER_NAMES
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            (
+                (*name).to_owned(),
+                json!({"within_1_sigma": share(i, 1.0), "within_2_sigma": share(i, 2.0),
+                       "median_sigma": median(sigmas, i), "median_abs_error": median(errors, i)}),
+            )
+        })
+        .collect::<serde_json::Map<String, Value>>()
+        .into()
 }
 
 /// Adds the error map of `estimate` against `truth` to the mean map of its size; returns

@@ -143,9 +143,12 @@ fn case(
     Ok(Some((image, camera)))
 }
 
-/// The fixed guesses for images of `size`: H-FOV, corner displacement (fraction of the
-/// width), the camera, and a zeroed sum of error maps.
-fn fixed_guesses(size: ImageSize) -> Result<Vec<(f64, f64, Camera<f64>, Vec<f64>)>, String> {
+/// A fixed guess: H-FOV, corner displacement (fraction of the width), the camera, and the
+/// sum of its error maps.
+type Guess = (f64, f64, Camera<f64>, Vec<f64>);
+
+/// The fixed guesses for images of `size`, their sums zeroed.
+fn fixed_guesses(size: ImageSize) -> Result<Vec<Guess>, String> {
     let (w, h) = (f64::from(size.width), f64::from(size.height));
     let mut guesses = Vec::new();
     for hfov in [50.0, 60.0, 70.0, 80.0, 90.0] {
@@ -195,7 +198,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
         let mut size = None;
         let (mut n, mut skipped) = (0, 0);
-        let mut guesses: Vec<(f64, f64, Camera<f64>, Vec<f64>)> = Vec::new();
+        let mut guesses: Vec<Guess> = Vec::new();
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
             let Some((image, truth)) = case(set, seed, &photos)? else {

@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Reproduces models/dbc-compact.onnx: the training photographs (training/photos.sh, from
-# PyPI wheels), three datasets of the generate example (16:9, 4:3 and 3:2; streets and
-# re-imaged photographs through real lenses and the paper's ranges, with camera artifacts),
-# then training/train.py with the shipped settings.
+# PyPI wheels), five datasets of the generate example (16:9, 4:3 and 3:2 at 256-320 px
+# wide, 16:9 and 4:3 at 640 px; streets and re-imaged photographs through real lenses and
+# the paper's ranges, with camera artifacts), then training/train.py with the shipped
+# settings.
 #
 #   bash training/reproduce.sh [DATA_DIR]      (default: target/dbc-data)
 #
 # Resumable: datasets already written are kept, and training resumes from its checkpoint
 # (DATA_DIR/checkpoint.pt, written after every epoch), so a session that stops can run the
-# same command again. On the 2-core CPU of our CI machine: about 5 minutes of generation,
-# about 40 minutes of training. With a GPU or under torchrun the same train.py line works.
+# same command again. On the 2-core CPU of our CI machine: about 6 minutes of generation,
+# about 25 minutes of training. With a GPU or under torchrun the same train.py line works.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data="${1:-target/dbc-data}"
@@ -26,6 +27,10 @@ dataset() { # DIR COUNT WIDTH HEIGHT SEED
 dataset real169 8000 320 180 3026
 dataset real43 4000 256 192 3027
 dataset real32 2000 288 192 3028
-python3 training/train.py --data "$data/real169" "$data/real43" "$data/real32" \
+dataset real169l 2000 640 360 3029
+dataset real43l 1000 640 480 3030
+python3 training/train.py \
+    --data "$data/real169" "$data/real43" "$data/real32" "$data/real169l" "$data/real43l" \
     --out models/dbc-compact.onnx --epochs 20 --batch 64 --lr 2e-3 --seed 2026 --threads 2 \
-    --targets corner --target-clip 4 --letterbox --uncertainty --checkpoint "$data/checkpoint.pt"
+    --targets corner --target-clip 4 --letterbox --uncertainty --size-jitter 240,3840 \
+    --checkpoint "$data/checkpoint.pt"

@@ -159,6 +159,7 @@ class ResNet34(nn.Module):
 
 
 N_OUT = len(OUTPUT_ORDER)
+HFOV_RANGE_RAD = (math.radians(25.0), math.radians(155.0))
 LOG_SIGMA_RANGE = (-7.0, 3.0)
 
 
@@ -231,7 +232,9 @@ class CornerTargets(nn.Module):
         if self.training:
             return out
         c = out[:, :N_OUT] * self.corner_scale + self.corner_mean
-        hfov = c[:, 0].clamp(0.05, 3.0)
+        # Within the training cameras' H-FOV (30°-150°, with slack): outside it the powers
+        # of a tiny field of view turn any corner effect into an enormous coefficient.
+        hfov = c[:, 0].clamp(*HFOV_RANGE_RAD)
         aspect = (size[:, 1] / size[:, 0]) * (SIZE_SCALE[1] / SIZE_SCALE[0])
         powers = corner_powers(hfov, aspect)
         values = c / powers
@@ -239,8 +242,14 @@ class CornerTargets(nn.Module):
         normalized = (values - self.mean) / self.scale
         if not self.net.uncertainty:
             return normalized
-        sigma = torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE)) * self.corner_scale
-        return normalized, sigma / powers / self.scale
+        # Standard deviations through the conversion (first order): a coefficient's
+        # corner effect c over r(hfov)^p also moves with the H-FOV,
+        # d ln r / d hfov = 1 / sin(hfov), so its variance gains (value · p · σ_hfov / sin)².
+        sigma_c = torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE)) * self.corner_scale
+        exponents = torch.tensor([0.0, 2, 4, 6, 1, 1, 0, 0], device=values.device)
+        through_fov = values * exponents * (sigma_c[:, :1] / torch.sin(hfov)[:, None])
+        sigma = torch.sqrt((sigma_c / powers) ** 2 + through_fov ** 2)
+        return normalized, sigma / self.scale
 
 
 def batches_by_size(indices, sizes, batch, rng):
@@ -272,6 +281,12 @@ def main():
     ap.add_argument("--uncertainty", action="store_true",
                     help="also predict a standard deviation per target (Gaussian negative "
                          "log-likelihood; a second ONNX output `sigma`)")
+    ap.add_argument("--size-jitter", default="",
+                    help="MIN_W,MAX_W: in training, feed each batch's size input as if its "
+                         "images were W pixels wide, W log-uniform in [MIN_W, MAX_W] (aspect "
+                         "kept), so the network does not tie its answer to the small size "
+                         "of the training images (the labels do not depend on it); "
+                         "default: off")
     ap.add_argument("--letterbox", action="store_true",
                     help="keep the photo's aspect: scale it to fit the input, centred on "
                          "mid-grey (metadata resize=letterbox); default: squash")
@@ -332,6 +347,14 @@ def main():
         torch.from_numpy(fit_normalized[idx]).to(device),
         torch.from_numpy(normalized[idx]).to(device))
 
+    jitter = [float(v) for v in args.size_jitter.split(",")] if args.size_jitter else None
+
+    def jittered(size_batch):
+        if jitter is None:
+            return size_batch
+        width = math.exp(rng.uniform(math.log(jitter[0]), math.log(jitter[1])))
+        return size_batch * (width / SIZE_SCALE[0] / float(size_batch[0, 0]))
+
     start, first_epoch, spent = time.time(), 0, 0.0
     if args.checkpoint and os.path.exists(args.checkpoint):
         state = torch.load(args.checkpoint, weights_only=False)
@@ -352,7 +375,7 @@ def main():
         total, count = 0.0, 0
         for idx in plan:
             x, s, y, _ = to_tensor(idx)
-            loss = loss_of(net(x, s), y)
+            loss = loss_of(net(x, jittered(s)), y)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -452,6 +475,7 @@ def export(model, mean, scale, args, seconds, train_count):
                 "target_clip": args.target_clip, "targets": args.targets,
                 "train_images": train_count, "seconds": round(seconds),
                 "letterbox": args.letterbox, "uncertainty": args.uncertainty,
+                "size_jitter": args.size_jitter,
                 "data": [os.path.basename(os.path.normpath(d)) for d in args.data]}
     export_onnx(model, args.out, INPUT_WIDTH, INPUT_HEIGHT,
                 metadata_for(INPUT_WIDTH, INPUT_HEIGHT, mean, scale, args.backbone, training,
