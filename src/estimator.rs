@@ -350,7 +350,7 @@ impl Estimator {
     }
 }
 
-/// The network's input: gray (ITU-R 601 luma, as PIL's `L`), area-averaged down to the
+/// The network's input: gray (ITU-R 601 luma, as PIL's `L`), box-filtered down (as PIL's `BOX`) to the
 /// model's input size (or, for a letterbox model, to the largest size of the photo's aspect
 /// that fits it, centred on mid-grey: see [`letterbox_placement`]), scaled to `[0, 1]`.
 ///
@@ -384,7 +384,7 @@ pub fn letterbox_placement(size: ImageSize, info: &ModelInfo) -> (usize, usize, 
     ((ow - cw) / 2, (oh - ch) / 2, cw, ch)
 }
 
-/// A luma plane area-averaged down to the model's input, scaled to `[0, 1]`.
+/// A luma plane box-filtered down to the model's input, scaled to `[0, 1]`.
 fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     let (w, h) = (size.width as usize, size.height as usize);
     let (ow, oh) = (info.input_width as usize, info.input_height as usize);
@@ -395,40 +395,45 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     };
     let horizontal = box_weights(w, cw);
     let vertical = box_weights(h, ch);
-    // Rows first, then columns: a separable box filter with fractional coverage.
+    // Rows first, then columns, each pass rounded to 8 bits as PIL's are.
+    let level = |v: f32| v.round().clamp(0.0, 255.0);
     let mut rows = vec![0f32; cw * h];
     for y in 0..h {
         for (x, taps) in horizontal.iter().enumerate() {
-            rows[y * cw + x] = taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum();
+            rows[y * cw + x] = level(taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum());
         }
     }
     let mut out = vec![LETTERBOX_PAD; ow * oh];
     for (y, taps) in vertical.iter().enumerate() {
         for x in 0..cw {
             let v: f32 = taps.iter().map(|&(i, wt)| wt * rows[i * cw + x]).sum();
-            out[(y0 + y) * ow + x0 + x] = v / 255.0;
+            out[(y0 + y) * ow + x0 + x] = level(v) / 255.0;
         }
     }
     out
 }
 
-/// For each output sample of a `from → to` resize, the input samples its box covers and
-/// their normalized weights.
+/// For each output sample of a `from → to` resize, the input samples its box takes and
+/// their weights, as PIL's `BOX` filter (`Resample.c`) takes them: the samples whose
+/// centres fall inside the box (open on the left), equally weighted.
 fn box_weights(from: usize, to: usize) -> Vec<Vec<(usize, f32)>> {
     let scale = from as f64 / to as f64;
+    let filter_scale = scale.max(1.0);
+    let support = 0.5 * filter_scale;
     (0..to)
         .map(|o| {
-            let (lo, hi) = (o as f64 * scale, (o as f64 + 1.0) * scale);
-            let mut taps = Vec::new();
-            let mut i = lo.floor() as usize;
-            while (i as f64) < hi && i < from {
-                let cover = (hi.min(i as f64 + 1.0) - lo.max(i as f64)).max(0.0);
-                if cover > 0.0 {
-                    taps.push((i, (cover / (hi - lo)) as f32));
-                }
-                i += 1;
-            }
-            taps
+            let centre = (o as f64 + 0.5) * scale;
+            // PIL truncates toward zero; both bounds are non-negative here.
+            let lo = (centre - support + 0.5).max(0.0) as usize;
+            let hi = ((centre + support + 0.5) as usize).min(from);
+            let taken: Vec<usize> = (lo..hi)
+                .filter(|&i| {
+                    let x = (i as f64 - centre + 0.5) / filter_scale;
+                    x > -0.5 && x <= 0.5
+                })
+                .collect();
+            let weight = 1.0 / taken.len().max(1) as f32;
+            taken.into_iter().map(|i| (i, weight)).collect()
         })
         .collect()
 }

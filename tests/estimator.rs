@@ -168,14 +168,15 @@ fn preprocessing_is_luma_and_area_average() {
     let estimator = Estimator::from_path(models_dir().join("tiny.onnx")).unwrap();
     let info = estimator.info();
     let size = ImageSize::new(64, 36).unwrap();
-    // Two-by-two blocks of a checkerboard average to mid-gray at half size.
+    // Two-by-two blocks of a checkerboard average to mid-gray at half size: 127.5, which
+    // PIL's 8-bit passes round to 128.
     let pixels: Vec<u8> = (0..36)
         .flat_map(|y| (0..64).map(move |x| if (x + y) % 2 == 0 { 255 } else { 0 }))
         .collect();
     let out = preprocess(&pixels, size, 64, 1, info).unwrap();
     assert_eq!(out.len(), 32 * 18);
     assert!(
-        out.iter().all(|v| (v - 0.5).abs() < 1e-6),
+        out.iter().all(|v| (v * 255.0 - 128.0).abs() < 1e-4),
         "{:?}",
         &out[..4]
     );
@@ -183,6 +184,54 @@ fn preprocessing_is_luma_and_area_average() {
     let red: Vec<u8> = (0..64 * 36).flat_map(|_| [255, 0, 0]).collect();
     let out = preprocess(&red, size, 64 * 3, 3, info).unwrap();
     assert!(out.iter().all(|v| (v * 255.0 - 76.0).abs() < 1e-3));
+}
+
+#[test]
+fn preprocessing_matches_pil_at_a_fractional_scale() {
+    // What training/train.py feeds the network, from PIL (tests/data/pil_box_32x18.json):
+    // a 100 × 45 RGB image to 32 × 18, a scale of 3.125 × 2.5.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pil_box_32x18.json"),
+    )
+    .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let want: Vec<f64> = v["levels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_f64().unwrap())
+        .collect();
+    let (w, h) = (100u32, 45u32);
+    let rgb: Vec<u8> = (0..h)
+        .flat_map(|y| {
+            (0..w).flat_map(move |x| {
+                let checker = (x / 5 + y / 3) % 2 == 1;
+                [
+                    ((x * 7 + y * 13) % 256) as u8,
+                    ((x * x + 3 * y) % 256) as u8,
+                    if checker { 255 } else { 0 },
+                ]
+            })
+        })
+        .collect();
+    let estimator = Estimator::from_path(models_dir().join("tiny.onnx")).unwrap();
+    let got = preprocess(
+        &rgb,
+        ImageSize::new(w, h).unwrap(),
+        w as usize * 3,
+        3,
+        estimator.info(),
+    )
+    .unwrap();
+    assert_eq!(got.len(), want.len());
+    // PIL rounds in fixed point: a tie may land one level the other way.
+    let off: Vec<f64> = got
+        .iter()
+        .zip(&want)
+        .map(|(g, w)| (f64::from(*g) * 255.0 - w).abs())
+        .collect();
+    assert!(off.iter().all(|d| *d <= 1.0 + 1e-3), "{off:?}");
+    assert!(off.iter().filter(|d| **d > 1e-3).count() <= 6, "{off:?}");
 }
 
 #[test]
