@@ -5,6 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example camera_prior -- [--count N] [--width W] [--height H] [--seed S]
+//!     [--hfov MIN,MAX] [--real-lens-share F]
 //! ```
 //!
 //! Prints Markdown tables (the one in `models/README.md`).
@@ -31,22 +32,31 @@ fn real_lenses() -> Result<&'static [LensProfile], String> {
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let (mut count, mut width, mut height, mut seed) = (4000u64, 1280u32, 720u32, 1u64);
+    let (mut hfov, mut share) = ([30.0, 150.0], 1.0);
     while let Some(flag) = args.next() {
         let value = args.next().ok_or(format!("{flag} needs a value"))?;
-        let bad = |_| format!("{flag}: cannot read `{value}`");
+        let bad = |_: std::num::ParseIntError| format!("{flag}: cannot read `{value}`");
+        let bad_f = |_: std::num::ParseFloatError| format!("{flag}: cannot read `{value}`");
         match flag.as_str() {
             "--count" => count = value.parse().map_err(bad)?,
             "--width" => width = value.parse().map_err(bad)?,
             "--height" => height = value.parse().map_err(bad)?,
             "--seed" => seed = value.parse().map_err(bad)?,
+            "--real-lens-share" => share = value.parse().map_err(bad_f)?,
+            "--hfov" => {
+                let (lo, hi) = value
+                    .split_once(',')
+                    .ok_or(format!("{flag} needs MIN,MAX"))?;
+                hfov = [lo.parse().map_err(bad_f)?, hi.parse().map_err(bad_f)?];
+            }
             _ => return Err(format!("unknown argument {flag}")),
         }
     }
     let size = ImageSize::new(width, height).map_err(|e| e.to_string())?;
-    let paper = DatasetConfig::new(size, seed);
+    let mut paper = DatasetConfig::new(size, seed);
+    paper.cameras.hfov_deg = hfov;
     let mut real = paper;
-    real.cameras.zero_distortion_share = 0.0;
-    real.cameras.real_lens_share = 1.0;
+    real.cameras.real_lens_share = share;
     real.cameras.real_lenses = real_lenses()?;
     let names = [
         "H-FOV (°)",
@@ -57,7 +67,11 @@ fn run() -> Result<(), String> {
         "p2",
         "corner shift (% of width)",
     ];
-    println!("{count} cameras each at {width}×{height}, seed {seed}\n");
+    println!(
+        "{count} cameras each at {width}×{height}, seed {seed}, H-FOV {}°-{}°; \"real lenses\": \
+         {} of the distorted cameras from lensfun profiles, {} of all without distortion\n",
+        hfov[0], hfov[1], share, real.cameras.zero_distortion_share
+    );
     print!("| parameter | prior |");
     for p in PERCENTILES {
         print!(" p{p} |");
@@ -86,7 +100,7 @@ fn run() -> Result<(), String> {
         columns.push(values);
     }
     for (i, name) in names.iter().enumerate() {
-        for (prior, values) in ["paper", "real lenses"].iter().zip(&columns) {
+        for (prior, values) in ["paper", "mixture"].iter().zip(&columns) {
             print!("| {name} | {prior} |");
             for p in PERCENTILES {
                 print!(" {:.3e} |", percentile(&values[i], p));

@@ -18,8 +18,8 @@ cargo build --release --example generate
 [ -d "$data/photos" ] || bash training/photos.sh "$data/photos"
 photos=()
 for p in "$data"/photos/*; do photos+=(--photo "$p" --texture "$p"); done
-mix=(--real-lens-share 0.7 --photo-share 0.5 --artifact-share 0.5 "${photos[@]}")
-dataset() { # DIR COUNT WIDTH HEIGHT SEED
+mix=(--real-lens-share 0.9 --hfov 40,120 --photo-share 0.5 --artifact-share 0.5 "${photos[@]}")
+dataset() { # DIR COUNT WIDTH HEIGHT SEED (a directory with labels is kept)
     [ -f "$data/$1/labels.jsonl" ] && return
     ./target/release/examples/generate --out "$data/$1" --count "$2" --width "$3" \
         --height "$4" --seed "$5" "${mix[@]}" --quiet
