@@ -5,8 +5,9 @@
 
 use brown_conrady::estimator::{preprocess, Estimator, SHIPPED_MODEL};
 use brown_conrady::refine::RefineOptions;
+use brown_conrady::synth::real_lenses::parse_profiles;
 use brown_conrady::synth::{DatasetConfig, Split};
-use brown_conrady::{accumulate, error_map, line_profiles, CameraParameters, Error, ImageSize};
+use brown_conrady::{accumulate, error_map, line_profiles, Camera, Distortion, Error, ImageSize};
 
 fn models_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models")
@@ -252,31 +253,46 @@ fn one_estimator_serves_many_threads() {
 }
 
 #[test]
-fn the_shipped_model_beats_the_mean_on_held_out_synthetic_images() {
-    // Test-split images of a dataset the model never saw (another seed), at a training size.
+fn the_shipped_model_beats_no_correction_on_held_out_real_lens_streets() {
+    // Test-split streets of a seed the model never saw, through cameras of its recipe
+    // (training/reproduce.sh: real lenses for 0.9 of the distorted cameras, H-FOV 40-120°),
+    // at a training size. The paper's Table 2 figure: the worst row maximum of the mean
+    // error map, against leaving the image as it is (no distortion).
     let estimator = Estimator::shipped().unwrap();
-    let norm = estimator.info().normalization;
     let size = ImageSize::new(320, 180).unwrap();
-    let config = DatasetConfig::new(size, 99);
-    let test: Vec<u64> = (0..200)
+    let mut config = DatasetConfig::new(size, 99);
+    config.cameras.real_lens_share = 0.9;
+    config.cameras.hfov_deg = [40.0, 120.0];
+    config.cameras.real_lenses = parse_profiles(include_str!("../training/lensfun.tsv"))
+        .unwrap()
+        .leak();
+    let test: Vec<u64> = (0..400)
         .filter(|&i| config.split_of(i) == Split::Test)
-        .take(24)
+        .take(40)
         .collect();
-    let (mut model_mse, mut mean_mse) = (0.0, 0.0);
+    let mut model_sum = vec![0.0; size.pixel_count()];
+    let mut none_sum = vec![0.0; size.pixel_count()];
+    let mut errors = vec![0.0; size.pixel_count()];
     for &i in &test {
         let sample = config.sample(i, &[]).unwrap();
-        let truth = CameraParameters::from_camera(&sample.camera, size);
         let estimate = estimator
             .estimate_u8(sample.image.as_raw(), 320, 180, 320 * 3, 3)
             .unwrap();
-        model_mse += norm.mse(&truth, &estimate.parameters).unwrap();
-        mean_mse += norm.mse(&truth, &CameraParameters(norm.mean)).unwrap();
+        error_map(&sample.camera, &estimate.camera, size, &mut errors).unwrap();
+        accumulate(&mut model_sum, &errors).unwrap();
+        let none = Camera::new(*estimate.camera.intrinsics(), Distortion::NONE).unwrap();
+        error_map(&sample.camera, &none, size, &mut errors).unwrap();
+        accumulate(&mut none_sum, &errors).unwrap();
     }
-    let n = test.len() as f64;
-    let (model_mse, mean_mse) = (model_mse / n, mean_mse / n);
+    let worst = |sum: &[f64]| {
+        let mean: Vec<f64> = sum.iter().map(|v| v / test.len() as f64).collect();
+        let p = line_profiles(&mean, size).unwrap();
+        p.top.max.max(p.middle.max).max(p.bottom.max)
+    };
+    let (model, none) = (worst(&model_sum), worst(&none_sum));
     assert!(
-        model_mse < 0.8 * mean_mse,
-        "model {model_mse:.3} vs constant mean {mean_mse:.3}"
+        model < 0.9 * none,
+        "model {model:.4} vs no correction {none:.4}"
     );
 }
 
