@@ -60,17 +60,19 @@ pub unsafe extern "C" fn bc_estimator_estimate_u8(
     channels: u32,
     out: *mut bc_camera,
 ) -> bc_status {
-    boundary(|| {
-        crate::guard::check_pointer(est, "est")?;
-        // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
-        let estimator = unsafe { &(*est).inner };
-        let out = output!(out);
-        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
-        let data = unsafe { photo(pixels, width, height, stride, channels)? };
-        let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
-        *out = bc_camera::from_camera(&estimate.camera);
-        Ok(())
-    })
+    // SAFETY: the caller's contract is this function's; no sigma is asked for.
+    unsafe {
+        bc_estimator_estimate_sigma_u8(
+            est,
+            pixels,
+            width,
+            height,
+            stride,
+            channels,
+            out,
+            core::ptr::null_mut(),
+        )
+    }
 }
 
 /// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
