@@ -274,6 +274,40 @@ fn real_lens_cameras_look_like_real_lenses() {
 }
 
 #[test]
+fn photo_views_and_artifacts_are_drawn_as_configured() {
+    let size = ImageSize::new(96, 54).unwrap();
+    let photo = RgbImage::from_fn(120, 90, |x, y| {
+        brown_conrady::image::Rgb([(x * 2) as u8, (y * 2) as u8, 200])
+    });
+    let mut config = DatasetConfig::new(size, 5);
+    let street = config.sample(3, &[]).unwrap();
+    config.photo_share = 1.0;
+    config.artifact_share = 1.0;
+    assert!(config.sample(3, &[]).is_err(), "a photo share needs photos");
+    let photos = [photo];
+    let framed = config.sample_with_photos(3, &[], &photos).unwrap();
+    assert_eq!(
+        framed.camera, street.camera,
+        "the camera does not depend on the scene"
+    );
+    assert!(framed.image != street.image);
+    // A 1-3 px frame of level 0-20 (noise and JPEG aside) at every corner.
+    for (x, y) in [(0, 0), (95, 0), (0, 53), (95, 53)] {
+        let p = framed.image.get_pixel(x, y).0;
+        assert!(p.iter().all(|&v| v < 60), "{p:?} at ({x}, {y})");
+    }
+    let again = config.sample_with_photos(3, &[], &photos).unwrap();
+    assert!(again.image == framed.image, "deterministic");
+    // Without artifacts the centre shows the photo: its blue is 200 everywhere.
+    config.artifact_share = 0.0;
+    let plain = config.sample_with_photos(3, &[], &photos).unwrap();
+    let centre = plain.image.get_pixel(48, 27).0;
+    assert!(centre[2].abs_diff(200) <= 6, "{centre:?}");
+    config.artifact_share = 1.5;
+    assert!(config.sample_with_photos(3, &[], &photos).is_err());
+}
+
+#[test]
 fn splits_are_seventy_fifteen_fifteen() {
     let config = DatasetConfig::new(ImageSize::new(64, 48).unwrap(), 3);
     let mut counts = [0u32; 3];

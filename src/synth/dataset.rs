@@ -141,7 +141,6 @@ impl DatasetConfig {
         }
         crate::error::ensure_finite("max_blur_sigma", self.max_blur_sigma)?;
         let camera = self.camera_of(index)?;
-        let mut scene_rng = Rng::stream(self.seed, index, STREAM_SCENE);
         let noise_seed = Rng::stream(self.seed, index, STREAM_NOISE)
             .inner()
             .next_u64();
@@ -154,7 +153,7 @@ impl DatasetConfig {
             let chosen = photos[photo.below(photos.len() as u32) as usize].clone();
             View::photo(camera, self.size, chosen, photo.inner().next_u64())?.render()?
         } else {
-            let scene = Scene::random(&mut scene_rng);
+            let scene = Scene::random(&mut Rng::stream(self.seed, index, STREAM_SCENE));
             scene.render(&camera, self.size, &self.render, textures, noise_seed)?
         };
         let mut post = Rng::stream(self.seed, index, STREAM_POST);
