@@ -123,7 +123,7 @@ pub unsafe extern "C" fn bc_estimator_estimate_sigma_u8(
 /// `est` is NULL or comes from `bc_estimator_new` and is not freed.
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_has_uncertainty(est: *const bc_estimator) -> i32 {
-    if est.is_null() || (est as usize) % align_of::<bc_estimator>() != 0 {
+    if crate::guard::check_pointer(est, "est").is_err() {
         return 0;
     }
     // SAFETY: non-null and aligned (checked); the caller passes a live estimator.

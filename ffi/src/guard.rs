@@ -83,7 +83,7 @@ pub(crate) use {input, output};
 pub(crate) fn check_pointer<T>(ptr: *const T, name: &str) -> Result<(), Failure> {
     if ptr.is_null() {
         Err(Failure::null(name))
-    } else if (ptr as usize) % align_of::<T>() != 0 {
+    } else if !(ptr as usize).is_multiple_of(align_of::<T>()) {
         Err(Failure::invalid(format!(
             "`{name}` is not aligned for its type"
         )))
