@@ -174,9 +174,9 @@ struct Tally {
     before: Vec<f64>,
     after: Vec<f64>,
     outcomes: BTreeMap<&'static str, usize>,
-    /// Per image: the outcome, the confidence, the expected error and the actual worst line
-    /// error of the returned camera's error map.
-    images: Vec<(&'static str, f64, f64, f64)>,
+    /// Per image: the outcome, the confidence, the expected error, the actual worst line
+    /// error of the returned camera's error map, and the true and returned distortions.
+    images: Vec<serde_json::Value>,
     /// Per image: the relative focal length error of the first estimate and of the returned
     /// camera, and whether the lines gave the focal length.
     focal: Vec<(f64, f64, bool)>,
@@ -209,6 +209,17 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 let path = std::path::Path::new(dir).join(format!("{set}-{i}.png"));
                 image
                     .save(&path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                // The true camera beside it, as a camera file (the `error_map` example's).
+                let (k, d) = (truth.intrinsics(), truth.distortion());
+                let file = json!({
+                    "width": image.width(), "height": image.height(),
+                    "hfov_deg": truth.hfov_deg(image.width()),
+                    "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
+                    "k1": d.k1, "k2": d.k2, "k3": d.k3, "p1": d.p1, "p2": d.p2,
+                });
+                let path = path.with_extension("json");
+                std::fs::write(&path, file.to_string())
                     .map_err(|e| format!("{}: {e}", path.display()))?;
             }
             let s = ImageSize::new(image.width(), image.height()).map_err(|e| e.to_string())?;
@@ -274,9 +285,16 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     r.determined_parameters.contains(&"fx"),
                 ));
                 *tally.outcomes.entry(r.outcome.name()).or_default() += 1;
-                tally
-                    .images
-                    .push((r.outcome.name(), r.confidence, r.expected_error, actual));
+                let coefficients = |c: &Camera<f64>| {
+                    let d = c.distortion();
+                    [d.k1, d.k2, d.k3, d.p1, d.p2]
+                };
+                tally.images.push(json!({
+                    "outcome": r.outcome.name(), "confidence": r.confidence,
+                    "expected_error": r.expected_error, "worst_line_error": actual,
+                    "true_distortion": coefficients(&truth),
+                    "true_hfov_deg": truth.hfov_deg(w),
+                    "distortion": coefficients(&r.camera)}));
             }
             n += 1;
         }
@@ -324,9 +342,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                        "median_focal_error_after": focal_after,
                        "focal_from_lines": focal_count,
                        "count": n, "skipped": skipped,
-                       "images": t.images.iter().map(|(outcome, confidence, expected, actual)| json!({
-                           "outcome": outcome, "confidence": confidence,
-                           "expected_error": expected, "worst_line_error": actual})).collect::<Vec<_>>()}),
+                       "images": t.images}),
             );
         }
         report.insert(set.clone(), serde_json::Value::Object(set_report));

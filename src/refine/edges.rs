@@ -37,11 +37,17 @@ pub(crate) struct EdgeMap {
 impl EdgeMap {
     /// Keeps only the points for which `keep` is true.
     pub fn retain(&mut self, mut keep: impl FnMut(&EdgePoint) -> bool) {
+        self.retain_indexed(|_, p| keep(p));
+    }
+
+    /// Keeps only the points for which `keep(index, point)` is true.
+    fn retain_indexed(&mut self, mut keep: impl FnMut(usize, &EdgePoint) -> bool) {
         let mut points = Vec::with_capacity(self.points.len());
         for slot in &mut self.index {
             if *slot > 0 {
-                let p = self.points[*slot as usize - 1];
-                if keep(&p) {
+                let i = *slot as usize - 1;
+                let p = self.points[i];
+                if keep(i, &p) {
                     points.push(p);
                     *slot = points.len() as u32;
                 } else {
@@ -50,6 +56,36 @@ impl EdgeMap {
             }
         }
         self.points = points;
+    }
+
+    /// Drops the points on either side of ridges at most `max_width` pixels wide
+    /// ([`EdgeMap::on_thin_ridge`]).
+    pub fn drop_thin_ridges(&mut self, max_width: f32) {
+        let thin: Vec<bool> = (0..self.points.len())
+            .map(|i| self.on_thin_ridge(i, max_width))
+            .collect();
+        self.retain_indexed(|i, _| !thin[i]);
+    }
+
+    /// Whether point `i` is one side of a thin ridge: an edge point of opposite gradient
+    /// direction lies within `max_width` pixels of it across the edge (ahead of it for a
+    /// bright line, whose gradients point into it; behind it for a dark one).
+    pub fn on_thin_ridge(&self, i: usize, max_width: f32) -> bool {
+        let p = self.points[i];
+        let steps = (2.0 * max_width).ceil() as i32;
+        (1..=steps).any(|step| {
+            let t = 0.5 * step as f32;
+            [1.0f32, -1.0].iter().any(|&side| {
+                let (qx, qy) = (p.x + side * t * p.nx, p.y + side * t * p.ny);
+                self.at(qx.round() as i64, qy.round() as i64)
+                    .is_some_and(|j| {
+                        let q = self.points[j];
+                        let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
+                        let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
+                        opposite && across > 0.5 && across <= max_width
+                    })
+            })
+        })
     }
 
     /// The point at pixel `(x, y)`, if any (coordinates outside the image have none).
@@ -224,6 +260,45 @@ mod tests {
             );
             assert!(row[0].nx > 0.99);
         }
+    }
+
+    /// A vertical bar of `width` pixels from column `left`, `level` on a background of 120.
+    fn bar_image(w: usize, h: usize, left: usize, width: usize, level: f32) -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                if (left..left + width).contains(&x) {
+                    level
+                } else {
+                    120.0
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn thin_ridges_are_dropped_and_wider_bars_and_steps_kept() {
+        let (w, h) = (64, 24);
+        let size = ImageSize::new(w as u32, h as u32).unwrap();
+        let edges_left = |img: &[f32]| {
+            let mut map = detect_edges(img, size, 1.0, 2.0);
+            let before = map.points.len();
+            map.drop_thin_ridges(5.0);
+            (before, map.points.len())
+        };
+        for level in [230.0, 10.0] {
+            // A 3 px line, bright or dark: both its sides go.
+            let (before, after) = edges_left(&bar_image(w, h, 30, 3, level));
+            assert!(before >= 2 * (h - 4), "{before} edge points");
+            assert_eq!(after, 0, "a 3 px line at level {level}");
+            // A 12 px bar: both its edges stay.
+            let (before, after) = edges_left(&bar_image(w, h, 26, 12, level));
+            assert!(before >= 2 * (h - 4));
+            assert_eq!(after, before, "a 12 px bar at level {level}");
+        }
+        let (before, after) = edges_left(&step_image(w, h, 30.5));
+        assert!(before > 0);
+        assert_eq!(after, before);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //!
 //! 1. Edge points with sub-pixel positions along the exact gradient direction; those on or
 //!    near the image's own frame (the border, uniform strips along it, dark regions that
-//!    reach it) are dropped. The rest are chained into curves by edge
+//!    reach it) are dropped, and so are the two sides of thin ridges (hair, whiskers,
+//!    wires). The rest are chained into curves by edge
 //!    orientation, so that a flip of contrast does not break them.
 //! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
 //!    of corner displacements, and the one whose undistorted curves form the longest
@@ -51,6 +52,12 @@ use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
 
 /// Names of the parameters the solve may free, in its order.
 const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx", "cy"];
+/// Edge points on either side of a ridge at most this wide (pixels) are not evidence:
+/// thin lines in photos are mostly hair, whiskers, wires, twigs and grass, which are
+/// rarely straight in the world (on chessboards in front of a furry texture they doubled
+/// the error of the refined camera). The cost is thin straight lines (window frames, far
+/// lane markings), which the edges of wider structures usually make up for.
+const THIN_RIDGE_PX: f32 = 4.0;
 /// Fewest points in an edge curve and in a straight piece of one.
 const MIN_CURVE_POINTS: usize = 8;
 /// Shortest straight piece that may join a line, as a fraction of the image diagonal (a
@@ -310,6 +317,7 @@ pub(crate) fn refine_gray(
     let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
     let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);
     edges.retain(|p| !frame.near(p.x, p.y));
+    edges.drop_thin_ridges(THIN_RIDGE_PX);
     let curves: Vec<Vec<DVec2>> = chains::chain_edges(&edges, threshold, MIN_CURVE_POINTS)
         .iter()
         .map(|chain| {

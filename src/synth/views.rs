@@ -417,11 +417,16 @@ impl PhotoArtifacts {
 
 /// A barrel lens as real ones are: the image corner displaced by `corner_fraction` of the
 /// width (the 1-5 %), k2 and k3 in the proportions of calibrated lenses
-/// (`k2 ≈ −0.1…−0.5 · k1`, `|k3|` below `0.1 · |k1|`), tangential terms below 2e-3, on
-/// `pinhole` (its focal length and principal point kept).
+/// (`k2 ≈ −0.1…−0.5 · k1`, `|k3|` below `0.1 · |k1|` at 70° on 4:3, the same shape over
+/// the image at other fields of view), tangential terms below 2e-3, on
+/// `pinhole` (its focal length and principal point kept). Its displacement grows from the
+/// principal point out to every corner, as a barrel lens's does: at wide fields of view a
+/// large `k2` can bring the corner back while the image between folds outward, and such a
+/// lens is refused rather than passed off as one that moves the corner a few per cent.
 ///
 /// # Errors
-/// [`Error::OutOfDomain`] when no such lens keeps the image in its valid domain.
+/// [`Error::OutOfDomain`] when no such lens keeps the image in its valid domain, or none
+/// with a growing displacement reaches the corner displacement asked for.
 pub fn barrel_lens(
     pinhole: &Camera<f64>,
     size: ImageSize,
@@ -429,10 +434,17 @@ pub fn barrel_lens(
     seed: u64,
 ) -> Result<Camera<f64>, Error> {
     let mut rng = Rng::new(seed);
+    // The proportions hold over the image, per half-diagonal as lens databases give them
+    // (k_n in normalized units scale by the corner radius to the power 2n): the same
+    // lens shape at every field of view, from k2 ≈ 0.1-0.5 · |k1| and |k3| below
+    // 0.1 · |k1| at 70° on 4:3.
+    let corner = corner_radius(pinhole, size);
+    let per_diagonal = |n: i32| corner.powi(-2 * n);
+    let (at70, ratio2, ratio3) = (0.766, rng.uniform_f64(0.1, 0.5), rng.uniform_f64(-0.1, 0.1));
     let shape = Distortion {
-        k1: -1.0,
-        k2: rng.uniform_f64(0.1, 0.5),
-        k3: rng.uniform_f64(-0.1, 0.1),
+        k1: -per_diagonal(1),
+        k2: ratio2 * at70 * per_diagonal(2),
+        k3: ratio3 * at70 * at70 * per_diagonal(3),
         p1: rng.uniform_f64(-2e-3, 2e-3),
         p2: rng.uniform_f64(-2e-3, 2e-3),
     };
@@ -452,18 +464,66 @@ pub fn barrel_lens(
         let mid = 0.5 * (lo + hi);
         let camera = with_scale(mid)?;
         match corner_displacement(&camera, size) {
-            Some(d) if d < target && camera.covers_with_margin(size, DOMAIN_SLACK_PX) => lo = mid,
+            Some(d)
+                if d < target
+                    && camera.covers_with_margin(size, DOMAIN_SLACK_PX)
+                    && displacement_grows(&camera, size) =>
+            {
+                lo = mid;
+            }
             _ => hi = mid,
         }
     }
     let camera = with_scale(lo)?;
-    if camera.covers_with_margin(size, DOMAIN_SLACK_PX)
-        && corner_displacement(&camera, size).is_some()
-    {
+    let reached = corner_displacement(&camera, size).is_some_and(|d| d > (1.0 - 1e-6) * target);
+    if camera.covers_with_margin(size, DOMAIN_SLACK_PX) && reached {
         Ok(camera)
     } else {
         Err(Error::OutOfDomain)
     }
+}
+
+/// The normalized radius of the image corner farthest from the principal point of
+/// `pinhole`.
+fn corner_radius(pinhole: &Camera<f64>, size: ImageSize) -> f64 {
+    size.corner_pixels()
+        .iter()
+        .map(|&c| pinhole.to_normalized(c).length())
+        .fold(0.0, f64::max)
+}
+
+/// Points sampled on each ray from the principal point to a corner by
+/// [`displacement_grows`].
+const RAY_SAMPLES: usize = 32;
+
+/// Whether the radial undistortion displacement of `camera` (its tangential terms left
+/// out: they add a displacement whose direction turns, so its length alone may dip) grows
+/// from the principal point out along the rays to all four corners of the image.
+fn displacement_grows(camera: &Camera<f64>, size: ImageSize) -> bool {
+    let criteria = Criteria::default();
+    let Ok(camera) = camera.with_distortion(Distortion {
+        p1: 0.0,
+        p2: 0.0,
+        ..*camera.distortion()
+    }) else {
+        return false;
+    };
+    let k = camera.intrinsics();
+    let centre = glam::DVec2::new(k.cx, k.cy);
+    size.corner_pixels().iter().all(|&corner| {
+        let mut last = 0.0;
+        (1..=RAY_SAMPLES).all(|i| {
+            let p = centre + (corner - centre) * (i as f64 / RAY_SAMPLES as f64);
+            let Ok(s) = camera.undistort_pixel(p, &criteria) else {
+                return false;
+            };
+            let d = (s.point - p).length();
+            // Allowing for the inverse's rounding, a millionth of a pixel.
+            let grows = d + 1e-6 >= last;
+            last = d;
+            grows
+        })
+    })
 }
 
 /// How far the farthest image corner moves when undistorted, pixels; `None` when one
@@ -496,13 +556,43 @@ mod tests {
     #[test]
     fn the_barrel_lens_displaces_the_corner_as_asked() {
         let size = ImageSize::new(640, 480).unwrap();
-        for (i, fraction) in [0.01, 0.03, 0.05].into_iter().enumerate() {
-            let camera = barrel_lens(&pinhole(size), size, fraction, i as u64).unwrap();
-            let d = corner_displacement(&camera, size).unwrap();
-            assert!((d / 640.0 - fraction).abs() < 1e-6, "{d}");
-            let k = camera.distortion();
-            assert!(k.k1 < 0.0 && k.k2 > 0.0 && k.p1.abs() < 2e-3);
+        for hfov in [45.0, 70.0, 100.0] {
+            let pinhole = Camera::from_hfov(hfov, size, 321.0, 238.0).unwrap();
+            for (i, fraction) in [0.01, 0.03, 0.05].into_iter().enumerate() {
+                let camera = barrel_lens(&pinhole, size, fraction, i as u64).unwrap();
+                let d = corner_displacement(&camera, size).unwrap();
+                assert!((d / 640.0 - fraction).abs() < 1e-6, "{d} at {hfov}°");
+                let k = camera.distortion();
+                assert!(k.k1 < 0.0 && k.k2 > 0.0 && k.p1.abs() < 2e-3);
+                // A barrel lens at every field of view: no fold between centre and corner.
+                assert!(displacement_grows(&camera, size), "{k:?} at {hfov}°");
+            }
         }
+    }
+
+    #[test]
+    fn a_lens_whose_displacement_turns_back_is_seen() {
+        // At 96° on 4:3 this k2 brings the corner back in while the image between folds.
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(96.0, size, 319.5, 239.5).unwrap();
+        let folding = pinhole
+            .with_distortion(Distortion {
+                k1: -0.03,
+                k2: 0.0101,
+                k3: 0.0015,
+                p1: 0.0,
+                p2: 0.0,
+            })
+            .unwrap();
+        assert!(!displacement_grows(&folding, size));
+        let barrel = pinhole
+            .with_distortion(Distortion {
+                k2: 0.0,
+                k3: 0.0,
+                ..*folding.distortion()
+            })
+            .unwrap();
+        assert!(displacement_grows(&barrel, size));
     }
 
     #[test]
