@@ -7,7 +7,10 @@
 //!     [--set boards|photos|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
 //! ```
 //!
-//! `--model` starts from another network than the shipped one. Each set also reports the
+//! `--model` starts from another network than the shipped one. `--dump DIR` writes each
+//! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
+//! `error_map` example); `--json` reports each image's outcome, confidence, expected and
+//! actual error, and true and returned distortion. Each set also reports the
 //! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
 //! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width),
 //! the one whose mean error map scores best, as the baseline a network must beat.
