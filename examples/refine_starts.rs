@@ -10,7 +10,8 @@
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
 //! `error_map` example); `--json` reports each image's outcome, confidence, expected and
-//! actual error, and true and returned distortion. Each set also reports the
+//! actual error (and the first estimate's), line residuals before and after, lines used, and true and returned
+//! distortion. Each set also reports the
 //! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
 //! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width),
 //! the one whose mean error map scores best, as the baseline a network must beat.
@@ -278,6 +279,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 };
                 error_map(&truth, &first, s, &mut errors).map_err(|e| e.to_string())?;
                 accumulate(&mut tally.before, &errors).map_err(|e| e.to_string())?;
+                let first_error = worst_line(&errors, 1, s);
                 error_map(&truth, &r.camera, s, &mut errors).map_err(|e| e.to_string())?;
                 accumulate(&mut tally.after, &errors).map_err(|e| e.to_string())?;
                 let actual = worst_line(&errors, 1, s);
@@ -295,6 +297,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 tally.images.push(json!({
                     "outcome": r.outcome.name(), "confidence": r.confidence,
                     "expected_error": r.expected_error, "worst_line_error": actual,
+                    "first_worst_line_error": first_error,
+                    "rms_before_px": r.evidence.rms_before_px,
+                    "rms_after_px": r.evidence.rms_after_px,
+                    "lines": r.evidence.lines,
                     "true_distortion": coefficients(&truth),
                     "true_hfov_deg": truth.hfov_deg(w),
                     "distortion": coefficients(&r.camera)}));

@@ -255,13 +255,13 @@ fn one_estimator_serves_many_threads() {
 #[test]
 fn the_shipped_model_beats_no_correction_on_held_out_real_lens_streets() {
     // Test-split streets of a seed the model never saw, through cameras of its recipe
-    // (training/reproduce.sh: real lenses for 0.9 of the distorted cameras, H-FOV 40-120°),
+    // (training/reproduce.sh: real lenses for all distorted cameras, H-FOV 40-120°),
     // at a training size. The paper's Table 2 figure: the worst row maximum of the mean
     // error map, against leaving the image as it is (no distortion).
     let estimator = Estimator::shipped().unwrap();
     let size = ImageSize::new(320, 180).unwrap();
     let mut config = DatasetConfig::new(size, 99);
-    config.cameras.real_lens_share = 0.9;
+    config.cameras.real_lens_share = 1.0;
     config.cameras.hfov_deg = [40.0, 120.0];
     config.cameras.real_lenses = parse_profiles(include_str!("../training/lensfun.tsv"))
         .unwrap()

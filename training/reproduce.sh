@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces models/dbc-compact.onnx: the training photographs (training/photos.sh, from
 # PyPI wheels), five datasets of the generate example (16:9, 4:3 and 3:2 at 256-320 px
-# wide, 16:9 and 4:3 at 640 px; streets and re-imaged photographs through real lenses and
-# the paper's ranges, with camera artifacts), then training/train.py with the shipped
-# settings.
+# wide, 16:9 and 4:3 at 640 px; streets and re-imaged photographs with camera artifacts,
+# every distorted camera a real lens: the paper's ranges taught the network tangential
+# terms ten times those of real lenses), then training/train.py with the shipped settings.
 #
 #   bash training/reproduce.sh [DATA_DIR]      (default: target/dbc-data)
 #
@@ -18,7 +18,7 @@ cargo build --release --example generate
 [ -d "$data/photos" ] || bash training/photos.sh "$data/photos"
 photos=()
 for p in "$data"/photos/*; do photos+=(--photo "$p" --texture "$p"); done
-mix=(--real-lens-share 0.9 --hfov 40,120 --photo-share 0.5 --artifact-share 0.5 "${photos[@]}")
+mix=(--real-lens-share 1.0 --hfov 40,120 --photo-share 0.5 --artifact-share 0.5 "${photos[@]}")
 dataset() { # DIR COUNT WIDTH HEIGHT SEED (a directory with labels is kept)
     [ -f "$data/$1/labels.jsonl" ] && return
     ./target/release/examples/generate --out "$data/$1" --count "$2" --width "$3" \
