@@ -157,12 +157,20 @@ impl<T: Real> Camera<T> {
 
     /// Whether every pixel of a distorted image of this size can be undistorted: each pixel
     /// of its border has a valid preimage, found with the default criteria. The map is a
-    /// homeomorphism on the valid domain, so the border enclosing its pixels suffices.
+    /// homeomorphism on the valid domain, so the border enclosing its pixels suffices. Where
+    /// the corners lie well inside the region the valid disk maps onto, that is known
+    /// without solving the border.
     #[must_use]
     pub fn image_in_domain(&self, size: ImageSize) -> bool {
         if size.validate().is_err() {
             return false;
         }
+        self.corners_inside_inner_disk(size) || self.border_undistorts(size)
+    }
+
+    /// Whether every border pixel of an image of a valid `size` has a valid preimage, found
+    /// with the default criteria.
+    fn border_undistorts(&self, size: ImageSize) -> bool {
         let criteria = crate::Criteria::default();
         // The batch inverse, in stack-sized blocks: it answers as `undistort_pixel` does.
         let mut block = [T::vec2(T::ZERO, T::ZERO); DOMAIN_BLOCK];
@@ -184,6 +192,41 @@ impl<T: Real> Camera<T> {
                 return false;
             }
         }
+    }
+
+    /// Whether every corner of the image (and so all of it) lies well inside the disk that
+    /// the model maps its valid disk onto at least: a check in constant time that decides
+    /// [`Camera::image_in_domain`] for most cameras without solving the border.
+    ///
+    /// On the circle `|x| = r` of the valid radius the model moves a point to
+    /// `x·R(r²) + t(x)`, whose tangential part is at most `4(|p1| + |p2|)·r²` long; it maps
+    /// the valid disk one-to-one and orientation-preserving onto a region whose boundary is
+    /// the image of that circle, so the region holds the disk of radius
+    /// `m = r·R(r²) − 4(|p1| + |p2|)·r²` around the origin (the boundary winds once around
+    /// every point nearer than `m`), and so does any smaller disk around the principal point
+    /// in place of the valid one. A distorted point well inside it (here within
+    /// [`INNER_DISK_SHARE`] of `m`) has its preimage in the valid disk, where the inverse
+    /// finds it.
+    fn corners_inside_inner_disk(&self, size: ImageSize) -> bool {
+        let corners = corner_pixels::<T>(size).map(|corner| {
+            let (x, y) = T::xy(self.to_normalized(corner));
+            x * x + y * y
+        });
+        let farthest = corners
+            .iter()
+            .fold(T::ZERO, |a, &b| if b > a { b } else { a });
+        // Any disk inside the valid one will do: an unbounded valid radius is cut to twice
+        // the corners' distance.
+        let bound = T::from_f64(4.0) * farthest;
+        let r2 = self.valid_radius_squared();
+        let r2 = if r2 < bound { r2 } else { bound };
+        let d = self.distortion();
+        let radial = T::ONE + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+        let tangential = T::from_f64(4.0) * (d.p1.abs() + d.p2.abs()) * r2;
+        let inner = r2.sqrt() * radial - tangential;
+        // A NaN fails both comparisons.
+        let limit = T::from_f64(INNER_DISK_SHARE) * inner;
+        inner > T::ZERO && farthest < limit * limit
     }
 
     /// This camera with its five coefficients scaled by the largest factor `s` in `[0, 1]`
@@ -258,11 +301,23 @@ impl Camera<f64> {
     }
 }
 
+/// The share of the inner disk ([`Camera::image_in_domain`]'s constant-time check) within
+/// which the corners must lie: a margin for rounding and for the inverse's iterations
+/// near the fold.
+const INNER_DISK_SHARE: f64 = 0.99;
+
 /// Border pixels [`Camera::image_in_domain`] solves at a time, in a stack buffer.
 const DOMAIN_BLOCK: usize = 64;
 
 /// How close [`Camera::scaled_into_domain`] brings its factor to the largest valid one.
 pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;
+
+/// The centres of the four corner pixels of an image.
+fn corner_pixels<T: Real>(size: ImageSize) -> [T::Vec2; 4] {
+    let at = |u: u32, v: u32| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)));
+    let (w, h) = (size.width - 1, size.height - 1);
+    [at(0, 0), at(w, 0), at(0, h), at(w, h)]
+}
 
 /// Every pixel centre on the border of an image, each once.
 pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T::Vec2> {
@@ -277,4 +332,87 @@ pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T:
         core::iter::once(at(0, v)).chain(right)
     });
     top_bottom.chain(left_right)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The constant-time check never says yes where solving the border says no, for f64
+    /// and f32 cameras from mild to folding, tangential terms up to the paper's; and it
+    /// decides a fair share of them.
+    fn inner_disk_agrees_with_the_border<T: Real>() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let (mut decided, mut inside, mut tried) = (0, 0, 0);
+        for _ in 0..3000 {
+            let size =
+                ImageSize::new(uniform(16.0, 120.0) as u32, uniform(16.0, 120.0) as u32).unwrap();
+            let (w, h) = (f64::from(size.width), f64::from(size.height));
+            let f = 0.5 * w / (0.5 * uniform(30.0, 150.0)).to_radians().tan();
+            let t = |v: f64| T::from_f64(v);
+            let Ok(camera) = Camera::new(
+                crate::Intrinsics {
+                    fx: t(f),
+                    fy: t(f * uniform(0.9, 1.1)),
+                    cx: t(uniform(0.3, 0.7) * w),
+                    cy: t(uniform(0.3, 0.7) * h),
+                },
+                Distortion {
+                    k1: t(uniform(-1.0, 1.0)),
+                    k2: t(uniform(-1.0, 1.0)),
+                    k3: t(uniform(-1.0, 1.0)),
+                    p1: t(uniform(-0.03, 0.03)),
+                    p2: t(uniform(-0.03, 0.03)),
+                },
+            ) else {
+                continue;
+            };
+            tried += 1;
+            // The inverse finds every point at the share of the inner disk, in 32
+            // directions (the disk of twice the farthest corner's radius standing in for an
+            // unbounded valid one, as in the check).
+            let r2 = camera.valid_radius_squared();
+            let d = *camera.distortion();
+            let r2 = if r2.is_finite() { r2 } else { t(4.0) };
+            let radial = T::ONE + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+            let inner = r2.sqrt() * radial - t(4.0) * (d.p1.abs() + d.p2.abs()) * r2;
+            if inner > T::ZERO {
+                for i in 0..32 {
+                    let angle = f64::from(i) * core::f64::consts::TAU / 32.0;
+                    let rho = t(INNER_DISK_SHARE) * inner;
+                    let point = T::vec2(rho * t(angle.cos()), rho * t(angle.sin()));
+                    let pixel = camera.to_pixel(point);
+                    assert!(
+                        camera
+                            .undistort_pixel(pixel, &crate::Criteria::default())
+                            .is_ok(),
+                        "{camera:?}: no preimage found at {point:?}"
+                    );
+                }
+            }
+            let solved = camera.border_undistorts(size);
+            inside += usize::from(solved);
+            if camera.corners_inside_inner_disk(size) {
+                decided += 1;
+                assert!(solved, "{camera:?} at {size:?}");
+            }
+        }
+        assert!(tried > 2500, "{tried} cameras");
+        assert!(
+            2 * decided > inside,
+            "{decided} of the {inside} of {tried} inside"
+        );
+    }
+
+    #[test]
+    fn the_inner_disk_check_agrees_with_solving_the_border() {
+        inner_disk_agrees_with_the_border::<f64>();
+        inner_disk_agrees_with_the_border::<f32>();
+    }
 }
