@@ -27,7 +27,8 @@ def main():
     rows = []
     for per_set in report.values():
         for start, per_start in per_set.items():
-            rows.extend(dict(r, start=start) for r in per_start["images"])
+            # The set's other entries (its best fixed guess) have no images.
+            rows.extend(dict(r, start=start) for r in per_start.get("images", []))
     starts = sorted({r["start"] for r in rows})
     print("| start | expected error | outcome | images | median expected | median actual | actual ≤ 2 × expected |")
     print("|---|---|---|---:|---:|---:|---:|")
