@@ -79,13 +79,14 @@ impl ImageSize {
     /// right.
     #[cfg(feature = "std")]
     pub(crate) fn corner_pixels(&self) -> [glam::DVec2; 4] {
-        let (w, h) = (f64::from(self.width - 1), f64::from(self.height - 1));
-        [
-            glam::DVec2::ZERO,
-            glam::DVec2::new(w, 0.0),
-            glam::DVec2::new(0.0, h),
-            glam::DVec2::new(w, h),
-        ]
+        self.corner_pixels_of::<f64>()
+    }
+
+    /// [`ImageSize::corner_pixels`] in either precision.
+    pub(crate) fn corner_pixels_of<T: Real>(&self) -> [T::Vec2; 4] {
+        let at = |u: u32, v: u32| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)));
+        let (w, h) = (self.width - 1, self.height - 1);
+        [at(0, 0), at(w, 0), at(0, h), at(w, h)]
     }
 }
 

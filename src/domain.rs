@@ -208,7 +208,7 @@ impl<T: Real> Camera<T> {
     /// [`INNER_DISK_SHARE`] of `m`) has its preimage in the valid disk, where the inverse
     /// finds it.
     fn corners_inside_inner_disk(&self, size: ImageSize) -> bool {
-        let corners = corner_pixels::<T>(size).map(|corner| {
+        let corners = size.corner_pixels_of::<T>().map(|corner| {
             let (x, y) = T::xy(self.to_normalized(corner));
             x * x + y * y
         });
@@ -311,13 +311,6 @@ const DOMAIN_BLOCK: usize = 64;
 
 /// How close [`Camera::scaled_into_domain`] brings its factor to the largest valid one.
 pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;
-
-/// The centres of the four corner pixels of an image.
-fn corner_pixels<T: Real>(size: ImageSize) -> [T::Vec2; 4] {
-    let at = |u: u32, v: u32| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)));
-    let (w, h) = (size.width - 1, size.height - 1);
-    [at(0, 0), at(w, 0), at(0, h), at(w, h)]
-}
 
 /// Every pixel centre on the border of an image, each once.
 pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T::Vec2> {
