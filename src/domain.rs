@@ -217,16 +217,22 @@ impl<T: Real> Camera<T> {
             .fold(T::ZERO, |a, &b| if b > a { b } else { a });
         // Any disk inside the valid one will do: an unbounded valid radius is cut to twice
         // the corners' distance.
-        let bound = T::from_f64(4.0) * farthest;
+        let inner = self.inner_disk_radius(T::from_f64(4.0) * farthest);
+        // A NaN fails both comparisons.
+        let limit = T::from_f64(INNER_DISK_SHARE) * inner;
+        inner > T::ZERO && farthest < limit * limit
+    }
+
+    /// The radius `m = r·R(r²) − 4(|p1| + |p2|)·r²` of the disk that the valid disk, cut to
+    /// squared radius `bound`, maps onto at least (see
+    /// [`Camera::corners_inside_inner_disk`]); not positive when there is none.
+    fn inner_disk_radius(&self, bound: T) -> T {
         let r2 = self.valid_radius_squared();
         let r2 = if r2 < bound { r2 } else { bound };
         let d = self.distortion();
         let radial = T::ONE + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
         let tangential = T::from_f64(4.0) * (d.p1.abs() + d.p2.abs()) * r2;
-        let inner = r2.sqrt() * radial - tangential;
-        // A NaN fails both comparisons.
-        let limit = T::from_f64(INNER_DISK_SHARE) * inner;
-        inner > T::ZERO && farthest < limit * limit
+        r2.sqrt() * radial - tangential
     }
 
     /// This camera with its five coefficients scaled by the largest factor `s` in `[0, 1]`
@@ -368,13 +374,8 @@ mod tests {
             };
             tried += 1;
             // The inverse finds every point at the share of the inner disk, in 32
-            // directions (the disk of twice the farthest corner's radius standing in for an
-            // unbounded valid one, as in the check).
-            let r2 = camera.valid_radius_squared();
-            let d = *camera.distortion();
-            let r2 = if r2.is_finite() { r2 } else { t(4.0) };
-            let radial = T::ONE + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
-            let inner = r2.sqrt() * radial - t(4.0) * (d.p1.abs() + d.p2.abs()) * r2;
+            // directions, for the valid disk cut to radius 2 (any smaller disk will do).
+            let inner = camera.inner_disk_radius(t(4.0));
             if inner > T::ZERO {
                 for i in 0..32 {
                     let angle = f64::from(i) * core::f64::consts::TAU / 32.0;

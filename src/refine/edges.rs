@@ -70,7 +70,7 @@ impl EdgeMap {
     /// Whether point `i` is one side of a thin ridge: an edge point of opposite gradient
     /// direction lies within `max_width` pixels of it across the edge (ahead of it for a
     /// bright line, whose gradients point into it; behind it for a dark one).
-    pub fn on_thin_ridge(&self, i: usize, max_width: f32) -> bool {
+    fn on_thin_ridge(&self, i: usize, max_width: f32) -> bool {
         let p = self.points[i];
         let steps = (2.0 * max_width).ceil() as i32;
         (1..=steps).any(|step| {
