@@ -118,9 +118,14 @@ pub use parameters::{
 };
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
-pub use remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
+pub use remap::{
+    image_samples, map_entries, remap, remap_fixed, remap_fixed_strided, remap_strided, Border,
+    ImageMut, ImageRef, Interpolation, Sample,
+};
 #[cfg(feature = "std")]
-pub use remap::{remap_fixed_parallel, remap_parallel};
+pub use remap::{
+    remap_fixed_parallel, remap_fixed_strided_parallel, remap_parallel, remap_strided_parallel,
+};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 #[cfg(feature = "std")]
 pub use transforms::{Transform, TransformKind};

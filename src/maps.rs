@@ -121,10 +121,11 @@ fn invert3<T: Real>(m: &[[T; 3]; 3]) -> Option<[[T; 3]; 3]> {
     Some(inv)
 }
 
-/// Checks a map pair against a size and returns the entry count.
-fn map_len(size: ImageSize, map_x: usize, map_y: usize) -> Result<usize, Error> {
+/// Checks a map pair of `size`, rows `stride` entries apart, against the lengths of its two
+/// planes; returns the entries one plane spans.
+fn map_len(size: ImageSize, stride: usize, map_x: usize, map_y: usize) -> Result<usize, Error> {
     size.validate()?;
-    let n = size.pixel_count();
+    let n = crate::remap::map_entries(size.width, size.height, stride)?;
     ensure_capacity(n, map_x)?;
     ensure_capacity(n, map_y)?;
     Ok(n)
@@ -147,7 +148,24 @@ impl<T: Real> Camera<T> {
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<(), Error> {
-        undistort_map_dispatched(self, output, size, map_x, map_y)
+        undistort_map_dispatched(self, output, size, size.width as usize, map_x, map_y)
+    }
+
+    /// [`Camera::undistort_map`] into maps whose rows are `stride` entries apart (a view into
+    /// a larger map, or a `cv::Mat` with padded rows): entry `v · stride + u` is pixel
+    /// `(u, v)`'s; the entries between rows are left as they are.
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map`]; [`Error::InvalidArgument`] for a stride below the width.
+    pub fn undistort_map_strided(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        stride: usize,
+        map_x: &mut [f32],
+        map_y: &mut [f32],
+    ) -> Result<(), Error> {
+        undistort_map_dispatched(self, output, size, stride, map_x, map_y)
     }
 
     /// [`Camera::undistort_map`] in OpenCV's fixed-point form, the `CV_16SC2` + `CV_16UC1`
@@ -164,8 +182,24 @@ impl<T: Real> Camera<T> {
         xy: &mut [i16],
         frac: &mut [u16],
     ) -> Result<(), Error> {
+        self.undistort_map_fixed_strided(output, size, size.width as usize, xy, frac)
+    }
+
+    /// [`Camera::undistort_map_fixed`] into maps whose rows are `stride` pixels apart:
+    /// `frac[v · stride + u]` and `xy[2 · (v · stride + u)..][..2]` are pixel `(u, v)`'s.
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map_strided`].
+    pub fn undistort_map_fixed_strided(
+        &self,
+        output: &OutputCamera<T>,
+        size: ImageSize,
+        stride: usize,
+        xy: &mut [i16],
+        frac: &mut [u16],
+    ) -> Result<(), Error> {
         let saturate = |v: i32| v.clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
-        fixed_map_dispatched(self, output, size, xy, frac, saturate)
+        fixed_map_dispatched(self, output, size, stride, xy, frac, saturate)
     }
 
     /// The 32-bit twin of [`Camera::undistort_map_fixed`], for images wider or taller than
@@ -181,11 +215,11 @@ impl<T: Real> Camera<T> {
         xy: &mut [i32],
         frac: &mut [u16],
     ) -> Result<(), Error> {
-        fixed_map_dispatched(self, output, size, xy, frac, |v| v)
+        fixed_map_dispatched(self, output, size, size.width as usize, xy, frac, |v| v)
     }
 
     /// Calls `write(index, us, vs)` with the source positions of the output pixels from
-    /// `index` on (row-major), a chunk at a time.
+    /// `index` on (row-major, rows `stride` entries apart), a chunk at a time.
     /// Positions are computed a chunk of [`LANES`] pixels at a time, in loops the compiler
     /// vectorizes.
     #[inline(always)]
@@ -193,14 +227,15 @@ impl<T: Real> Camera<T> {
         &self,
         output: &OutputCamera<T>,
         size: ImageSize,
+        stride: usize,
         write: &mut impl FnMut(usize, &[T], &[T]),
     ) -> Result<(), Error> {
         let ray = output.pixel_to_ray()?;
         // Without rotation the ray's third coordinate is 1: no division per pixel.
         if ray[2] == [T::ZERO, T::ZERO, T::ONE] {
-            self.for_each_source_in_rows::<false>(&ray, size, write);
+            self.for_each_source_in_rows::<false>(&ray, size, stride, write);
         } else {
-            self.for_each_source_in_rows::<true>(&ray, size, write);
+            self.for_each_source_in_rows::<true>(&ray, size, stride, write);
         }
         Ok(())
     }
@@ -210,6 +245,7 @@ impl<T: Real> Camera<T> {
         &self,
         ray: &[[T; 3]; 3],
         size: ImageSize,
+        stride: usize,
         write: &mut impl FnMut(usize, &[T], &[T]),
     ) {
         let width = size.width as usize;
@@ -226,7 +262,7 @@ impl<T: Real> Camera<T> {
                     (su[k], sv[k]) = self.source_of_ray::<PROJECTIVE>(ray, u0 + lane_offsets[k], v);
                 }
                 let len = LANES.min(width - start);
-                write(row * width + start, &su[..len], &sv[..len]);
+                write(row * stride + start, &su[..len], &sv[..len]);
             }
         }
     }
@@ -264,9 +300,25 @@ impl<T: Real> Camera<T> {
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<BatchReport<T>, Error> {
+        self.distort_map_strided(source, size, size.width as usize, map_x, map_y)
+    }
+
+    /// [`Camera::distort_map`] into maps whose rows are `stride` entries apart, as
+    /// [`Camera::undistort_map_strided`].
+    ///
+    /// # Errors
+    /// As [`Camera::undistort_map_strided`].
+    pub fn distort_map_strided(
+        &self,
+        source: &OutputCamera<T>,
+        size: ImageSize,
+        stride: usize,
+        map_x: &mut [f32],
+        map_y: &mut [f32],
+    ) -> Result<BatchReport<T>, Error> {
         /// Pixels undistorted at a time, in a stack buffer.
         const BLOCK: usize = 64;
-        map_len(size, map_x.len(), map_y.len())?;
+        map_len(size, stride, map_x.len(), map_y.len())?;
         let project = source.ray_to_pixel()?;
         let criteria = Criteria::default();
         let mut report = BatchReport::default();
@@ -287,7 +339,7 @@ impl<T: Real> Camera<T> {
                     let w = T::ONE / (r[2][0] * x + r[2][1] * y + r[2][2]);
                     let u = (r[0][0] * x + r[0][1] * y + r[0][2]) * w;
                     let v = (r[1][0] * x + r[1][1] * y + r[1][2]) * w;
-                    let i = row * width + start + k;
+                    let i = row * stride + start + k;
                     map_x[i] = u.to_f64() as f32;
                     map_y[i] = v.to_f64() as f32;
                 }
@@ -303,15 +355,16 @@ simd_dispatched! {
         camera: &Camera<T>,
         output: &OutputCamera<T>,
         size: ImageSize,
+        stride: usize,
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<(), Error> {
-        map_len(size, map_x.len(), map_y.len())?;
+        map_len(size, stride, map_x.len(), map_y.len())?;
         let mut write = |i: usize, us: &[T], vs: &[T]| {
             store_f32(&mut map_x[i..i + us.len()], us);
             store_f32(&mut map_y[i..i + vs.len()], vs);
         };
-        camera.for_each_undistorted_source(output, size, &mut write)
+        camera.for_each_undistorted_source(output, size, stride, &mut write)
     }
 
     /// The fixed-point map with integer parts narrowed to `I` by `narrow`.
@@ -319,11 +372,12 @@ simd_dispatched! {
         camera: &Camera<T>,
         output: &OutputCamera<T>,
         size: ImageSize,
+        stride: usize,
         xy: &mut [I],
         frac: &mut [u16],
         narrow: N,
     ) -> Result<(), Error> {
-        let n = map_len(size, xy.len() / 2, frac.len())?;
+        let n = map_len(size, stride, xy.len() / 2, frac.len())?;
         ensure_capacity(2 * n, xy.len())?;
         let mut write = |i: usize, us: &[T], vs: &[T]| {
             let len = us.len();
@@ -334,7 +388,7 @@ simd_dispatched! {
                 &narrow,
             );
         };
-        camera.for_each_undistorted_source(output, size, &mut write)
+        camera.for_each_undistorted_source(output, size, stride, &mut write)
     }
 }
 

@@ -445,3 +445,125 @@ fn a_grid_distorted_then_undistorted_keeps_straight_lines() {
         }
     }
 }
+
+/// `dense` (rows `width` entries apart, `per_pixel` values per entry) copied into rows
+/// `stride` entries apart, the gaps filled with `fill`.
+fn padded<T: Copy>(dense: &[T], width: usize, stride: usize, per_pixel: usize, fill: T) -> Vec<T> {
+    let rows = dense.len() / (width * per_pixel);
+    let mut out = vec![fill; ((rows - 1) * stride + width) * per_pixel];
+    for (r, row) in dense.chunks_exact(width * per_pixel).enumerate() {
+        out[r * stride * per_pixel..][..width * per_pixel].copy_from_slice(row);
+    }
+    out
+}
+
+#[test]
+fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
+    use brown_conrady::{remap_fixed, remap_fixed_strided, remap_strided};
+    let (w, h, stride) = (97u32, 61u32, 131usize);
+    let size = ImageSize::new(w, h).unwrap();
+    let cam = support::camera::<f64>(
+        [80.0, 81.0, 48.3, 30.1],
+        [-0.28, 0.08, -0.01, 0.0011, -0.0006],
+    );
+    let out = OutputCamera::same_as(&cam);
+    let n = size.pixel_count();
+    let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
+    cam.undistort_map(&out, size, &mut mx, &mut my).unwrap();
+    let (mut xy, mut frac) = (vec![0i16; 2 * n], vec![0u16; n]);
+    cam.undistort_map_fixed(&out, size, &mut xy, &mut frac)
+        .unwrap();
+
+    // Strided maps: the same rows, the gaps untouched.
+    let m = (h as usize - 1) * stride + w as usize;
+    let (mut sx, mut sy) = (vec![-7f32; m], vec![-7f32; m]);
+    cam.undistort_map_strided(&out, size, stride, &mut sx, &mut sy)
+        .unwrap();
+    assert_eq!(sx, padded(&mx, w as usize, stride, 1, -7.0));
+    assert_eq!(sy, padded(&my, w as usize, stride, 1, -7.0));
+    let (mut sxy, mut sfrac) = (vec![-7i16; 2 * m], vec![7u16; m]);
+    cam.undistort_map_fixed_strided(&out, size, stride, &mut sxy, &mut sfrac)
+        .unwrap();
+    assert_eq!(sxy, padded(&xy, w as usize, stride, 2, -7));
+    assert_eq!(sfrac, padded(&frac, w as usize, stride, 1, 7));
+    let (mut dx, mut dy) = (vec![0f32; n], vec![0f32; n]);
+    cam.distort_map(&out, size, &mut dx, &mut dy).unwrap();
+    let (mut sdx, mut sdy) = (vec![-7f32; m], vec![-7f32; m]);
+    cam.distort_map_strided(&out, size, stride, &mut sdx, &mut sdy)
+        .unwrap();
+    let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    assert!(same(&sdx, &padded(&dx, w as usize, stride, 1, -7.0)));
+    assert!(same(&sdy, &padded(&dy, w as usize, stride, 1, -7.0)));
+
+    // Remap through them: the dense maps' bytes.
+    let src_data = texture(w, h, 3, 5);
+    let src = ImageRef {
+        data: &src_data,
+        width: w,
+        height: h,
+        stride: w as usize * 3,
+        channels: 3,
+    };
+    let remapped = |f: &dyn Fn(&mut ImageMut<'_, u8>)| {
+        let mut data = vec![0u8; n * 3];
+        let mut dst = ImageMut {
+            data: &mut data,
+            width: w,
+            height: h,
+            stride: w as usize * 3,
+            channels: 3,
+        };
+        f(&mut dst);
+        data
+    };
+    let (bi, border) = (Interpolation::Bilinear, Border::Constant(9));
+    let dense = remapped(&|d| remap(&src, &mx, &my, d, bi, border).unwrap());
+    let strided = remapped(&|d| remap_strided(&src, &sx, &sy, stride, d, bi, border).unwrap());
+    assert_eq!(dense, strided);
+    let dense = remapped(&|d| remap_fixed(&src, &xy, &frac, d, bi, border).unwrap());
+    let strided =
+        remapped(&|d| remap_fixed_strided(&src, &sxy, &sfrac, stride, d, bi, border).unwrap());
+    assert_eq!(dense, strided);
+    #[cfg(feature = "std")]
+    for threads in [2, 3, 64] {
+        use brown_conrady::{remap_fixed_strided_parallel, remap_strided_parallel};
+        let parallel = remapped(&|d| {
+            remap_strided_parallel(&src, &sx, &sy, stride, d, bi, border, threads).unwrap()
+        });
+        assert_eq!(
+            parallel,
+            remapped(&|d| remap(&src, &mx, &my, d, bi, border).unwrap())
+        );
+        let parallel = remapped(&|d| {
+            remap_fixed_strided_parallel(&src, &sxy, &sfrac, stride, d, bi, border, threads)
+                .unwrap()
+        });
+        assert_eq!(strided, parallel);
+    }
+
+    // A stride below the width, and maps one entry short.
+    let mut data = vec![0u8; n * 3];
+    let mut dst = ImageMut {
+        data: &mut data,
+        width: w,
+        height: h,
+        stride: w as usize * 3,
+        channels: 3,
+    };
+    assert!(matches!(
+        remap_strided(&src, &sx, &sy, w as usize - 1, &mut dst, bi, border),
+        Err(Error::InvalidArgument { .. })
+    ));
+    assert!(matches!(
+        remap_strided(&src, &sx[..m - 1], &sy, stride, &mut dst, bi, border),
+        Err(Error::BufferTooSmall { .. })
+    ));
+    assert!(matches!(
+        cam.undistort_map_strided(&out, size, stride, &mut sx[..m - 1], &mut sy),
+        Err(Error::BufferTooSmall { .. })
+    ));
+    assert!(matches!(
+        cam.undistort_map_fixed_strided(&out, size, w as usize - 1, &mut sxy, &mut sfrac),
+        Err(Error::InvalidArgument { .. })
+    ));
+}

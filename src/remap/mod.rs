@@ -14,7 +14,9 @@ mod sse2;
 #[cfg(feature = "std")]
 pub(crate) use parallel::in_bands;
 #[cfg(feature = "std")]
-pub use parallel::{remap_fixed_parallel, remap_parallel};
+pub use parallel::{
+    remap_fixed_parallel, remap_fixed_strided_parallel, remap_parallel, remap_strided_parallel,
+};
 
 mod sealed {
     pub trait Sealed {}
@@ -255,7 +257,62 @@ pub enum Border<S> {
     Replicate,
 }
 
-/// Checks an image's layout; returns the samples per row it uses.
+/// The samples an image of `width × height` pixels of `channels` interleaved samples, rows
+/// `stride` samples apart, spans: `(height - 1) · stride + width · channels`. What a caller
+/// (a C binding, say) must check its buffer against before viewing it as an [`ImageRef`].
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a zero size, channels other than 1, 3 or 4, a stride
+/// smaller than a row, or a span that overflows `usize`.
+pub fn image_samples(
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+) -> Result<usize, Error> {
+    if !matches!(channels, 1 | 3 | 4) {
+        return Err(Error::invalid("channels", "must be 1, 3 or 4"));
+    }
+    rows_span(width, height, stride, channels)
+}
+
+/// The entries one plane of a map of `width × height` pixels spans when its rows are
+/// `stride` entries apart: `(height - 1) · stride + width` (for OpenCV's two-channel
+/// fixed-point `xy`, the pixels; it holds twice as many values).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a zero size, a stride smaller than the width, or a span
+/// that overflows `usize`.
+pub fn map_entries(width: u32, height: u32, stride: usize) -> Result<usize, Error> {
+    rows_span(width, height, stride, 1)
+}
+
+/// `(height - 1) · stride + width · per_pixel`, checked.
+fn rows_span(width: u32, height: u32, stride: usize, per_pixel: u32) -> Result<usize, Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::invalid(
+            "image",
+            "width and height must be greater than zero",
+        ));
+    }
+    let row = width as usize * per_pixel as usize;
+    if stride < row {
+        return Err(Error::invalid(
+            "stride",
+            "must be at least a row (width · channels)",
+        ));
+    }
+    (height as usize - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(row))
+        .ok_or(Error::invalid(
+            "stride",
+            "the layout does not fit in memory",
+        ))
+}
+
+/// Checks an image's layout against the `len` samples it has; returns the samples per row it
+/// uses.
 pub(crate) fn check_layout(
     width: u32,
     height: u32,
@@ -263,28 +320,8 @@ pub(crate) fn check_layout(
     channels: u32,
     len: usize,
 ) -> Result<usize, Error> {
-    if width == 0 || height == 0 {
-        return Err(Error::invalid(
-            "image",
-            "width and height must be greater than zero",
-        ));
-    }
-    if !matches!(channels, 1 | 3 | 4) {
-        return Err(Error::invalid("channels", "must be 1, 3 or 4"));
-    }
-    let row = width as usize * channels as usize;
-    if stride < row {
-        return Err(Error::invalid(
-            "stride",
-            "must be at least width · channels",
-        ));
-    }
-    let needed = (height as usize - 1)
-        .checked_mul(stride)
-        .and_then(|n| n.checked_add(row))
-        .ok_or(Error::invalid("stride", "image does not fit in memory"))?;
-    ensure_capacity(needed, len)?;
-    Ok(row)
+    ensure_capacity(image_samples(width, height, stride, channels)?, len)?;
+    Ok(width as usize * channels as usize)
 }
 
 /// Remaps `src` into `dst` through a float map (`dst.width · dst.height` entries per axis,
@@ -303,13 +340,32 @@ pub fn remap<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
-    let n = dst.width as usize * dst.height as usize;
+    let stride = dst.width as usize;
+    remap_strided(src, map_x, map_y, stride, dst, interpolation, border)
+}
+
+/// [`remap`] through a map whose rows are `map_stride` entries apart (a map that is a view
+/// into a larger one, or a `cv::Mat` with padded rows): entry `v · map_stride + u` is
+/// destination pixel `(u, v)`'s.
+///
+/// # Errors
+/// As [`remap`]; [`Error::InvalidArgument`] when `map_stride` is below `dst.width`.
+pub fn remap_strided<S: Sample>(
+    src: &ImageRef<'_, S>,
+    map_x: &[f32],
+    map_y: &[f32],
+    map_stride: usize,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    let n = map_entries(dst.width, dst.height, map_stride)?;
     ensure_capacity(n, map_x.len())?;
     ensure_capacity(n, map_y.len())?;
     let map = DenseMap {
         map_x,
         map_y,
-        width: dst.width as usize,
+        stride: map_stride,
     };
     remap_with(src, dst, interpolation, border, 1, map)
 }
@@ -327,14 +383,32 @@ pub fn remap_fixed<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
-    let n = dst.width as usize * dst.height as usize;
+    let stride = dst.width as usize;
+    remap_fixed_strided(src, xy, frac, stride, dst, interpolation, border)
+}
+
+/// [`remap_fixed`] through maps whose rows are `map_stride` pixels apart: `frac[v ·
+/// map_stride + u]` and `xy[2 · (v · map_stride + u)..][..2]` are destination pixel
+/// `(u, v)`'s.
+///
+/// # Errors
+/// As [`remap_strided`].
+pub fn remap_fixed_strided<S: Sample>(
+    src: &ImageRef<'_, S>,
+    xy: &[i16],
+    frac: &[u16],
+    map_stride: usize,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    let n = map_entries(dst.width, dst.height, map_stride)?;
     ensure_capacity(2 * n, xy.len())?;
     ensure_capacity(n, frac.len())?;
-    let width = dst.width as usize;
     const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
     let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
         // The segment's entries sliced once: no bounds check per entry.
-        let (start, len) = (v * width + u0, xs.len());
+        let (start, len) = (v * map_stride + u0, xs.len());
         let pairs = xy[2 * start..2 * (start + len)].chunks_exact(2);
         let fractions = &frac[start..start + len];
         for (((x, y), pair), &f) in xs.iter_mut().zip(ys.iter_mut()).zip(pairs).zip(fractions) {
@@ -363,7 +437,8 @@ pub(crate) trait SourcePositions {
 struct DenseMap<'m> {
     map_x: &'m [f32],
     map_y: &'m [f32],
-    width: usize,
+    /// Entries from one map row to the next.
+    stride: usize,
 }
 
 impl SourcePositions for DenseMap<'_> {
@@ -375,7 +450,8 @@ impl SourcePositions for DenseMap<'_> {
         xs: &'a mut [f32],
         _: &'a mut [f32],
     ) -> (&'a [f32], &'a [f32]) {
-        let range = v * self.width + u0..v * self.width + u0 + xs.len();
+        let start = v * self.stride + u0;
+        let range = start..start + xs.len();
         (&self.map_x[range.clone()], &self.map_y[range])
     }
 }

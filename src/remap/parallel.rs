@@ -3,7 +3,10 @@
 //! on its own. Every destination pixel depends only on its own source position, so the
 //! result is the same to the bit as one thread's.
 
-use super::{check_layout, remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation, Sample};
+use super::{
+    check_layout, map_entries, remap_fixed_strided, remap_strided, Border, ImageMut, ImageRef,
+    Interpolation, Sample,
+};
 use crate::error::{ensure_capacity, Error};
 
 /// The threads to use for `requested` (0: one per available core) on `rows` rows.
@@ -76,10 +79,10 @@ pub(crate) fn in_bands<S: Sample + Send>(
     })
 }
 
-/// [`remap`] on `threads` threads (0: one per available core), bit for bit the same result.
+/// [`remap`](super::remap) on `threads` threads (0: one per available core), bit for bit the same result.
 ///
 /// # Errors
-/// As [`remap`].
+/// As [`remap`](super::remap).
 pub fn remap_parallel<S: Sample + Send + Sync>(
     src: &ImageRef<'_, S>,
     map_x: &[f32],
@@ -89,16 +92,45 @@ pub fn remap_parallel<S: Sample + Send + Sync>(
     border: Border<S>,
     threads: usize,
 ) -> Result<(), Error> {
-    let width = dst.width as usize;
-    let n = width * dst.height as usize;
+    let stride = dst.width as usize;
+    remap_strided_parallel(
+        src,
+        map_x,
+        map_y,
+        stride,
+        dst,
+        interpolation,
+        border,
+        threads,
+    )
+}
+
+/// [`remap_strided`] on `threads` threads (0: one per available core), bit for bit the same
+/// result.
+///
+/// # Errors
+/// As [`remap_strided`].
+#[allow(clippy::too_many_arguments)] // remap_strided's arguments and the thread count
+pub fn remap_strided_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    map_x: &[f32],
+    map_y: &[f32],
+    map_stride: usize,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    let n = map_entries(dst.width, dst.height, map_stride)?;
     ensure_capacity(n, map_x.len())?;
     ensure_capacity(n, map_y.len())?;
     in_bands(dst, threads, 1, |first, band| {
-        let rows = first * width..(first + band.height as usize) * width;
-        remap(
+        let rows = first * map_stride..n;
+        remap_strided(
             src,
             &map_x[rows.clone()],
             &map_y[rows],
+            map_stride,
             band,
             interpolation,
             border,
@@ -106,11 +138,11 @@ pub fn remap_parallel<S: Sample + Send + Sync>(
     })
 }
 
-/// [`remap_fixed`] on `threads` threads (0: one per available core), bit for bit the same
+/// [`remap_fixed`](super::remap_fixed) on `threads` threads (0: one per available core), bit for bit the same
 /// result.
 ///
 /// # Errors
-/// As [`remap_fixed`].
+/// As [`remap_fixed`](super::remap_fixed).
 pub fn remap_fixed_parallel<S: Sample + Send + Sync>(
     src: &ImageRef<'_, S>,
     xy: &[i16],
@@ -120,16 +152,36 @@ pub fn remap_fixed_parallel<S: Sample + Send + Sync>(
     border: Border<S>,
     threads: usize,
 ) -> Result<(), Error> {
-    let width = dst.width as usize;
-    let n = width * dst.height as usize;
+    let stride = dst.width as usize;
+    remap_fixed_strided_parallel(src, xy, frac, stride, dst, interpolation, border, threads)
+}
+
+/// [`remap_fixed_strided`] on `threads` threads (0: one per available core), bit for bit
+/// the same result.
+///
+/// # Errors
+/// As [`remap_fixed_strided`].
+#[allow(clippy::too_many_arguments)] // remap_fixed_strided's arguments and the thread count
+pub fn remap_fixed_strided_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    xy: &[i16],
+    frac: &[u16],
+    map_stride: usize,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    let n = map_entries(dst.width, dst.height, map_stride)?;
     ensure_capacity(2 * n, xy.len())?;
     ensure_capacity(n, frac.len())?;
     in_bands(dst, threads, 1, |first, band| {
-        let rows = first * width..(first + band.height as usize) * width;
-        remap_fixed(
+        let rows = first * map_stride..n;
+        remap_fixed_strided(
             src,
             &xy[2 * rows.start..2 * rows.end],
             &frac[rows],
+            map_stride,
             band,
             interpolation,
             border,
