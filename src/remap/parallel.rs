@@ -191,6 +191,7 @@ pub fn remap_fixed_strided_parallel<S: Sample + Send + Sync>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::{remap, remap_fixed};
     use super::*;
 
     /// The samples of a test image of `h` rows, `stride` samples apart.
