@@ -47,7 +47,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::InvalidArgument { name, reason } => {
-                write!(f, "invalid argument `{name}`: {reason}")
+                write!(f, "invalid argument {name}: {reason}")
             }
             Error::BufferTooSmall { needed, actual } => {
                 write!(

@@ -456,13 +456,13 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
     };
     let input_width = number(
         "input_width",
-        "metadata `input_width` is missing",
-        "metadata `input_width` is not a size",
+        "metadata input_width is missing",
+        "metadata input_width is not a size",
     )?;
     let input_height = number(
         "input_height",
-        "metadata `input_height` is missing",
-        "metadata `input_height` is not a size",
+        "metadata input_height is missing",
+        "metadata input_height is not a size",
     )?;
     let list = |key: &'static str, missing: &'static str, bad: &'static str| {
         let text = get(key).ok_or(invalid_model(missing))?;
@@ -470,20 +470,20 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
     };
     let size_scale = list(
         "size_scale",
-        "metadata `size_scale` is missing",
-        "metadata `size_scale` is not a list of two positive numbers",
+        "metadata size_scale is missing",
+        "metadata size_scale is not a list of two positive numbers",
     )?;
     let [sw, sh] = size_scale[..] else {
         return Err(invalid_model(
-            "metadata `size_scale` is not a list of two positive numbers",
+            "metadata size_scale is not a list of two positive numbers",
         ));
     };
     if !(sw > 0.0 && sh > 0.0) {
         return Err(invalid_model(
-            "metadata `size_scale` is not a list of two positive numbers",
+            "metadata size_scale is not a list of two positive numbers",
         ));
     }
-    let order = get("output_order").ok_or(invalid_model("metadata `output_order` is missing"))?;
+    let order = get("output_order").ok_or(invalid_model("metadata output_order is missing"))?;
     let names: Vec<&str> = order
         .trim_matches(|c| c == '[' || c == ']')
         .split(',')
@@ -491,7 +491,7 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
         .collect();
     if names != PARAMETER_NAMES {
         return Err(invalid_model(
-            "metadata `output_order` is not the estimator's order",
+            "metadata output_order is not the estimator's order",
         ));
     }
     let eight = |key: &'static str, missing: &'static str, bad: &'static str| {
@@ -501,18 +501,18 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
     let normalization = ParameterNormalization {
         mean: eight(
             "target_mean",
-            "metadata `target_mean` is missing",
-            "metadata `target_mean` is not eight numbers",
+            "metadata target_mean is missing",
+            "metadata target_mean is not eight numbers",
         )?,
         scale: eight(
             "target_scale",
-            "metadata `target_scale` is missing",
-            "metadata `target_scale` is not eight numbers",
+            "metadata target_scale is missing",
+            "metadata target_scale is not eight numbers",
         )?,
     };
     normalization
         .validate()
-        .map_err(|_| invalid_model("metadata `target_scale` must be positive and finite"))?;
+        .map_err(|_| invalid_model("metadata target_scale must be positive and finite"))?;
     Ok(ModelInfo {
         input_width,
         input_height,
@@ -525,7 +525,7 @@ fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<Mod
             Some("letterbox") => true,
             Some(_) => {
                 return Err(invalid_model(
-                    "metadata `resize` is neither `squash` nor `letterbox`",
+                    "metadata resize is neither squash nor letterbox",
                 ))
             }
         },

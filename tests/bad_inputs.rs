@@ -110,7 +110,7 @@ fn cameras_refuse_non_finite_and_non_positive_values() {
     )
     .unwrap_err()
     .to_string();
-    assert_eq!(message, "invalid argument `fx`: must be greater than zero");
+    assert_eq!(message, "invalid argument fx: must be greater than zero");
 }
 
 #[test]

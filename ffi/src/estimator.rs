@@ -22,6 +22,9 @@ pub struct bc_estimator {
 /// # Safety
 /// `model_path` is NULL or a NUL-terminated string; `out` points to writable storage for
 /// a pointer.
+///
+/// # Thread safety
+/// Reentrant: estimators may be loaded on several threads at once.
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_new(
     model_path: *const c_char,
@@ -35,7 +38,7 @@ pub unsafe extern "C" fn bc_estimator_new(
             // SAFETY: non-null, and the caller passes a NUL-terminated string.
             let path = unsafe { CStr::from_ptr(model_path) }
                 .to_str()
-                .map_err(|_| Failure::invalid("`model_path` is not UTF-8".to_owned()))?;
+                .map_err(|_| Failure::invalid("model_path is not UTF-8".to_owned()))?;
             Estimator::from_path(path)?
         };
         *out = Box::into_raw(Box::new(bc_estimator { inner: estimator }));
@@ -50,6 +53,10 @@ pub unsafe extern "C" fn bc_estimator_new(
 /// # Safety
 /// `est` comes from `bc_estimator_new` and is not freed; `pixels` points to at least
 /// `(height - 1) · stride + width · channels` bytes; `out` to a writable `bc_camera`.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_estimate_u8(
     est: *const bc_estimator,
@@ -83,6 +90,10 @@ pub unsafe extern "C" fn bc_estimator_estimate_u8(
 ///
 /// # Safety
 /// As `bc_estimator_estimate_u8`; `sigma` is NULL or points to 8 writable doubles.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_estimate_sigma_u8(
     est: *const bc_estimator,
@@ -121,6 +132,10 @@ pub unsafe extern "C" fn bc_estimator_estimate_sigma_u8(
 ///
 /// # Safety
 /// `est` is NULL or comes from `bc_estimator_new` and is not freed.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_has_uncertainty(est: *const bc_estimator) -> i32 {
     if crate::guard::check_pointer(est, "est").is_err() {
@@ -139,6 +154,10 @@ pub unsafe extern "C" fn bc_estimator_has_uncertainty(est: *const bc_estimator) 
 /// # Safety
 /// As `bc_estimator_estimate_u8`; `options` is NULL or points to a `bc_refine_options`;
 /// `report` is NULL or points to a writable `bc_refine_report`.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_estimate_refined_u8(
     est: *const bc_estimator,
@@ -172,6 +191,9 @@ pub unsafe extern "C" fn bc_estimator_estimate_refined_u8(
 ///
 /// # Safety
 /// `est` is NULL or comes from `bc_estimator_new` and is freed only once.
+///
+/// # Thread safety
+/// Must not run while another call uses `est`; other estimators are unaffected.
 #[no_mangle]
 pub unsafe extern "C" fn bc_estimator_free(est: *mut bc_estimator) {
     if !est.is_null() {

@@ -31,7 +31,7 @@ impl Failure {
     pub fn null(name: &str) -> Self {
         Failure {
             status: bc_status::BC_NULL_POINTER,
-            message: format!("`{name}` is NULL"),
+            message: format!("{name} is NULL"),
         }
     }
 
@@ -85,7 +85,7 @@ pub(crate) fn check_pointer<T>(ptr: *const T, name: &str) -> Result<(), Failure>
         Err(Failure::null(name))
     } else if !(ptr as usize).is_multiple_of(align_of::<T>()) {
         Err(Failure::invalid(format!(
-            "`{name}` is not aligned for its type"
+            "{name} is not aligned for its type"
         )))
     } else {
         Ok(())
@@ -125,30 +125,6 @@ pub(crate) unsafe fn slice_mut<'a, T>(
     Ok(unsafe { core::slice::from_raw_parts_mut(ptr, len) })
 }
 
-/// The samples an 8-bit image of `w × h` pixels of `channels` samples, rows `stride`
-/// samples apart, spans: `(h - 1) · stride + w · channels`.
-pub(crate) fn image_extent(
-    w: u32,
-    h: u32,
-    stride: usize,
-    channels: u32,
-    name: &str,
-) -> Result<usize, Failure> {
-    if w == 0 || h == 0 {
-        return Err(Failure::invalid(format!("`{name}` has a zero size")));
-    }
-    let row = w as usize * channels as usize;
-    if stride < row {
-        return Err(Failure::invalid(format!(
-            "`{name}` stride is smaller than a row"
-        )));
-    }
-    (h as usize - 1)
-        .checked_mul(stride)
-        .and_then(|n| n.checked_add(row))
-        .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
-}
-
 /// The bytes of an 8-bit photo of `channels` 1 (gray), 3 (RGB) or 4 (RGBA) interleaved
 /// samples at `pixels`, after checking the channels, the layout and the pointer.
 ///
@@ -162,10 +138,7 @@ pub(crate) unsafe fn photo<'a>(
     stride: usize,
     channels: u32,
 ) -> Result<&'a [u8], Failure> {
-    if !matches!(channels, 1 | 3 | 4) {
-        return Err(Failure::invalid("`channels` must be 1, 3 or 4".to_owned()));
-    }
-    let len = image_extent(width, height, stride, channels, "pixels")?;
+    let len = brown_conrady::image_samples(width, height, stride, channels)?;
     // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
     unsafe { slice(pixels, len, "pixels") }
 }
@@ -174,7 +147,7 @@ pub(crate) unsafe fn photo<'a>(
 pub(crate) fn checked_bytes<T>(len: usize, name: &str) -> Result<usize, Failure> {
     len.checked_mul(size_of::<T>())
         .filter(|&b| b <= isize::MAX as usize)
-        .ok_or_else(|| Failure::invalid(format!("`{name}` is too large to exist")))
+        .ok_or_else(|| Failure::invalid(format!("{name} is too large to exist")))
 }
 
 /// Fails when two buffers (address, bytes) overlap. NULL ones are left to the pointer
@@ -193,6 +166,9 @@ pub(crate) fn ensure_disjoint(
 
 /// The text of the last failed call on this thread ("" when none failed yet). The pointer
 /// stays valid until the next failing call on the same thread; never NULL.
+///
+/// # Thread safety
+/// Reentrant: each thread has its own last error.
 #[no_mangle]
 pub extern "C" fn bc_last_error_message() -> *const c_char {
     LAST_ERROR.with(|last| last.borrow().as_ptr())

@@ -21,6 +21,7 @@ mod opencv;
 mod points;
 mod ranges;
 mod refine;
+mod remap;
 
 use brown_conrady::{Camera, Distortion, Error, Intrinsics};
 
@@ -33,6 +34,7 @@ pub use opencv::*;
 pub use points::*;
 pub use ranges::*;
 pub use refine::*;
+pub use remap::*;
 
 /// Major version of the library this header belongs to (the number in the shared
 /// library's name, libbrown_conrady.so.0): a change means an incompatible ABI.

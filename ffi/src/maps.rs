@@ -1,22 +1,22 @@
-//! Undistortion maps and remap.
+//! Undistortion and distortion maps, and the 8-bit remap calls kept from the first ABI.
 
-use brown_conrady::{
-    remap_parallel, Border, Camera, Error, ImageMut, ImageRef, ImageSize, Interpolation,
-    OutputCamera,
-};
+use brown_conrady::{map_entries, Camera, ImageSize, OutputCamera};
 
 use crate::guard::{
-    boundary, checked_bytes, ensure_disjoint, image_extent, input, slice, slice_mut, Failure,
+    boundary, checked_bytes, ensure_disjoint, input, output, slice, slice_mut, Failure,
 };
+use crate::remap::{bc_image, bc_pixel_type, bc_remap, bc_remap_options};
 use crate::{bc_camera, bc_status};
 
-/// The camera and the output view of a map call: `new_cam` NULL means `cam`'s intrinsics.
+/// The camera and the output view of a map call: `new_cam` NULL means `cam`'s intrinsics,
+/// `rotation` NULL the identity (else 9 doubles, row-major).
 pub(crate) fn map_cameras(
     cam: *const bc_camera,
+    rotation: *const f64,
     new_cam: *const bc_camera,
 ) -> Result<(Camera<f64>, OutputCamera<f64>), Failure> {
     let camera = input!(cam).to_camera()?;
-    let output = if new_cam.is_null() {
+    let mut output = if new_cam.is_null() {
         OutputCamera::same_as(&camera)
     } else {
         let n = input!(new_cam);
@@ -27,21 +27,61 @@ pub(crate) fn map_cameras(
             cy: n.cy,
         })
     };
+    if !rotation.is_null() {
+        // SAFETY: the caller's contract: 9 readable doubles at a non-NULL `rotation`.
+        let r = unsafe { slice(rotation, 9, "R")? };
+        output.rotation = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
+    }
     Ok((camera, output))
 }
 
-/// The image size of a map and the entries it needs, checked against `len`.
-fn map_size(width: u32, height: u32, len: usize) -> Result<ImageSize, Failure> {
+/// The size of a map, its row stride (0: the width) and the entries one plane spans,
+/// checked against `len`.
+fn map_layout(
+    width: u32,
+    height: u32,
+    map_stride: usize,
+    len: usize,
+) -> Result<(ImageSize, usize, usize), Failure> {
     let size = ImageSize::new(width, height)?;
-    let needed = size.pixel_count();
+    let stride = if map_stride == 0 {
+        width as usize
+    } else {
+        map_stride
+    };
+    let needed = map_entries(width, height, stride)?;
     if len < needed {
-        return Err(Error::BufferTooSmall {
+        return Err(brown_conrady::Error::BufferTooSmall {
             needed,
             actual: len,
         }
         .into());
     }
-    Ok(size)
+    Ok((size, stride, needed))
+}
+
+/// Two float planes of `len` entries at `map_x` and `map_y`, checked not to overlap.
+///
+/// # Safety
+/// `map_x` and `map_y` point to `len` writable floats each.
+unsafe fn float_planes<'a>(
+    map_x: *mut f32,
+    map_y: *mut f32,
+    len: usize,
+) -> Result<(&'a mut [f32], &'a mut [f32]), Failure> {
+    let bytes = checked_bytes::<f32>(len, "len")?;
+    ensure_disjoint(
+        (map_x as usize, bytes),
+        (map_y as usize, bytes),
+        "map_x and map_y",
+    )?;
+    // SAFETY: the caller's contract; the two maps are disjoint (checked).
+    unsafe {
+        Ok((
+            slice_mut(map_x, len, "map_x")?,
+            slice_mut(map_y, len, "map_y")?,
+        ))
+    }
 }
 
 /// For each pixel of the undistorted `width × height` output, where to sample the distorted
@@ -51,6 +91,7 @@ fn map_size(width: u32, height: u32, len: usize) -> Result<ImageSize, Failure> {
 /// `width · height` (else `BC_BUFFER_TOO_SMALL`); the maps are row-major and must not
 /// overlap. Nothing is written on failure. The camera is evaluated in f32, as the map is
 /// stored (within 1e-3 px of the f64 evaluation on a 1920 px image, and faster).
+/// `bc_undistort_rectify_map_f32` adds a rotation and a row stride.
 ///
 /// # Safety
 /// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `map_x` and `map_y` to `len`
@@ -65,33 +106,65 @@ pub unsafe extern "C" fn bc_undistort_map_f32(
     map_y: *mut f32,
     len: usize,
 ) -> bc_status {
+    // SAFETY: the caller's contract, passed on.
+    unsafe {
+        bc_undistort_rectify_map_f32(
+            cam,
+            core::ptr::null(),
+            new_cam,
+            width,
+            height,
+            map_x,
+            map_y,
+            0,
+            len,
+        )
+    }
+}
+
+/// OpenCV's `initUndistortRectifyMap(K, D, R, newK, size, CV_32FC1)` in full: for each pixel
+/// `(u, v)` of the `width × height` output seen by `new_cam` (or `cam`'s intrinsics when
+/// NULL; only its fx, fy, cx, cy are used) after the rectifying rotation `R` (9 doubles,
+/// row-major, as `cv::stereoRectify` gives it; NULL is the identity), where to sample the
+/// distorted image of `cam`, written at `v · map_stride + u` (`map_stride` 0 means
+/// `width`; the entries between rows are left as they are). Each map holds `len` floats, at
+/// least `(height - 1) · map_stride + width` (else `BC_BUFFER_TOO_SMALL`); the two must
+/// not overlap. The camera is evaluated in f32, as the map is stored (within 1e-3 px of
+/// the f64 evaluation on a 1920 px image). Nothing is written on failure.
+///
+/// # Safety
+/// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; a non-NULL `R` to 9 doubles;
+/// `map_x` and `map_y` to `len` writable floats each.
+#[no_mangle]
+#[allow(non_snake_case)] // `R`, as OpenCV names it
+pub unsafe extern "C" fn bc_undistort_rectify_map_f32(
+    cam: *const bc_camera,
+    R: *const f64,
+    new_cam: *const bc_camera,
+    width: u32,
+    height: u32,
+    map_x: *mut f32,
+    map_y: *mut f32,
+    map_stride: usize,
+    len: usize,
+) -> bc_status {
     boundary(|| {
-        let (camera, output) = map_cameras(cam, new_cam)?;
-        let size = map_size(width, height, len)?;
-        let bytes = checked_bytes::<f32>(len, "len")?;
-        ensure_disjoint(
-            (map_x as usize, bytes),
-            (map_y as usize, bytes),
-            "`map_x` and `map_y`",
-        )?;
-        // SAFETY: the caller's contract; the two maps are disjoint (checked).
-        let (mx, my) = unsafe {
-            (
-                slice_mut(map_x, len, "map_x")?,
-                slice_mut(map_y, len, "map_y")?,
-            )
-        };
+        let (camera, output) = map_cameras(cam, R, new_cam)?;
+        let (size, stride, _) = map_layout(width, height, map_stride, len)?;
+        // SAFETY: the caller's contract.
+        let (mx, my) = unsafe { float_planes(map_x, map_y, len)? };
         // The map is f32: evaluated in f32 (within 1e-3 px of f64 at 1920 px, about 1.6
         // times faster).
         let (camera, output) = (camera.to_f32()?, output.to_f32());
-        Ok(camera.undistort_map(&output, size, mx, my)?)
+        Ok(camera.undistort_map_strided(&output, size, stride, mx, my)?)
     })
 }
 
-/// [`bc_undistort_map_f32`] in OpenCV's fixed-point layout (`CV_16SC2` + `CV_16UC1`, for
+/// `bc_undistort_map_f32` in OpenCV's fixed-point layout (`CV_16SC2` + `CV_16UC1`, for
 /// `cv::remap`): `xy` holds `2·len` values, the integer parts `(x, y)` of each pixel;
 /// `frac[i] = (fy·32 + fx)` with the fractions in 1/32 px. Identical to OpenCV but for rare
-/// rounding ties. Coordinates saturate at ±32767.
+/// rounding ties. Coordinates saturate at ±32767. `bc_undistort_rectify_map_fixed` adds a
+/// rotation and a row stride.
 ///
 /// # Safety
 /// `cam` (and a non-NULL `new_cam`) point to a `bc_camera`; `xy` to `2·len` writable
@@ -106,12 +179,50 @@ pub unsafe extern "C" fn bc_undistort_map_fixed(
     frac: *mut u16,
     len: usize,
 ) -> bc_status {
+    // SAFETY: the caller's contract, passed on.
+    unsafe {
+        bc_undistort_rectify_map_fixed(
+            cam,
+            core::ptr::null(),
+            new_cam,
+            width,
+            height,
+            xy,
+            frac,
+            0,
+            len,
+        )
+    }
+}
+
+/// `bc_undistort_rectify_map_f32` in OpenCV's fixed-point layout (`CV_16SC2` + `CV_16UC1`):
+/// pixel `i = v · map_stride + u` has its integer parts at `xy[2i]`, `xy[2i + 1]` and
+/// `frac[i] = (fy·32 + fx)` with the fractions in 1/32 px; `xy` holds `2·len` values and
+/// `frac` `len`. Evaluated in f64; identical to OpenCV but for rare rounding ties;
+/// coordinates saturate at ±32767.
+///
+/// # Safety
+/// As `bc_undistort_rectify_map_f32`, with `xy` pointing to `2·len` writable int16 and
+/// `frac` to `len` writable uint16.
+#[no_mangle]
+#[allow(non_snake_case)] // `R`, as OpenCV names it
+pub unsafe extern "C" fn bc_undistort_rectify_map_fixed(
+    cam: *const bc_camera,
+    R: *const f64,
+    new_cam: *const bc_camera,
+    width: u32,
+    height: u32,
+    xy: *mut i16,
+    frac: *mut u16,
+    map_stride: usize,
+    len: usize,
+) -> bc_status {
     boundary(|| {
-        let (camera, output) = map_cameras(cam, new_cam)?;
-        let size = map_size(width, height, len)?;
+        let (camera, output) = map_cameras(cam, R, new_cam)?;
+        let (size, stride, _) = map_layout(width, height, map_stride, len)?;
         let xy_len = len
             .checked_mul(2)
-            .ok_or_else(|| Failure::invalid("`len` is too large".to_owned()))?;
+            .ok_or_else(|| Failure::invalid("len is too large".to_owned()))?;
         let (xy_bytes, frac_bytes) = (
             checked_bytes::<i16>(xy_len, "xy")?,
             checked_bytes::<u16>(len, "frac")?,
@@ -119,11 +230,52 @@ pub unsafe extern "C" fn bc_undistort_map_fixed(
         ensure_disjoint(
             (xy as usize, xy_bytes),
             (frac as usize, frac_bytes),
-            "`xy` and `frac`",
+            "xy and frac",
         )?;
         // SAFETY: the caller's contract; the two buffers are disjoint (checked).
         let (xy, frac) = unsafe { (slice_mut(xy, xy_len, "xy")?, slice_mut(frac, len, "frac")?) };
-        Ok(camera.undistort_map_fixed(&output, size, xy, frac)?)
+        Ok(camera.undistort_map_fixed_strided(&output, size, stride, xy, frac)?)
+    })
+}
+
+/// The other direction: for each pixel `(u, v)` of the distorted `width × height` image of
+/// `cam`, where to sample a pinhole image seen by `source_cam` (or `cam`'s intrinsics when
+/// NULL; only its fx, fy, cx, cy are used) after the rotation `R` (NULL: the identity),
+/// written at `v · map_stride + u` as in `bc_undistort_rectify_map_f32`. Remapping a pinhole
+/// image through it renders the image the camera would take. The inverse model is solved
+/// per pixel (in f64); pixels that cannot be undistorted get NaN, which remap turns into
+/// the border value, and a non-NULL `unmapped` receives how many there are. Nothing is
+/// written on failure.
+///
+/// # Safety
+/// As `bc_undistort_rectify_map_f32`; a non-NULL `unmapped` points to a writable `size_t`.
+#[no_mangle]
+#[allow(non_snake_case)] // `R`, as OpenCV names it
+pub unsafe extern "C" fn bc_distort_map_f32(
+    cam: *const bc_camera,
+    R: *const f64,
+    source_cam: *const bc_camera,
+    width: u32,
+    height: u32,
+    map_x: *mut f32,
+    map_y: *mut f32,
+    map_stride: usize,
+    len: usize,
+    unmapped: *mut usize,
+) -> bc_status {
+    boundary(|| {
+        let (camera, source) = map_cameras(cam, R, source_cam)?;
+        let (size, stride, _) = map_layout(width, height, map_stride, len)?;
+        if !unmapped.is_null() {
+            crate::guard::check_pointer(unmapped.cast_const(), "unmapped")?;
+        }
+        // SAFETY: the caller's contract.
+        let (mx, my) = unsafe { float_planes(map_x, map_y, len)? };
+        let report = camera.distort_map_strided(&source, size, stride, mx, my)?;
+        if !unmapped.is_null() {
+            *output!(unmapped) = report.invalid + report.out_of_domain + report.not_converged;
+        }
+        Ok(())
     })
 }
 
@@ -161,11 +313,13 @@ pub unsafe extern "C" fn bc_remap_u8(
 
 /// `bc_remap_u8` on `threads` threads (0: one per available core): the destination is cut
 /// into bands of rows, one per thread, started and joined within the call; the result is
-/// the same to the bit as with one thread. Reentrant: calls on other threads may run at
-/// the same time.
+/// the same to the bit as with one thread. `bc_remap` takes the same options and more.
 ///
 /// # Safety
 /// As `bc_remap_u8`.
+///
+/// # Thread safety
+/// Reentrant: calls on other threads may run at the same time.
 #[no_mangle]
 pub unsafe extern "C" fn bc_remap_u8_parallel(
     src: *const u8,
@@ -181,69 +335,24 @@ pub unsafe extern "C" fn bc_remap_u8_parallel(
     dst_stride: usize,
     threads: u32,
 ) -> bc_status {
-    boundary(|| {
-        let extent = |w, h, stride, name| image_extent(w, h, stride, channels, name);
-        if !matches!(channels, 1 | 3 | 4) {
-            return Err(Error::InvalidArgument {
-                name: "channels",
-                reason: "must be 1, 3 or 4",
-            }
-            .into());
-        }
-        let (src_len, dst_len) = (
-            extent(src_w, src_h, src_stride, "src")?,
-            extent(dst_w, dst_h, dst_stride, "dst")?,
-        );
-        let map_len = dst_w as usize * dst_h as usize;
-        ensure_disjoint(
-            (src as usize, src_len),
-            (dst as usize, dst_len),
-            "`src` and `dst`",
-        )?;
-        let map_bytes = checked_bytes::<f32>(map_len, "maps")?;
-        ensure_disjoint(
-            (map_x as usize, map_bytes),
-            (dst as usize, dst_len),
-            "`map_x` and `dst`",
-        )?;
-        ensure_disjoint(
-            (map_y as usize, map_bytes),
-            (dst as usize, dst_len),
-            "`map_y` and `dst`",
-        )?;
-        // SAFETY: the caller's contract; `dst` overlaps none of the inputs (checked).
-        let (src, mx, my, dst) = unsafe {
-            (
-                slice(src, src_len, "src")?,
-                slice(map_x, map_len, "map_x")?,
-                slice(map_y, map_len, "map_y")?,
-                slice_mut(dst, dst_len, "dst")?,
-            )
-        };
-        let src = ImageRef {
-            data: src,
-            width: src_w,
-            height: src_h,
-            stride: src_stride,
-            channels,
-        };
-        let mut dst = ImageMut {
-            data: dst,
-            width: dst_w,
-            height: dst_h,
-            stride: dst_stride,
-            channels,
-        };
-        Ok(remap_parallel(
-            &src,
-            mx,
-            my,
-            &mut dst,
-            Interpolation::Bilinear,
-            Border::Constant(0),
-            threads as usize,
-        )?)
-    })
+    let view = |data: *const u8, width, height, stride| bc_image {
+        data: data.cast_mut().cast(),
+        width,
+        height,
+        stride,
+        channels,
+        pixel_type: bc_pixel_type::BC_PIXEL_U8 as u32,
+    };
+    let (src, dst) = (
+        view(src, src_w, src_h, src_stride),
+        view(dst, dst_w, dst_h, dst_stride),
+    );
+    let options = bc_remap_options {
+        threads,
+        ..bc_remap_options::default()
+    };
+    // SAFETY: the caller's contract, passed on in views.
+    unsafe { bc_remap(&src, map_x, map_y, 0, &dst, &options) }
 }
 
 #[cfg(test)]

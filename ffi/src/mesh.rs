@@ -37,13 +37,13 @@ pub enum bc_mesh_format {
 /// How a `bc_mesh_format` arrives as an argument: any integer (shown as `bc_mesh_format`).
 pub type bc_mesh_format_value = u32;
 
-fn mesh_format(value: bc_mesh_format_value) -> Result<MeshFormat, Failure> {
+pub(crate) fn mesh_format(value: bc_mesh_format_value) -> Result<MeshFormat, Failure> {
     match value {
         0 => Ok(MeshFormat::F32),
         1 => Ok(MeshFormat::TiLdc),
         2 => Ok(MeshFormat::Dw100),
         other => Err(Failure::invalid(format!(
-            "`format` = {other} is not a bc_mesh_format"
+            "format = {other} is not a bc_mesh_format"
         ))),
     }
 }
@@ -69,7 +69,7 @@ pub unsafe extern "C" fn bc_mesh_size(
     boundary(|| {
         let format = mesh_format(format)?;
         let out = output!(elements);
-        let grid = grid(ImageSize::new(width, height)?, step_log2, format)?;
+        let grid = mesh_grid(ImageSize::new(width, height)?, step_log2, format)?;
         *out = grid.table_len(format);
         // SAFETY: optional outputs, written when non-NULL (alignment checked by `output!`).
         if !cols.is_null() {
@@ -82,10 +82,15 @@ pub unsafe extern "C" fn bc_mesh_size(
     })
 }
 
-fn grid(size: ImageSize, step_log2: u32, format: MeshFormat) -> Result<MeshGrid, Failure> {
+/// The grid of a `format` mesh over `size`; DW100 blocks are 16 pixels.
+pub(crate) fn mesh_grid(
+    size: ImageSize,
+    step_log2: u32,
+    format: MeshFormat,
+) -> Result<MeshGrid, Failure> {
     if format == MeshFormat::Dw100 && step_log2 != brown_conrady::DW100_STEP_LOG2 {
         return Err(Failure::invalid(
-            "a DW100 mesh has 16-pixel blocks: `step_log2` must be 4".to_owned(),
+            "a DW100 mesh has 16-pixel blocks: step_log2 must be 4".to_owned(),
         ));
     }
     Ok(MeshGrid::new(size, step_log2)?)
@@ -114,10 +119,10 @@ pub unsafe extern "C" fn bc_mesh_build(
     max_error_px: *mut f64,
 ) -> bc_status {
     boundary(|| {
-        let (camera, view) = map_cameras(cam, new_cam)?;
+        let (camera, view) = map_cameras(cam, core::ptr::null(), new_cam)?;
         let format = mesh_format(format)?;
         let size = ImageSize::new(width, height)?;
-        let grid = grid(size, step_log2, format)?;
+        let grid = mesh_grid(size, step_log2, format)?;
         if !max_error_px.is_null() {
             check_pointer(max_error_px as *const f64, "max_error_px")?;
         }

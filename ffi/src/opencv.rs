@@ -63,7 +63,7 @@ pub unsafe extern "C" fn bc_camera_to_opencv(
         ensure_disjoint(
             (K as usize, 9 * size_of::<f64>()),
             (D as usize, 5 * size_of::<f64>()),
-            "`K` and `D`",
+            "K and D",
         )?;
         // SAFETY: the caller passes 9 writable doubles at K and 5 at D; they do not
         // overlap (checked).

@@ -41,7 +41,7 @@ unsafe fn points<'a, T: Real>(
     }
     if a < b + bytes && b < a + bytes {
         return Err(Failure::invalid(
-            "`xy_in` and `xy_out` overlap without being the same buffer".to_owned(),
+            "xy_in and xy_out overlap without being the same buffer".to_owned(),
         ));
     }
     // SAFETY: as above, and the two ranges are disjoint (checked), so the shared and the

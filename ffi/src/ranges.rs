@@ -19,7 +19,7 @@ fn coefficient(which: bc_coefficient_value) -> Result<Coefficient, Failure> {
         P2 => Coefficient::P2,
         other => {
             return Err(Failure::invalid(format!(
-                "`which` = {other} is not a bc_coefficient"
+                "which = {other} is not a bc_coefficient"
             )))
         }
     })

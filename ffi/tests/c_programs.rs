@@ -187,6 +187,19 @@ fn c_abi_checks_pass_under_valgrind() {
 }
 
 #[test]
+fn every_call_gives_one_threads_answer_on_eight_threads_at_once() {
+    let exe = scratch("threads").join("threads");
+    compile(
+        "cc",
+        "ffi/tests/c/threads.c",
+        &with(C_FLAGS, &["-pthread"]),
+        &exe,
+    );
+    let out = run(&[], &exe);
+    assert!(out.contains("8 passed, 0 failed"), "{out}");
+}
+
+#[test]
 fn c_quickstart_example_runs() {
     let exe = scratch("c-example").join("quickstart");
     compile(

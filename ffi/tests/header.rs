@@ -42,3 +42,41 @@ fn committed_header_matches_cbindgen_output() {
          --- generated ---\n{generated}"
     );
 }
+
+#[test]
+fn the_header_reads_as_c_and_states_every_functions_thread_safety() {
+    let header = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../include/brown_conrady.h"),
+    )
+    .expect("the committed header");
+    for rust_syntax in ["[`", "`]", "# Safety", "# Thread", "//!"] {
+        assert!(
+            !header.contains(rust_syntax),
+            "the header still has {rust_syntax:?}"
+        );
+    }
+    let lines: Vec<&str> = header.lines().collect();
+    let mut functions = 0;
+    for (i, line) in lines.iter().enumerate() {
+        let declares = !line.starts_with([' ', '#', '*', '/', '}'])
+            && line.ends_with(");")
+            && line.contains("bc_");
+        if !declares {
+            continue;
+        }
+        functions += 1;
+        // The comment that ends on the line above, back to its "/**".
+        let end = i.checked_sub(1).filter(|&e| lines[e].trim() == "*/");
+        let end = end.unwrap_or_else(|| panic!("no comment above {line}"));
+        let start = (0..end)
+            .rev()
+            .find(|&k| lines[k].trim() == "/**")
+            .expect("an opening /**");
+        let comment = lines[start..end].join("\n");
+        assert!(
+            comment.contains("@par Thread safety"),
+            "no thread safety for {line}"
+        );
+    }
+    assert!(functions >= 40, "found only {functions} declarations");
+}

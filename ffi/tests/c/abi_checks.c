@@ -281,6 +281,216 @@ static void maps_and_remap(void) {
                   BC_NULL_POINTER);
 }
 
+/* The largest |a - b| over n samples. */
+static double max_diff_u8(const uint8_t *a, const uint8_t *b, size_t n) {
+    double worst = 0;
+    for (size_t i = 0; i < n; ++i) worst = fmax(worst, fabs((double)a[i] - b[i]));
+    return worst;
+}
+
+static void images_and_rectified_maps(void) {
+    enum { W = 64, H = 48, N = W * H, S = W + 7, M = (H - 1) * S + W };
+    bc_camera cam = {.fx = 60, .fy = 60, .cx = 31.5, .cy = 23.5, .k1 = -0.2, .p1 = 0.001};
+    static float mx[N], my[N], sx[M], sy[M];
+    EXPECT_STATUS(bc_undistort_map_f32(&cam, NULL, W, H, mx, my, N), BC_OK);
+
+    /* R NULL or the identity, stride 0: the plain map. A stride: the same rows, gaps kept. */
+    const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    static float ix[N], iy[N];
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, identity, NULL, W, H, ix, iy, 0, N), BC_OK);
+    EXPECT(memcmp(ix, mx, sizeof mx) == 0 && memcmp(iy, my, sizeof my) == 0);
+    for (int i = 0; i < M; ++i) sx[i] = sy[i] = -7.0f;
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, NULL, NULL, W, H, sx, sy, S, M), BC_OK);
+    int rows_same = 1, gaps_kept = 1;
+    for (int v = 0; v < H; ++v) {
+        rows_same &= memcmp(&sx[v * S], &mx[v * W], W * sizeof(float)) == 0;
+        rows_same &= memcmp(&sy[v * S], &my[v * W], W * sizeof(float)) == 0;
+        for (int u = W; u < S && v + 1 < H; ++u) gaps_kept &= sx[v * S + u] == -7.0f;
+    }
+    EXPECT(rows_same && gaps_kept);
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, NULL, NULL, W, H, sx, sy, S, M - 1), BC_BUFFER_TOO_SMALL);
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, NULL, NULL, W, H, sx, sy, W - 1, M), BC_INVALID_ARGUMENT);
+
+    /* A half turn about the optical axis, no distortion: (u, v) samples (2cx - u, 2cy - v). */
+    bc_camera pinhole = {.fx = 60, .fy = 60, .cx = 31.5, .cy = 23.5};
+    const double half_turn[9] = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&pinhole, half_turn, NULL, W, H, ix, iy, 0, N), BC_OK);
+    double worst = 0;
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u)
+            worst = fmax(worst, fmax(fabs(ix[v * W + u] - (63.0 - u)), fabs(iy[v * W + u] - (47.0 - v))));
+    EXPECT(worst < 1e-4);
+    const double singular[9] = {0};
+    const double not_finite[9] = {1, 0, 0, 0, NAN, 0, 0, 0, 1};
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, singular, NULL, W, H, ix, iy, 0, N), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_undistort_rectify_map_f32(&cam, not_finite, NULL, W, H, ix, iy, 0, N), BC_INVALID_ARGUMENT);
+
+    /* Fixed-point maps with a stride: each entry within 1/64 px of the float map. */
+    static int16_t xy[2 * M];
+    static uint16_t frac[M];
+    EXPECT_STATUS(bc_undistort_rectify_map_fixed(&cam, NULL, NULL, W, H, xy, frac, S, M), BC_OK);
+    int fixed_close = 1;
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+            int i = v * S + u;
+            float fu = xy[2 * i] + (frac[i] & 31) / 32.0f, fv = xy[2 * i + 1] + (frac[i] >> 5) / 32.0f;
+            fixed_close &= fabsf(fu - mx[v * W + u]) <= 1.0f / 64 + 1e-4f && fabsf(fv - my[v * W + u]) <= 1.0f / 64 + 1e-4f;
+        }
+    EXPECT(fixed_close);
+
+    /* The distort map inverts the model: distorting where it samples gives the pixel back. */
+    static float dx[N], dy[N];
+    size_t unmapped = 99;
+    EXPECT_STATUS(bc_distort_map_f32(&cam, NULL, NULL, W, H, dx, dy, 0, N, &unmapped), BC_OK);
+    EXPECT(unmapped == 0);
+    double round_trip = 0;
+    for (int i = 0; i < N; i += 7) {
+        double ideal[2] = {dx[i], dy[i]}, back[2];
+        EXPECT_STATUS(bc_distort_points(&cam, ideal, back, 1), BC_OK);
+        round_trip = fmax(round_trip, fmax(fabs(back[0] - i % W), fabs(back[1] - i / W)));
+    }
+    EXPECT(round_trip < 1e-3);
+    bc_camera folding = cam;
+    folding.k1 = -2.0;
+    EXPECT_STATUS(bc_distort_map_f32(&folding, NULL, NULL, W, H, dx, dy, 0, N, &unmapped), BC_OK);
+    EXPECT(unmapped > 0 && isnan(dx[0]));
+
+    /* bc_remap on 8-bit RGB: bc_remap_u8's bytes, on any thread count. */
+    static uint8_t src8[H][W * 3], want8[H][W * 3], got8[H][W * 3];
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W * 3; ++u) src8[v][u] = (uint8_t)((u * 7 + v * 13) ^ (u / 5));
+    EXPECT_STATUS(bc_remap_u8(&src8[0][0], W, H, W * 3, 3, mx, my, &want8[0][0], W, H, W * 3), BC_OK);
+    bc_image s8 = {.data = src8, .width = W, .height = H, .stride = W * 3, .channels = 3, .pixel_type = BC_PIXEL_U8};
+    bc_image d8 = s8;
+    d8.data = got8;
+    const uint32_t thread_counts[3] = {1, 0, 3};
+    for (int t = 0; t < 3; ++t) {
+        bc_remap_options opts;
+        EXPECT_STATUS(bc_remap_options_default(&opts), BC_OK);
+        opts.threads = thread_counts[t];
+        memset(got8, 0, sizeof got8);
+        EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &d8, &opts), BC_OK);
+        EXPECT(memcmp(got8, want8, sizeof got8) == 0);
+    }
+    memset(got8, 0, sizeof got8);
+    EXPECT_STATUS(bc_remap(&s8, sx, sy, S, &d8, NULL), BC_OK);
+    EXPECT(memcmp(got8, want8, sizeof got8) == 0);
+
+    /* Fixed maps: the bytes of the float map holding the positions they encode. */
+    static float fx_[M], fy_[M];
+    for (int i = 0; i < M; ++i) {
+        fx_[i] = xy[2 * i] + (frac[i] & 31) / 32.0f;
+        fy_[i] = xy[2 * i + 1] + (frac[i] >> 5) / 32.0f;
+    }
+    static uint8_t from_float[H][W * 3];
+    EXPECT_STATUS(bc_remap(&s8, fx_, fy_, S, &(bc_image){.data = from_float, .width = W, .height = H,
+                                                         .stride = W * 3, .channels = 3, .pixel_type = BC_PIXEL_U8},
+                           NULL),
+                  BC_OK);
+    EXPECT_STATUS(bc_remap_fixed(&s8, xy, frac, S, &d8, NULL), BC_OK);
+    EXPECT(memcmp(got8, from_float, sizeof got8) == 0);
+
+    /* A float mesh with a vertex at every pixel (evaluated in f64, the map in f32) is within a
+       level of the dense map's bytes; a coarse TI LDC mesh decodes and remaps (its accuracy
+       is tested in Rust; on this sharp texture 1/8 px moves a sample by up to 40 levels). */
+    size_t elements = 0;
+    EXPECT_STATUS(bc_mesh_size(W, H, 0, BC_MESH_F32, &elements, NULL, NULL), BC_OK);
+    float *fine = malloc(elements * sizeof *fine);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, W, H, 0, BC_MESH_F32, fine, elements, NULL), BC_OK);
+    EXPECT_STATUS(bc_remap_mesh(&s8, fine, elements, BC_MESH_F32, 0, &d8, NULL), BC_OK);
+    EXPECT(max_diff_u8(&got8[0][0], &want8[0][0], sizeof got8) <= 1);
+    EXPECT_STATUS(bc_remap_mesh(&s8, fine, elements - 1, BC_MESH_F32, 0, &d8, NULL), BC_BUFFER_TOO_SMALL);
+    EXPECT_STATUS(bc_remap_mesh(&s8, fine, elements, BC_MESH_F32, 11, &d8, NULL), BC_INVALID_ARGUMENT);
+    free(fine);
+    EXPECT_STATUS(bc_mesh_size(W, H, 3, BC_MESH_TI_LDC, &elements, NULL, NULL), BC_OK);
+    int16_t *ldc = malloc(elements * sizeof *ldc);
+    EXPECT_STATUS(bc_mesh_build(&cam, NULL, W, H, 3, BC_MESH_TI_LDC, ldc, elements, NULL), BC_OK);
+    EXPECT_STATUS(bc_remap_mesh(&s8, ldc, elements, BC_MESH_TI_LDC, 3, &d8, NULL), BC_OK);
+    EXPECT(max_diff_u8(&got8[0][0], &want8[0][0], sizeof got8) <= 40);
+    EXPECT_STATUS(bc_remap_mesh(&s8, ldc, elements, 9, 3, &d8, NULL), BC_INVALID_ARGUMENT);
+    free(ldc);
+
+    /* 16-bit and float images: a linear ramp interpolates to itself inside the image. */
+    static uint16_t src16[H][W], got16[H][W];
+    static float srcf[H][W], gotf[H][W];
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+            src16[v][u] = (uint16_t)(600 * u + 300 * v);
+            srcf[v][u] = 0.25f * u - 1.5f * v;
+        }
+    bc_image s16 = {.data = src16, .width = W, .height = H, .stride = sizeof src16[0], .channels = 1,
+                    .pixel_type = BC_PIXEL_U16};
+    bc_image d16 = s16;
+    d16.data = got16;
+    bc_image sf = {.data = srcf, .width = W, .height = H, .stride = sizeof srcf[0], .channels = 1,
+                   .pixel_type = BC_PIXEL_F32};
+    bc_image df = sf;
+    df.data = gotf;
+    EXPECT_STATUS(bc_remap(&s16, mx, my, 0, &d16, NULL), BC_OK);
+    EXPECT_STATUS(bc_remap(&sf, mx, my, 0, &df, NULL), BC_OK);
+    double err16 = 0, errf = 0;
+    for (int i = 0; i < N; ++i) {
+        if (mx[i] < 0 || my[i] < 0 || mx[i] > W - 1 || my[i] > H - 1) continue;
+        err16 = fmax(err16, fabs(got16[i / W][i % W] - (600.0 * mx[i] + 300.0 * my[i])));
+        errf = fmax(errf, fabs(gotf[i / W][i % W] - (0.25 * mx[i] - 1.5 * my[i])));
+    }
+    EXPECT(err16 <= 1.0 && errf < 1e-4);
+
+    /* Borders and nearest: outside samples take the border value (saturated to the type) or
+       the nearest edge pixel; nearest sampling takes the closest pixel. */
+    float px[3] = {-50.0f, 2.4f, 1e9f}, py[3] = {0.0f, 1.6f, 5.0f};
+    uint8_t three[9];
+    bc_image d3 = {.data = three, .width = 3, .height = 1, .stride = 9, .channels = 3, .pixel_type = BC_PIXEL_U8};
+    bc_remap_options opts;
+    bc_remap_options_default(&opts);
+    opts.border_value = 300;
+    EXPECT_STATUS(bc_remap(&s8, px, py, 0, &d3, &opts), BC_OK);
+    EXPECT(three[0] == 255 && three[8] == 255);
+    opts.border = BC_BORDER_REPLICATE;
+    opts.interpolation = BC_INTER_NEAREST;
+    EXPECT_STATUS(bc_remap(&s8, px, py, 0, &d3, &opts), BC_OK);
+    EXPECT(three[0] == src8[0][0] && three[3] == src8[2][2 * 3] && three[6] == src8[5][(W - 1) * 3]);
+
+    /* Bad views and options: an error, nothing written. */
+    memset(got8, 0, sizeof got8);
+    bc_image bad = s8;
+    bad.pixel_type = 7;
+    EXPECT_STATUS(bc_remap(&bad, mx, my, 0, &d8, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap(&s16, mx, my, 0, &d8, NULL), BC_INVALID_ARGUMENT);
+    bad = sf;
+    bad.stride = sizeof srcf[0] + 2;
+    EXPECT_STATUS(bc_remap(&bad, mx, my, 0, &df, NULL), BC_INVALID_ARGUMENT);
+    bad = sf;
+    bad.data = (uint8_t *)srcf + 1;
+    EXPECT_STATUS(bc_remap(&bad, mx, my, 0, &df, NULL), BC_INVALID_ARGUMENT);
+    bad = s8;
+    bad.channels = 2;
+    EXPECT_STATUS(bc_remap(&bad, mx, my, 0, &d8, NULL), BC_INVALID_ARGUMENT);
+    bad = s8;
+    bad.data = NULL;
+    EXPECT_STATUS(bc_remap(&bad, mx, my, 0, &d8, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, NULL, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_remap(&s8, NULL, my, 0, &d8, NULL), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_remap(&s8, mx, my, W - 1, &d8, NULL), BC_INVALID_ARGUMENT);
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &s8, NULL), BC_INVALID_ARGUMENT);
+    bc_image over_map = d8;
+    over_map.data = mx;
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &over_map, NULL), BC_INVALID_ARGUMENT);
+    bc_remap_options_default(&opts);
+    opts.interpolation = 5;
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &d8, &opts), BC_INVALID_ARGUMENT);
+    bc_remap_options_default(&opts);
+    opts.border = 9;
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &d8, &opts), BC_INVALID_ARGUMENT);
+    bc_remap_options_default(&opts);
+    opts.border_value = NAN;
+    EXPECT_STATUS(bc_remap(&s8, mx, my, 0, &d8, &opts), BC_INVALID_ARGUMENT);
+    EXPECT(strstr(bc_last_error_message(), "border_value") != NULL);
+    EXPECT(strchr(bc_last_error_message(), '`') == NULL);
+    uint8_t zero[sizeof got8] = {0};
+    EXPECT(memcmp(got8, zero, sizeof got8) == 0);
+}
+
 static void meshes_and_new_camera(void) {
     bc_camera cam = {.fx = 500, .fy = 500, .cx = 319.5, .cy = 239.5, .k1 = -0.25, .k2 = 0.06, .p1 = 0.0005};
     size_t elements = 0;
@@ -455,6 +665,7 @@ int main(void) {
     estimator();
 #endif
     maps_and_remap();
+    images_and_rectified_maps();
     meshes_and_new_camera();
     points();
     domain_and_ranges();

@@ -1,0 +1,424 @@
+//! Remap of 8-bit, 16-bit and float images through float maps, fixed-point maps and mesh
+//! tables, with the interpolation, border and thread count the caller chooses.
+
+use core::ffi::c_void;
+
+use brown_conrady::{
+    image_samples, map_entries, remap_fixed_strided_parallel, remap_mesh_parallel,
+    remap_strided_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh, MeshFormat, Sample,
+};
+
+use crate::guard::{
+    boundary, checked_bytes, ensure_disjoint, input, output, slice, slice_mut, Failure,
+};
+use crate::mesh::{mesh_format, mesh_grid};
+use crate::{bc_mesh_format_value, bc_status};
+
+/// The type of one sample (one channel of one pixel).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum bc_pixel_type {
+    /// uint8_t (OpenCV's CV_8U).
+    BC_PIXEL_U8 = 0,
+    /// uint16_t (CV_16U).
+    BC_PIXEL_U16 = 1,
+    /// float (CV_32F).
+    BC_PIXEL_F32 = 2,
+}
+
+/// How a position between pixel centres is sampled. The numbers are OpenCV's.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum bc_interpolation {
+    /// The nearest pixel (cv::INTER_NEAREST).
+    BC_INTER_NEAREST = 0,
+    /// Bilinear interpolation of the four nearest pixels (cv::INTER_LINEAR).
+    BC_INTER_LINEAR = 1,
+}
+
+/// What lies outside the source image. The numbers are OpenCV's.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum bc_border_mode {
+    /// The options' border_value in every channel (cv::BORDER_CONSTANT).
+    BC_BORDER_CONSTANT = 0,
+    /// The nearest edge pixel (cv::BORDER_REPLICATE).
+    BC_BORDER_REPLICATE = 1,
+}
+
+/// A view of an image in the caller's memory: rows of width · channels interleaved samples
+/// of pixel_type, stride bytes apart (OpenCV's cv::Mat data, cols, rows, step, channels()
+/// and depth()). The library never keeps, frees or reallocates data. A source image's data
+/// is only read; a destination's is written.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct bc_image {
+    /// The first sample of the first row, aligned for pixel_type.
+    pub data: *mut c_void,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Bytes from the start of one row to the next: a multiple of the sample size, at least
+    /// width · channels samples.
+    pub stride: usize,
+    /// Channels per pixel: 1, 3 or 4.
+    pub channels: u32,
+    /// The type of each sample, a bc_pixel_type (a fixed-size integer: enum sizes differ
+    /// between compilers).
+    pub pixel_type: u32,
+}
+
+/// How bc_remap, bc_remap_fixed and bc_remap_mesh sample. Start from
+/// bc_remap_options_default; every field is validated.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct bc_remap_options {
+    /// A bc_interpolation: BC_INTER_LINEAR (the default) or BC_INTER_NEAREST.
+    pub interpolation: u32,
+    /// A bc_border_mode: BC_BORDER_CONSTANT (the default) or BC_BORDER_REPLICATE.
+    pub border: u32,
+    /// The value outside the source under BC_BORDER_CONSTANT (default 0), in the pixel
+    /// type's units: rounded and saturated for integer images. Must be finite.
+    pub border_value: f64,
+    /// Threads to run on: 1 (the default) runs on the calling thread; 0 means one per
+    /// available core. The destination is cut into bands of rows, started and joined within
+    /// the call; the result is the same to the bit for every count.
+    pub threads: u32,
+}
+
+impl Default for bc_remap_options {
+    fn default() -> Self {
+        bc_remap_options {
+            interpolation: bc_interpolation::BC_INTER_LINEAR as u32,
+            border: bc_border_mode::BC_BORDER_CONSTANT as u32,
+            border_value: 0.0,
+            threads: 1,
+        }
+    }
+}
+
+/// Writes the default remap options into out: bilinear, constant border 0, one thread.
+/// Reentrant.
+///
+/// # Safety
+/// `out` points to a writable `bc_remap_options`.
+#[no_mangle]
+pub unsafe extern "C" fn bc_remap_options_default(out: *mut bc_remap_options) -> bc_status {
+    boundary(|| {
+        *output!(out) = bc_remap_options::default();
+        Ok(())
+    })
+}
+
+/// The checked options: interpolation, border value as f64 (NaN for replicate), threads.
+struct Options {
+    interpolation: Interpolation,
+    border: Option<f64>,
+    threads: usize,
+}
+
+impl Options {
+    fn from_c(options: *const bc_remap_options) -> Result<Options, Failure> {
+        let o = if options.is_null() {
+            bc_remap_options::default()
+        } else {
+            input!(options)
+        };
+        let interpolation = match o.interpolation {
+            0 => Interpolation::Nearest,
+            1 => Interpolation::Bilinear,
+            other => {
+                return Err(Failure::invalid(format!(
+                    "options.interpolation = {other} is not a bc_interpolation"
+                )))
+            }
+        };
+        let border = match o.border {
+            0 if o.border_value.is_finite() => Some(o.border_value),
+            0 => {
+                return Err(Failure::invalid(
+                    "options.border_value is not finite".to_owned(),
+                ))
+            }
+            1 => None,
+            other => {
+                return Err(Failure::invalid(format!(
+                    "options.border = {other} is not a bc_border_mode"
+                )))
+            }
+        };
+        Ok(Options {
+            interpolation,
+            border,
+            threads: o.threads as usize,
+        })
+    }
+
+    fn border<S: Sample>(&self) -> Border<S> {
+        match self.border {
+            Some(v) => Border::Constant(S::from_f32(v as f32)),
+            None => Border::Replicate,
+        }
+    }
+}
+
+/// Where the destination's pixels sample the source.
+pub(crate) enum Positions<'a> {
+    /// Float maps, rows `stride` entries apart.
+    Float {
+        x: &'a [f32],
+        y: &'a [f32],
+        stride: usize,
+    },
+    /// OpenCV's fixed-point pair, rows `stride` pixels apart.
+    Fixed {
+        xy: &'a [i16],
+        frac: &'a [u16],
+        stride: usize,
+    },
+    /// A mesh table whose grid is the destination's.
+    Mesh(Mesh<'a>),
+}
+
+/// An image view's samples: the checked slice length for samples of `S`.
+fn samples<S>(image: &bc_image, name: &str) -> Result<(usize, usize), Failure> {
+    let size = size_of::<S>();
+    if !image.stride.is_multiple_of(size) {
+        return Err(Failure::invalid(format!(
+            "{name}.stride is not a multiple of the sample size ({size} bytes)"
+        )));
+    }
+    let len = image_samples(
+        image.width,
+        image.height,
+        image.stride / size,
+        image.channels,
+    )
+    .map_err(|e| Failure::invalid(format!("{name}: {e}")))?;
+    Ok((len, checked_bytes::<S>(len, name)?))
+}
+
+/// Remaps `src` into `dst` through `positions`, whose buffers span `inputs` (address,
+/// bytes) and must not overlap `dst`.
+///
+/// # Safety
+/// The views' data point to the layouts they describe: `src` readable, `dst` writable, and
+/// nothing else writes them during the call.
+pub(crate) unsafe fn remap_views(
+    src: *const bc_image,
+    dst: *const bc_image,
+    positions: Positions<'_>,
+    inputs: &[(usize, usize)],
+    options: *const bc_remap_options,
+) -> Result<(), Failure> {
+    let (src, dst) = (input!(src), input!(dst));
+    let options = Options::from_c(options)?;
+    if src.pixel_type != dst.pixel_type {
+        return Err(Failure::invalid(
+            "src and dst have different pixel types".to_owned(),
+        ));
+    }
+    // SAFETY (each arm): the caller's contract, passed on.
+    match src.pixel_type {
+        0 => unsafe { remap_typed::<u8>(&src, &dst, positions, inputs, &options) },
+        1 => unsafe { remap_typed::<u16>(&src, &dst, positions, inputs, &options) },
+        2 => unsafe { remap_typed::<f32>(&src, &dst, positions, inputs, &options) },
+        other => Err(Failure::invalid(format!(
+            "src.pixel_type = {other} is not a bc_pixel_type"
+        ))),
+    }
+}
+
+/// [`remap_views`] once the sample type is known.
+///
+/// # Safety
+/// As [`remap_views`].
+unsafe fn remap_typed<S: Sample + Send + Sync>(
+    src: &bc_image,
+    dst: &bc_image,
+    positions: Positions<'_>,
+    inputs: &[(usize, usize)],
+    options: &Options,
+) -> Result<(), Failure> {
+    let (src_len, src_bytes) = samples::<S>(src, "src")?;
+    let (dst_len, dst_bytes) = samples::<S>(dst, "dst")?;
+    let dst_span = (dst.data as usize, dst_bytes);
+    ensure_disjoint((src.data as usize, src_bytes), dst_span, "src and dst")?;
+    for &input in inputs {
+        ensure_disjoint(input, dst_span, "a map and dst")?;
+    }
+    // SAFETY: the caller's contract; dst overlaps none of the inputs (checked).
+    let (src_data, dst_data) = unsafe {
+        (
+            slice(src.data.cast_const().cast::<S>(), src_len, "src.data")?,
+            slice_mut(dst.data.cast::<S>(), dst_len, "dst.data")?,
+        )
+    };
+    let src = ImageRef {
+        data: src_data,
+        width: src.width,
+        height: src.height,
+        stride: src.stride / size_of::<S>(),
+        channels: src.channels,
+    };
+    let mut dst = ImageMut {
+        data: dst_data,
+        width: dst.width,
+        height: dst.height,
+        stride: dst.stride / size_of::<S>(),
+        channels: dst.channels,
+    };
+    let (interpolation, border, threads) = (
+        options.interpolation,
+        options.border::<S>(),
+        options.threads,
+    );
+    Ok(match positions {
+        Positions::Float { x, y, stride } => {
+            remap_strided_parallel(&src, x, y, stride, &mut dst, interpolation, border, threads)
+        }
+        Positions::Fixed { xy, frac, stride } => remap_fixed_strided_parallel(
+            &src,
+            xy,
+            frac,
+            stride,
+            &mut dst,
+            interpolation,
+            border,
+            threads,
+        ),
+        Positions::Mesh(mesh) => {
+            remap_mesh_parallel(&src, &mesh, &mut dst, interpolation, border, threads)
+        }
+    }?)
+}
+
+/// The destination's size and the map stride to use (0 means the destination's width).
+fn map_layout(dst: *const bc_image, map_stride: usize) -> Result<(usize, usize), Failure> {
+    let d = input!(dst);
+    let stride = if map_stride == 0 {
+        d.width as usize
+    } else {
+        map_stride
+    };
+    Ok((map_entries(d.width, d.height, stride)?, stride))
+}
+
+/// Remaps an image through float maps: dst(u, v) = src(map_x[i], map_y[i]) with
+/// i = v · map_stride + u (map_stride 0 means dst's width), as cv::remap with CV_32FC1 maps.
+/// src and dst have the same pixel type and channels; their sizes may differ. A NaN or
+/// infinite map entry gives the border value (black under BC_BORDER_REPLICATE). options
+/// NULL means bc_remap_options_default. The maps and src must not overlap dst. Integer
+/// images blend in fixed point, within half a level plus 1/256 of a level of exact
+/// bilinear interpolation.
+///
+/// # Safety
+/// `src` and `dst` point to `bc_image`s whose data hold the layouts they describe (src
+/// readable, dst writable); the maps to `(dst.height - 1) · map_stride + dst.width` floats
+/// each; `options` is NULL or points to a `bc_remap_options`.
+#[no_mangle]
+pub unsafe extern "C" fn bc_remap(
+    src: *const bc_image,
+    map_x: *const f32,
+    map_y: *const f32,
+    map_stride: usize,
+    dst: *const bc_image,
+    options: *const bc_remap_options,
+) -> bc_status {
+    boundary(|| {
+        let (n, stride) = map_layout(dst, map_stride)?;
+        let bytes = checked_bytes::<f32>(n, "maps")?;
+        // SAFETY: the caller's contract: n floats at each map.
+        let (x, y) = unsafe { (slice(map_x, n, "map_x")?, slice(map_y, n, "map_y")?) };
+        let inputs = [(map_x as usize, bytes), (map_y as usize, bytes)];
+        let positions = Positions::Float { x, y, stride };
+        // SAFETY: the caller's contract, passed on.
+        unsafe { remap_views(src, dst, positions, &inputs, options) }
+    })
+}
+
+/// Remaps an image through OpenCV's fixed-point map pair (CV_16SC2 + CV_16UC1, as
+/// bc_undistort_rectify_map_fixed or cv::convertMaps make): pixel i = v · map_stride + u
+/// samples src at xy[2i] + (frac[i] & 31) / 32, xy[2i + 1] + (frac[i] >> 5) / 32.
+/// Otherwise as bc_remap.
+///
+/// # Safety
+/// As `bc_remap`, with `xy` pointing to `2 · ((dst.height - 1) · map_stride + dst.width)`
+/// int16 and `frac` to half as many uint16.
+#[no_mangle]
+pub unsafe extern "C" fn bc_remap_fixed(
+    src: *const bc_image,
+    xy: *const i16,
+    frac: *const u16,
+    map_stride: usize,
+    dst: *const bc_image,
+    options: *const bc_remap_options,
+) -> bc_status {
+    boundary(|| {
+        let (n, stride) = map_layout(dst, map_stride)?;
+        let (xy_bytes, frac_bytes) = (
+            checked_bytes::<[i16; 2]>(n, "xy")?,
+            checked_bytes::<u16>(n, "frac")?,
+        );
+        // SAFETY: the caller's contract: 2n int16 at xy, n uint16 at frac.
+        let (xy_s, frac_s) = unsafe { (slice(xy, 2 * n, "xy")?, slice(frac, n, "frac")?) };
+        let inputs = [(xy as usize, xy_bytes), (frac as usize, frac_bytes)];
+        let positions = Positions::Fixed {
+            xy: xy_s,
+            frac: frac_s,
+            stride,
+        };
+        // SAFETY: the caller's contract, passed on.
+        unsafe { remap_views(src, dst, positions, &inputs, options) }
+    })
+}
+
+/// Remaps an image straight from a mesh table of format, vertices 2^step_log2 pixels apart
+/// over dst's size (as bc_mesh_build fills it), interpolating the mesh bilinearly per pixel
+/// as the warp block does: no dense map in memory. table holds len elements of the format's
+/// type, at least what bc_mesh_size reports. Otherwise as bc_remap.
+///
+/// # Safety
+/// As `bc_remap`, with `table` pointing to `len` readable elements of the format's type,
+/// aligned for it.
+#[no_mangle]
+pub unsafe extern "C" fn bc_remap_mesh(
+    src: *const bc_image,
+    table: *const c_void,
+    len: usize,
+    format: bc_mesh_format_value,
+    step_log2: u32,
+    dst: *const bc_image,
+    options: *const bc_remap_options,
+) -> bc_status {
+    boundary(|| {
+        let format = mesh_format(format)?;
+        let d = input!(dst);
+        let grid = mesh_grid(
+            brown_conrady::ImageSize::new(d.width, d.height)?,
+            step_log2,
+            format,
+        )?;
+        // SAFETY (each arm): the caller's contract: len elements of the format's type.
+        let (mesh, bytes) = unsafe {
+            match format {
+                MeshFormat::F32 => (
+                    Mesh::F32(grid, slice(table.cast::<f32>(), len, "table")?),
+                    checked_bytes::<f32>(len, "table")?,
+                ),
+                MeshFormat::TiLdc => (
+                    Mesh::TiLdc(grid, slice(table.cast::<i16>(), len, "table")?),
+                    checked_bytes::<i16>(len, "table")?,
+                ),
+                MeshFormat::Dw100 => (
+                    Mesh::Dw100(grid, slice(table.cast::<u32>(), len, "table")?),
+                    checked_bytes::<u32>(len, "table")?,
+                ),
+            }
+        };
+        let inputs = [(table as usize, bytes)];
+        // SAFETY: the caller's contract, passed on.
+        unsafe { remap_views(src, dst, Positions::Mesh(mesh), &inputs, options) }
+    })
+}
