@@ -44,7 +44,8 @@ ln -sf "libbrown_conrady.so.$major" "$lib/libbrown_conrady.so"
 # The names of earlier releases, for link lines that spell them out.
 ln -sf libbrown_conrady.a "$lib/libbrown_conrady_ffi.a"
 ln -sf "libbrown_conrady.so.$major" "$lib/libbrown_conrady_ffi.so"
-install -m 644 "$repo/include/brown_conrady.h" "$repo/include/brown_conrady.hpp" "$stage$prefix/include/"
+install -m 644 "$repo/include/brown_conrady.h" "$repo/include/brown_conrady.hpp" \
+    "$repo/include/brown_conrady_opencv.hpp" "$stage$prefix/include/"
 fill() {
     sed -e "s|@PREFIX@|$prefix|g" -e "s|@VERSION@|$version|g" -e "s|@MAJOR@|$major|g" \
         -e "s|@CFLAGS@|${defines:+ -D$defines}|g" -e "s|@DEFINES@|$defines|g" "$1" >"$2"

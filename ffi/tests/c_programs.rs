@@ -69,6 +69,17 @@ fn static_library() -> PathBuf {
 
 /// Compiles `source` into `out`, failing the test with the compiler's output.
 fn compile(compiler: &str, source: &str, flags: &[&str], out: &Path) {
+    compile_with_libraries(compiler, source, flags, &[], out);
+}
+
+/// [`compile`], linking `libraries` after the library under test.
+fn compile_with_libraries(
+    compiler: &str,
+    source: &str,
+    flags: &[&str],
+    libraries: &[&str],
+    out: &Path,
+) {
     let feature: &[&str] = if cfg!(feature = "onnx") {
         &["-DBC_FEATURE_ONNX"]
     } else {
@@ -81,6 +92,7 @@ fn compile(compiler: &str, source: &str, flags: &[&str], out: &Path) {
         .arg(repo().join("include"))
         .arg(repo().join(source))
         .arg(static_library())
+        .args(libraries)
         .args(["-lpthread", "-ldl", "-lm", "-o"])
         .arg(out)
         .output()
@@ -197,6 +209,48 @@ fn every_call_gives_one_threads_answer_on_eight_threads_at_once() {
     );
     let out = run(&[], &exe);
     assert!(out.contains("8 passed, 0 failed"), "{out}");
+}
+
+#[test]
+fn cpp_api_checks_pass_under_address_and_undefined_sanitizers() {
+    let exe = scratch("cpp-api").join("api");
+    compile(
+        "c++",
+        "ffi/tests/cpp/api.cpp",
+        &with(CXX_FLAGS, SANITIZERS),
+        &exe,
+    );
+    let out = run(&[], &exe);
+    assert!(out.contains(" passed, 0 failed"), "{out}");
+}
+
+/// The flag for where Debian's libopencv-dev puts OpenCV's headers.
+const OPENCV_INCLUDE: &str = "-I/usr/include/opencv4";
+
+#[test]
+fn the_opencv_adapter_agrees_with_opencv() {
+    if !Path::new(&OPENCV_INCLUDE[2..])
+        .join("opencv2/calib3d.hpp")
+        .exists()
+    {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "OpenCV's headers are required in CI (.ci/run installs them)"
+        );
+        eprintln!("OpenCV not installed: skipped");
+        return;
+    }
+    let exe = scratch("opencv").join("opencv_adapter");
+    compile_with_libraries(
+        "c++",
+        "ffi/tests/cpp/opencv_adapter.cpp",
+        &with(CXX_FLAGS, &[OPENCV_INCLUDE]),
+        &["-lopencv_calib3d", "-lopencv_imgproc", "-lopencv_core"],
+        &exe,
+    );
+    let out = run(&[], &exe);
+    println!("{out}");
+    assert!(out.contains(" passed, 0 failed"), "{out}");
 }
 
 #[test]
