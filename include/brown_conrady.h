@@ -992,8 +992,8 @@ enum bc_status bc_refine_u8(const struct bc_camera *initial, const uint8_t *pixe
 enum bc_status bc_remap_options_default(struct bc_remap_options *out);
 
 /**
- * Remaps an image through float maps: dst(u, v) = src(map_x[i], map_y[i]) with
- * i = v · map_stride + u (map_stride 0 means dst's width), as cv::remap with CV_32FC1 maps.
+ * Remaps an image through float maps: `dst(u, v) = src(map_x[i], map_y[i])` with
+ * `i = v · map_stride + u` (map_stride 0 means dst's width), as cv::remap with CV_32FC1 maps.
  * src and dst have the same pixel type and channels; their sizes may differ. A NaN or
  * infinite map entry gives the border value (black under BC_BORDER_REPLICATE). options
  * NULL means bc_remap_options_default. The maps and src must not overlap dst. Integer
@@ -1013,7 +1013,7 @@ enum bc_status bc_remap(const struct bc_image *src, const float *map_x, const fl
 /**
  * Remaps an image through OpenCV's fixed-point map pair (CV_16SC2 + CV_16UC1, as
  * bc_undistort_rectify_map_fixed or cv::convertMaps make): pixel i = v · map_stride + u
- * samples src at xy[2i] + (frac[i] & 31) / 32, xy[2i + 1] + (frac[i] >> 5) / 32.
+ * samples src at `xy[2i] + (frac[i] & 31) / 32`, `xy[2i + 1] + (frac[i] >> 5) / 32`.
  * Otherwise as bc_remap.
  *
  * @pre

@@ -84,7 +84,7 @@ impl ImageSize {
 
     /// [`ImageSize::corner_pixels`] in either precision.
     pub(crate) fn corner_pixels_of<T: Real>(&self) -> [T::Vec2; 4] {
-        let at = |u: u32, v: u32| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)));
+        let at = |u: u32, v: u32| T::vec2(T::from_u32(u), T::from_u32(v));
         let (w, h) = (self.width - 1, self.height - 1);
         [at(0, 0), at(w, 0), at(0, h), at(w, h)]
     }
@@ -189,7 +189,7 @@ impl<T: Real> Camera<T> {
             ));
         }
         let half_angle = hfov_deg * T::PI / T::from_f64(360.0);
-        let f = T::from_f64(f64::from(size.width)) * T::HALF / half_angle.tan();
+        let f = T::from_u32(size.width) * T::HALF / half_angle.tan();
         let intrinsics = Intrinsics {
             fx: f,
             fy: f,
@@ -230,7 +230,7 @@ impl<T: Real> Camera<T> {
     /// `2 · atan((width / 2) / fx)`.
     #[must_use]
     pub fn hfov_deg(&self, width: u32) -> T {
-        let half = T::from_f64(f64::from(width)) * T::HALF / self.intrinsics.fx;
+        let half = T::from_u32(width) * T::HALF / self.intrinsics.fx;
         T::TWO * half.atan() * T::from_f64(180.0) / T::PI
     }
 

@@ -14,8 +14,6 @@
 //! positive definite (Weyl), so on the disk the model is the gradient of a strictly convex
 //! function, hence injective. Without tangential terms the disk is exactly the fold radius.
 
-use heapless::Vec;
-
 use crate::{Camera, Distortion, ImageSize, Real};
 
 impl<T: Real> Distortion<T> {
@@ -25,7 +23,7 @@ impl<T: Real> Distortion<T> {
     /// See also [`Distortion::valid_radius`], which also accounts for the tangential terms.
     #[must_use]
     pub fn fold_radius(&self) -> T {
-        let [three, five, seven] = [3.0, 5.0, 7.0].map(T::from_f64);
+        let (three, five, seven) = (T::from_f64(3.0), T::from_f64(5.0), T::from_f64(7.0));
         smallest_positive_root(T::ONE, three * self.k1, five * self.k2, seven * self.k3).sqrt()
     }
 
@@ -38,7 +36,7 @@ impl<T: Real> Distortion<T> {
     /// tangential coefficients of the order of 0.1 and more.
     #[must_use]
     pub fn valid_radius(&self) -> T {
-        let [three, five, seven] = [3.0, 5.0, 7.0].map(T::from_f64);
+        let (three, five, seven) = (T::from_f64(3.0), T::from_f64(5.0), T::from_f64(7.0));
         let fold = self.fold_radius();
         let half_c = three * (self.p1.abs() + self.p2.abs());
         if half_c == T::ZERO {
@@ -63,73 +61,128 @@ impl<T: Real> Distortion<T> {
     }
 }
 
-/// The smallest positive root of `d0 + d1·s + d2·s² + d3·s³` for `d0 > 0`, or infinity.
+/// The smallest positive root of `p(s) = d0 + d1·s + d2·s² + d3·s³` for `d0 > 0`, or
+/// infinity.
 ///
-/// With `t = 1/s` the polynomial becomes the monic cubic `t³ + (d1/d0)·t² + (d2/d0)·t +
-/// d3/d0`, whose largest positive root gives the smallest positive `s`: no division by a
-/// vanishing `d3`, and `d3 = 0` (or `d2 = d3 = 0`) needs no special case.
+/// With arithmetic and square roots only, so that `f32` stays `f32` on a single-precision
+/// FPU (the closed forms need `acos`, `cos` and `cbrt`, which libm computes in `f64`): `p`
+/// is monotone between its stationary points, so the first of those breakpoints (or a
+/// doubled radius beyond the last) where `p ≤ 0` brackets the root, and a safeguarded
+/// Newton iteration finds it to the last bits.
 fn smallest_positive_root<T: Real>(d0: T, d1: T, d2: T, d3: T) -> T {
-    let largest = monic_cubic_real_roots(d1 / d0, d2 / d0, d3 / d0)
-        .into_iter()
-        .filter(|&t| t > T::ZERO)
-        .fold(T::ZERO, |a, t| if t > a { t } else { a });
-    if largest > T::ZERO {
-        T::ONE / largest
+    let p = |s: T| d0 + s * (d1 + s * (d2 + s * d3));
+    let mut lo = T::ZERO;
+    for c in stationary_points(d1, d2, d3) {
+        if c > lo {
+            let value = p(c);
+            if value <= T::ZERO {
+                return root_in_bracket(d0, d1, d2, d3, lo, c);
+            }
+            // A minimum that touches zero within the rounding of p: a double root (or two
+            // roots closer than the precision can tell apart), the fold.
+            let size = d0.abs() + c * (d1.abs() + c * (d2.abs() + c * d3.abs()));
+            if value <= T::from_f64(8.0) * T::EPSILON * size {
+                return c;
+            }
+            lo = c;
+        }
+    }
+    // Beyond the last stationary point p is monotone: it falls below zero only if its
+    // leading term is negative.
+    let leading = if d3 != T::ZERO {
+        d3
+    } else if d2 != T::ZERO {
+        d2
     } else {
-        T::INFINITY
+        d1
+    };
+    if leading >= T::ZERO || leading.is_nan() {
+        return T::INFINITY;
+    }
+    let mut hi = if lo > T::ZERO { lo + lo } else { T::ONE };
+    while p(hi) > T::ZERO {
+        hi = hi + hi;
+        if !hi.is_finite() {
+            return T::INFINITY;
+        }
+    }
+    root_in_bracket(d0, d1, d2, d3, lo, hi)
+}
+
+/// The positive roots of `p'(s) = d1 + 2·d2·s + 3·d3·s²`, in increasing order (each at most
+/// once; the rest are zero, which callers skip).
+fn stationary_points<T: Real>(d1: T, d2: T, d3: T) -> [T; 2] {
+    let (a, half_b, c) = (T::from_f64(3.0) * d3, d2, d1);
+    let positive = |s: T| {
+        if s > T::ZERO && s.is_finite() {
+            s
+        } else {
+            T::ZERO
+        }
+    };
+    if a == T::ZERO {
+        return [
+            if half_b == T::ZERO {
+                T::ZERO
+            } else {
+                positive(-c / (T::TWO * half_b))
+            },
+            T::ZERO,
+        ];
+    }
+    let disc = half_b * half_b - a * c;
+    if disc < T::ZERO || disc.is_nan() {
+        return [T::ZERO; 2];
+    }
+    // The stable pair of roots: q/a and c/q with q = -(b/2 + sign(b/2)·√disc).
+    let root = disc.sqrt();
+    let q = if half_b < T::ZERO {
+        root - half_b
+    } else {
+        -(half_b + root)
+    };
+    if q == T::ZERO {
+        return [T::ZERO; 2];
+    }
+    let (s1, s2) = (positive(q / a), positive(c / q));
+    if s1 < s2 {
+        [s1, s2]
+    } else {
+        [s2, s1]
     }
 }
 
-/// Real roots of `t³ + a·t² + b·t + c`, each polished by Newton steps; at most three.
-pub(crate) fn monic_cubic_real_roots<T: Real>(a: T, b: T, c: T) -> Vec<T, 3> {
+/// The root of the cubic in `(lo, hi]`, given `p(lo) > 0 ≥ p(hi)` and `p` monotone there:
+/// Newton steps, replaced by bisection whenever one would leave the bracket.
+fn root_in_bracket<T: Real>(d0: T, d1: T, d2: T, d3: T, mut lo: T, mut hi: T) -> T {
+    /// Enough for bisection alone to go from the widest `f64` bracket to one ulp.
+    const MAX_STEPS: usize = 2200;
     let three = T::from_f64(3.0);
-    let nine = T::from_f64(9.0);
-    let q = (a * a - three * b) / nine;
-    let r = (T::TWO * a * a * a - nine * a * b + T::from_f64(27.0) * c) / T::from_f64(54.0);
-    let shift = a / three;
-    let mut roots: Vec<T, 3> = Vec::new();
-    let q3 = q * q * q;
-    if r * r < q3 {
-        // Three real roots (trigonometric form).
-        let theta = (r / q3.sqrt()).acos();
-        let m = -T::TWO * q.sqrt();
-        let turn = T::TWO * T::PI;
-        for k in 0..3 {
-            let angle = (theta + T::from_f64(f64::from(k)) * turn) / three;
-            // Capacity is 3 and the loop pushes exactly 3.
-            let _ = roots.push(m * angle.cos() - shift);
+    let mut s = hi;
+    for _ in 0..MAX_STEPS {
+        let value = d0 + s * (d1 + s * (d2 + s * d3));
+        if value == T::ZERO {
+            return s;
         }
-    } else {
-        // One real root (Cardano), or a repeated one.
-        let big = (r.abs() + (r * r - q3).sqrt()).cbrt();
-        let big = if r > T::ZERO { -big } else { big };
-        let small = if big == T::ZERO { T::ZERO } else { q / big };
-        let _ = roots.push(big + small - shift);
-    }
-    for t in roots.iter_mut() {
-        *t = polish_cubic_root(a, b, c, *t);
-    }
-    roots
-}
-
-/// A few Newton steps on `t³ + a·t² + b·t + c` from a closed-form root.
-fn polish_cubic_root<T: Real>(a: T, b: T, c: T, mut t: T) -> T {
-    const POLISH_STEPS: usize = 3;
-    for _ in 0..POLISH_STEPS {
-        let value = ((t + a) * t + b) * t + c;
-        let slope = (T::from_f64(3.0) * t + T::TWO * a) * t + b;
-        if slope == T::ZERO || !slope.is_finite() {
-            break;
+        if value > T::ZERO {
+            lo = s;
+        } else {
+            hi = s;
         }
-        let next = t - value / slope;
-        let next_value = ((next + a) * next + b) * next + c;
-        // Stop unless strictly better (a NaN is not).
-        if next_value.abs() >= value.abs() || !next_value.is_finite() {
-            break;
+        let slope = d1 + s * (T::TWO * d2 + s * three * d3);
+        let newton = s - value / slope;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            lo + (hi - lo) / T::TWO
+        };
+        let step = (next - s).abs();
+        if next == s || step <= T::EPSILON * next.abs() || next <= lo || next >= hi {
+            return next;
         }
-        t = next;
+        s = next;
     }
-    t
+    s
 }
 
 impl<T: Real> Camera<T> {
@@ -321,7 +374,7 @@ pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;
 /// Every pixel centre on the border of an image, each once.
 pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T::Vec2> {
     let (w, h) = (size.width, size.height);
-    let at = |u: u32, v: u32| T::vec2(T::from_f64(f64::from(u)), T::from_f64(f64::from(v)));
+    let at = |u: u32, v: u32| T::vec2(T::from_u32(u), T::from_u32(v));
     let top_bottom = (0..w).flat_map(move |u| {
         let bottom = if h > 1 { Some(at(u, h - 1)) } else { None };
         core::iter::once(at(u, 0)).chain(bottom)
@@ -336,6 +389,52 @@ pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `-(s - a)(s - b)(s - c)` expanded: `d0 = abc > 0` for the cases below.
+    fn with_roots(a: f64, b: f64, c: f64) -> [f64; 4] {
+        [a * b * c, -(a * b + b * c + a * c), a + b + c, -1.0]
+    }
+
+    #[test]
+    fn the_cubic_s_smallest_positive_root_is_found_to_the_precision() {
+        // (coefficients d0..d3, the smallest positive root or infinity)
+        let cases = [
+            (with_roots(0.5, 2.0, 3.0), 0.5),
+            (with_roots(-1.0, -2.0, 0.7), 0.7),
+            (with_roots(3.0, 0.9, 4.0), 0.9),
+            (with_roots(1.2, 1.2, 5.0), 1.2), // a double root, touched
+            ([1.0, -2.0, 0.0, 0.0], 0.5),     // linear
+            ([1.0, 0.0, -4.0, 0.0], 0.5),     // quadratic
+            ([1.0, 0.3, 0.1, 0.01], f64::INFINITY),
+            ([1.0, -0.3, 0.0, 0.05], f64::INFINITY), // a positive minimum
+            // 1 - 1.2 s + 0.15 s²: the smaller root of the quadratic formula.
+            ([1.0, -1.2, 0.15, 0.0], (1.2 - 0.84f64.sqrt()) / 0.3),
+            ([1.0, 0.0, 0.0, -1e-6], 100.0),
+            ([1.0, -1e6, 0.0, 0.0], 1e-6),
+        ];
+        for (k, (d, expected)) in cases.into_iter().enumerate() {
+            let found = smallest_positive_root(d[0], d[1], d[2], d[3]);
+            if expected.is_infinite() {
+                assert!(found.is_infinite(), "case {k}: {found}");
+            } else {
+                // A double root is only determined to about the square root of the precision.
+                let tolerance = if k == 3 { 1e-7 } else { 4.0 * f64::EPSILON };
+                assert!(
+                    (found - expected).abs() <= tolerance * expected,
+                    "case {k}: {found}"
+                );
+            }
+            let d32 = d.map(|v| v as f32);
+            let found32 = smallest_positive_root(d32[0], d32[1], d32[2], d32[3]);
+            if expected.is_infinite() {
+                assert!(found32.is_infinite(), "f32 case {k}: {found32}");
+            } else {
+                let tolerance = if k == 3 { 1e-3 } else { 1e-5 };
+                let error = (f64::from(found32) - expected).abs();
+                assert!(error <= tolerance * expected, "f32 case {k}: {found32}");
+            }
+        }
+    }
 
     /// The constant-time check never says yes where solving the border says no, for f64
     /// and f32 cameras from mild to folding, tangential terms up to the paper's; and it

@@ -251,12 +251,12 @@ impl<T: Real> Camera<T> {
         let width = size.width as usize;
         let mut lane_offsets = [T::ZERO; LANES];
         for (k, o) in lane_offsets.iter_mut().enumerate() {
-            *o = T::from_f64(k as f64);
+            *o = T::from_usize(k);
         }
         for row in 0..size.height as usize {
-            let v = T::from_f64(row as f64);
+            let v = T::from_usize(row);
             for start in (0..width).step_by(LANES) {
-                let u0 = T::from_f64(start as f64);
+                let u0 = T::from_usize(start);
                 let (mut su, mut sv) = ([T::ZERO; LANES], [T::ZERO; LANES]);
                 for k in 0..LANES {
                     (su[k], sv[k]) = self.source_of_ray::<PROJECTIVE>(ray, u0 + lane_offsets[k], v);
@@ -329,7 +329,7 @@ impl<T: Real> Camera<T> {
                 let len = BLOCK.min(width - start);
                 let points = &mut block[..len];
                 for (k, p) in points.iter_mut().enumerate() {
-                    *p = T::vec2(T::from_f64((start + k) as f64), T::from_f64(row as f64));
+                    *p = T::vec2(T::from_usize(start + k), T::from_usize(row));
                 }
                 let part = self.undistort_pixels_in_place(points, &criteria);
                 report.merge(&part);
@@ -398,7 +398,7 @@ pub const FIXED_BITS: u32 = 5;
 /// `(round(u·32), round(v·32), frac)` of OpenCV's fixed-point maps, saturated to `i32`.
 #[inline(always)]
 pub(crate) fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
-    let scale = T::from_f64(f64::from(1u32 << FIXED_BITS));
+    let scale = T::from_u32(1u32 << FIXED_BITS);
     // Plain arithmetic that vectorizes, where the saturating `as` cast does not: `max` takes
     // NaN to the lowest value; within the clamp, adding 1.5·2⁵² rounds to an integer, ties to
     // even (the ulp there is 1), and leaves it in the low 32 bits, two's complement.

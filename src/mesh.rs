@@ -97,8 +97,8 @@ impl MeshGrid {
         self.row_len(format) * self.rows as usize
     }
 
-    fn step(&self) -> f64 {
-        f64::from(1u32 << self.step_log2)
+    fn step<T: Real>(&self) -> T {
+        T::from_u32(1u32 << self.step_log2)
     }
 }
 
@@ -303,18 +303,15 @@ impl<T: Real> Camera<T> {
         &self,
         output: &OutputCamera<T>,
         grid: MeshGrid,
-        mut write: impl FnMut(usize, usize, f64, f64),
+        mut write: impl FnMut(usize, usize, T, T),
     ) -> Result<(), Error> {
         let ray = output.pixel_to_ray()?;
-        let step = grid.step();
+        let step: T = grid.step();
         for row in 0..grid.rows as usize {
             for col in 0..grid.cols as usize {
-                let (u, v) = self.source_of(
-                    &ray,
-                    T::from_f64(col as f64 * step),
-                    T::from_f64(row as f64 * step),
-                );
-                write(col, row, u.to_f64(), v.to_f64());
+                let (u, v) =
+                    self.source_of(&ray, T::from_usize(col) * step, T::from_usize(row) * step);
+                write(col, row, u, v);
             }
         }
         Ok(())
@@ -338,8 +335,8 @@ impl<T: Real> Camera<T> {
         ensure_capacity(grid.table_len(MeshFormat::F32), table.len())?;
         let row_len = grid.row_len(MeshFormat::F32);
         self.for_each_vertex(output, grid, |c, r, u, v| {
-            table[r * row_len + 2 * c] = u as f32;
-            table[r * row_len + 2 * c + 1] = v as f32;
+            table[r * row_len + 2 * c] = u.to_f32();
+            table[r * row_len + 2 * c + 1] = v.to_f32();
         })?;
         Ok(grid)
     }
@@ -362,11 +359,11 @@ impl<T: Real> Camera<T> {
         output.pixel_to_ray()?;
         table[..len].fill(0);
         let row_len = grid.row_len(MeshFormat::TiLdc);
-        let step = grid.step();
-        let q3 = |offset: f64| Real::round_ties_even(offset * 8.0).clamp(-32768.0, 32767.0) as i16;
+        let step: T = grid.step();
+        let q3 = |offset: T| quantize(offset * T::from_u32(8), -32768.0, 32767.0) as i16;
         self.for_each_vertex(output, grid, |c, r, u, v| {
-            table[r * row_len + 2 * c] = q3(u - c as f64 * step);
-            table[r * row_len + 2 * c + 1] = q3(v - r as f64 * step);
+            table[r * row_len + 2 * c] = q3(u - T::from_usize(c) * step);
+            table[r * row_len + 2 * c + 1] = q3(v - T::from_usize(r) * step);
         })?;
         Ok(grid)
     }
@@ -385,7 +382,7 @@ impl<T: Real> Camera<T> {
         let grid = MeshGrid::new(size, DW100_STEP_LOG2)?;
         ensure_capacity(grid.table_len(MeshFormat::Dw100), table.len())?;
         let row_len = grid.row_len(MeshFormat::Dw100);
-        let q4 = |p: f64| Real::round_ties_even(p * 16.0).clamp(0.0, 65535.0) as u32;
+        let q4 = |p: T| quantize(p * T::from_u32(16), 0.0, 65535.0) as u32;
         self.for_each_vertex(output, grid, |c, r, u, v| {
             table[r * row_len + c] = q4(u) | (q4(v) << 16);
         })?;
@@ -403,7 +400,7 @@ impl<T: Real> Camera<T> {
         output: &OutputCamera<T>,
         size: ImageSize,
         mesh: &Mesh<'_>,
-    ) -> Result<MeshError, Error> {
+    ) -> Result<MeshError<T>, Error> {
         mesh.validate()?;
         let grid = mesh.grid();
         if grid != MeshGrid::new(size, grid.step_log2)? {
@@ -414,7 +411,7 @@ impl<T: Real> Camera<T> {
         }
         let ray = output.pixel_to_ray()?;
         // The positions remap_mesh samples at, segment by segment, against the exact map.
-        let (mut max_px, mut sum) = (0.0f64, 0.0f64);
+        let (mut max_px, mut sum) = (T::ZERO, T::ZERO);
         let width = size.width as usize;
         let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
         let mut vertices = SegmentVertices::new();
@@ -423,29 +420,43 @@ impl<T: Real> Camera<T> {
                 let len = SEGMENT.min(width - u0);
                 vertices.row_sources(mesh, v, u0, &mut xs[..len], &mut ys[..len]);
                 for (k, (&mu, &mv)) in xs[..len].iter().zip(&ys[..len]).enumerate() {
-                    let (eu, ev) =
-                        self.source_of(&ray, T::from_f64((u0 + k) as f64), T::from_f64(v as f64));
-                    let (du, dv) = (f64::from(mu) - eu.to_f64(), f64::from(mv) - ev.to_f64());
-                    let err = Real::sqrt(du * du + dv * dv);
-                    max_px = max_px.max(err);
+                    let (eu, ev) = self.source_of(&ray, T::from_usize(u0 + k), T::from_usize(v));
+                    let (du, dv) = (T::from_f32(mu) - eu, T::from_f32(mv) - ev);
+                    let err = (du * du + dv * dv).sqrt();
+                    max_px = if err > max_px { err } else { max_px };
                     sum += err;
                 }
             }
         }
         Ok(MeshError {
             max_px,
-            mean_px: sum / size.pixel_count() as f64,
+            mean_px: sum / T::from_usize(size.pixel_count()),
         })
     }
 }
 
-/// How far an interpolated mesh strays from the exact map.
+/// How far an interpolated mesh strays from the exact map, in the camera's precision.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshError {
+pub struct MeshError<T: Real = f64> {
     /// Largest distance over all output pixels, pixels.
-    pub max_px: f64,
+    pub max_px: T,
     /// Mean distance, pixels.
-    pub mean_px: f64,
+    pub mean_px: T,
+}
+
+/// `v` rounded to the nearest integer (ties to even) and clamped to `[lo, hi]`, in `T`.
+#[inline(always)]
+fn quantize<T: Real>(v: T, lo: f32, hi: f32) -> f32 {
+    let r = v.round_ties_even();
+    let (lo, hi) = (T::from_f32(lo), T::from_f32(hi));
+    let clamped = if r < lo {
+        lo
+    } else if r > hi {
+        hi
+    } else {
+        r
+    };
+    clamped.to_f32()
 }
 
 /// Remaps `src` into `dst` straight from a mesh table, interpolating the mesh bilinearly per

@@ -68,8 +68,8 @@ impl<T: Real> Camera<T> {
         }
         let (inner, outer) = self.undistorted_rectangles(size)?;
         let (nw, nh) = (
-            T::from_f64(f64::from(new_size.width - 1)),
-            T::from_f64(f64::from(new_size.height - 1)),
+            T::from_u32(new_size.width - 1),
+            T::from_u32(new_size.height - 1),
         );
         // Projections mapping each rectangle onto the new image, then their blend.
         let fit = |b: &Bounds<T>| {

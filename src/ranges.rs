@@ -173,8 +173,8 @@ impl<T: Real> Camera<T> {
     pub fn focal_scale_without_black_pixels(&self, size: ImageSize) -> Result<T, Error> {
         size.validate()?;
         let k = *self.intrinsics();
-        let right = T::from_f64(f64::from(size.width - 1));
-        let bottom = T::from_f64(f64::from(size.height - 1));
+        let right = T::from_u32(size.width - 1);
+        let bottom = T::from_u32(size.height - 1);
         if !(k.cx > T::ZERO && k.cx < right) {
             return Err(Error::invalid("cx", "must lie strictly inside the image"));
         }

@@ -69,6 +69,15 @@ pub trait Real:
 
     /// Converts from `f64`, rounding to nearest for `f32`.
     fn from_f64(v: f64) -> Self;
+    /// Converts an integer, rounding to nearest (exactly what going through `f64` gives, in
+    /// one instruction on an `f32`-only FPU).
+    fn from_u32(v: u32) -> Self;
+    /// As [`Real::from_u32`], for indices.
+    fn from_usize(v: usize) -> Self;
+    /// Converts from `f32` (exactly).
+    fn from_f32(v: f32) -> Self;
+    /// Converts to `f32`, rounding to nearest.
+    fn to_f32(self) -> f32;
     /// Converts to `f64` (exact).
     fn to_f64(self) -> f64;
     /// Square root.
@@ -122,6 +131,22 @@ macro_rules! impl_real {
             #[inline(always)]
             fn from_f64(v: f64) -> Self {
                 v as $t
+            }
+            #[inline(always)]
+            fn from_u32(v: u32) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn from_usize(v: usize) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn from_f32(v: f32) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn to_f32(self) -> f32 {
+                self as f32
             }
             #[inline(always)]
             fn to_f64(self) -> f64 {

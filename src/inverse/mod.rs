@@ -9,6 +9,7 @@
 mod radial_start;
 
 #[cfg(feature = "std")]
+#[cfg(feature = "std")]
 pub(crate) use radial_start::solve_symmetric;
 
 use radial_start::RadialStart;

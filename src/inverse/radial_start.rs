@@ -38,51 +38,46 @@ pub(crate) struct RadialStart<T> {
 
 impl<T: Real> RadialStart<T> {
     /// Fits the inverse over normalized target radii up to `√reach_sq`, within the valid disk
-    /// of radius² `valid_radius_sq`. The fit runs in `f64` whatever `T` is.
+    /// of radius² `valid_radius_sq`, in `T` (least squares by Householder QR, which `f32`
+    /// conditions allow where the normal equations would not).
     ///
     /// `None` when there is nothing to fit (no reach, no valid disk) or the fit fails; the
     /// batch then starts each point at its target.
     pub fn fit(d: &Distortion<T>, valid_radius_sq: T, reach_sq: T) -> Option<Self> {
-        let reach = reach_sq.to_f64().sqrt();
-        let valid = valid_radius_sq.to_f64().sqrt();
-        if !(reach > 0.0 && reach.is_finite() && valid > 0.0) {
+        let reach = reach_sq.sqrt();
+        let valid = valid_radius_sq.sqrt();
+        if !(reach > T::ZERO && reach.is_finite() && valid > T::ZERO) {
             return None;
         }
-        let [k1, k2, k3] = [d.k1, d.k2, d.k3].map(T::to_f64);
-        let image = |r: f64| {
+        let (k1, k2, k3) = (d.k1, d.k2, d.k3);
+        let image = |r: T| {
             let s = r * r;
-            r * (1.0 + s * (k1 + s * (k2 + s * k3)))
+            r * (T::ONE + s * (k1 + s * (k2 + s * k3)))
         };
-        let r_hi = radius_reaching(image, reach, FOLD_MARGIN * valid)?;
+        let r_hi = radius_reaching(image, reach, T::from_f64(FOLD_MARGIN) * valid)?;
         let rho_hi = image(r_hi);
-        if !(rho_hi > 0.0 && rho_hi.is_finite()) {
+        if !(rho_hi > T::ZERO && rho_hi.is_finite()) {
             return None;
         }
-        let inv_reach_sq = 1.0 / (rho_hi * rho_hi);
-        // Least squares for Σ (ρ·q(σ) - r)² over the nodes: normal equations A·c = b.
-        let mut a = [[0.0f64; TERMS]; TERMS];
-        let mut b = [0.0f64; TERMS];
-        for j in 1..=NODES {
-            let r = r_hi * j as f64 / NODES as f64;
+        let inv_reach_sq = T::ONE / (rho_hi * rho_hi);
+        // Least squares for Σ (ρ·q(σ) - r)² over the nodes.
+        let mut a = [[T::ZERO; TERMS]; NODES];
+        let mut b = [T::ZERO; NODES];
+        let step = r_hi / T::from_usize(NODES);
+        for (j, (row, target)) in a.iter_mut().zip(&mut b).enumerate() {
+            let r = step * T::from_usize(j + 1);
             let rho = image(r);
             let sigma = rho * rho * inv_reach_sq;
-            let mut row = [0.0f64; TERMS];
             let mut power = rho;
-            for value in &mut row {
+            for value in row.iter_mut() {
                 *value = power;
                 power *= sigma;
             }
-            for (m, &rm) in row.iter().enumerate() {
-                b[m] += rm * r;
-                for (n, &rn) in row.iter().enumerate() {
-                    a[m][n] += rm * rn;
-                }
-            }
+            *target = r;
         }
-        let c = solve_symmetric(a, b)?;
         Some(RadialStart {
-            q: c.map(T::from_f64),
-            inv_reach_sq: T::from_f64(inv_reach_sq),
+            q: least_squares(a, b)?,
+            inv_reach_sq,
         })
     }
 
@@ -108,24 +103,24 @@ impl<T: Real> RadialStart<T> {
 
 /// The radius in `(0, limit]` whose image is `reach`, or `limit` itself when that disk maps
 /// inside `reach`; `image` is increasing there.
-fn radius_reaching(image: impl Fn(f64) -> f64, reach: f64, limit: f64) -> Option<f64> {
+fn radius_reaching<T: Real>(image: impl Fn(T) -> T, reach: T, limit: T) -> Option<T> {
     let mut hi = limit;
     if !hi.is_finite() {
-        hi = 1.0;
+        hi = T::ONE;
         let mut doublings = 0;
         while image(hi) < reach {
             doublings += 1;
             if doublings > MAX_DOUBLINGS {
                 return None;
             }
-            hi *= 2.0;
+            hi = hi + hi;
         }
     } else if image(hi) <= reach {
         return Some(hi);
     }
-    let mut lo = 0.0;
+    let mut lo = T::ZERO;
     for _ in 0..REACH_BISECTIONS {
-        let mid = 0.5 * (lo + hi);
+        let mid = (lo + hi) / T::TWO;
         if image(mid) < reach {
             lo = mid;
         } else {
@@ -135,8 +130,62 @@ fn radius_reaching(image: impl Fn(f64) -> f64, reach: f64, limit: f64) -> Option
     Some(hi)
 }
 
+/// The least-squares solution of the overdetermined `a·x ≈ b` (`M ≥ N` rows) by Householder
+/// QR; `None` when `a`'s columns are numerically dependent or a value is not finite.
+fn least_squares<T: Real, const M: usize, const N: usize>(
+    mut a: [[T; N]; M],
+    mut b: [T; M],
+) -> Option<[T; N]> {
+    let mut diagonal = [T::ZERO; N];
+    for j in 0..N {
+        // The reflection that takes column j's entries from row j down onto row j.
+        let norm = (j..M)
+            .map(|i| a[i][j] * a[i][j])
+            .fold(T::ZERO, |s, v| s + v)
+            .sqrt();
+        if !(norm > T::ZERO && norm.is_finite()) {
+            return None;
+        }
+        let alpha = if a[j][j] > T::ZERO { -norm } else { norm };
+        a[j][j] -= alpha;
+        let h: [T; M] = core::array::from_fn(|i| if i < j { T::ZERO } else { a[i][j] });
+        let v_sq = h.iter().fold(T::ZERO, |s, &v| s + v * v);
+        // x ← x − 2·h·(h·x)/(h·h), on column k of a and on b.
+        let reflect = |x: &mut [T; M]| {
+            let dot = h
+                .iter()
+                .zip(x.iter())
+                .fold(T::ZERO, |s, (&u, &v)| s + u * v);
+            let f = T::TWO * dot / v_sq;
+            for (xi, &hi) in x.iter_mut().zip(&h) {
+                *xi -= f * hi;
+            }
+        };
+        for k in j + 1..N {
+            let mut column: [T; M] = core::array::from_fn(|i| a[i][k]);
+            reflect(&mut column);
+            for (row, v) in a.iter_mut().zip(column) {
+                row[k] = v;
+            }
+        }
+        reflect(&mut b);
+        diagonal[j] = alpha;
+    }
+    // R·x = (Qᵀb)[..N], R's diagonal in `diagonal` and its upper part in `a`.
+    let mut x = [T::ZERO; N];
+    for j in (0..N).rev() {
+        let mut sum = b[j];
+        for k in j + 1..N {
+            sum -= a[j][k] * x[k];
+        }
+        x[j] = sum / diagonal[j];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
 /// Solves the symmetric positive definite system `a·x = b` by Cholesky; `None` when `a` is
-/// not numerically positive definite.
+/// not numerically positive definite. (For the refinement and the lens table, feature `std`.)
+#[cfg(feature = "std")]
 pub(crate) fn solve_symmetric<const N: usize>(
     mut a: [[f64; N]; N],
     mut b: [f64; N],
@@ -243,6 +292,38 @@ mod tests {
             })
             .fold(0.0, f64::max);
         // Measured: 0.10 px at worst over the image.
+        assert!(worst < 0.2, "{worst} px");
+    }
+
+    #[test]
+    fn the_f32_fit_of_the_benchmark_lens_starts_within_a_fifth_of_a_pixel() {
+        let d = strong();
+        let d32 = Distortion {
+            k1: d.k1 as f32,
+            k2: d.k2 as f32,
+            k3: d.k3 as f32,
+            p1: d.p1 as f32,
+            p2: d.p2 as f32,
+        };
+        let f = 960.0;
+        let mut worst = 0.0f64;
+        let mut points = Vec::new();
+        for j in 0..=54 {
+            for i in 0..=96 {
+                let (x, y) = ((i as f64 * 20.0 - 959.5) / f, (j as f64 * 20.0 - 539.5) / f);
+                let (dx, dy) = d.displacement_xy(x, y);
+                points.push(((x, y), ((x + dx) as f32, (y + dy) as f32)));
+            }
+        }
+        let reach_sq = points
+            .iter()
+            .map(|(_, (x, y))| x * x + y * y)
+            .fold(0.0f32, f32::max);
+        let start = RadialStart::fit(&d32, d32.valid_radius().powi(2), reach_sq).expect("fits");
+        for ((x, y), (tx, ty)) in points {
+            let (sx, sy) = start.start(&d32, tx, ty);
+            worst = worst.max(f * (f64::from(sx) - x).hypot(f64::from(sy) - y));
+        }
         assert!(worst < 0.2, "{worst} px");
     }
 

@@ -77,18 +77,38 @@ const WEIGHT_ONE: u32 = 1 << WEIGHT_BITS;
 const FAST_PATH_LIMIT: u32 = (1 << (31 - WEIGHT_BITS)) - 1;
 
 /// A position of the fast path (in `[0, FAST_PATH_LIMIT)`) in fixed point, 1/2048 px: the
-/// integer part and the weight from one conversion.
-///
-/// `t - 1/2` is rounded to an integer by adding `1.5·2⁵²` in `f64` (whose ulp there is 1)
-/// and subtracting it again in the bits: plain arithmetic that vectorizes, where the
-/// saturating `as` casts do not. That is `floor(t)`, except for integer `t`, which may come
-/// out one unit (1/2048 px) lower by ties-to-even: never higher, so that the four neighbours
-/// stay inside.
+/// integer part and the weight from one conversion: `round_ties_even(t - 1/2)` for
+/// `t = v·2^WEIGHT_BITS`. That is `floor(t)`, except for integer `t`, which comes out one
+/// unit (1/2048 px) lower when it is odd: never higher, so that the four neighbours stay
+/// inside. Two forms of the same value, per target.
 #[inline(always)]
 fn to_fixed(v: f32) -> u32 {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    return to_fixed_f64(v);
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    return to_fixed_f32(v);
+}
+
+/// [`to_fixed`] on x86: `t - 1/2` is rounded by adding `1.5·2⁵²` in `f64` (whose ulp there
+/// is 1) and subtracting it again in the bits, plain arithmetic that vectorizes, where the
+/// saturating `as` casts do not.
+#[cfg(any(test, target_arch = "x86", target_arch = "x86_64"))]
+#[inline(always)]
+fn to_fixed_f64(v: f32) -> u32 {
     const MAGIC: f64 = 1.5 * (1u64 << 52) as f64;
     let t = f64::from(v) * f64::from(WEIGHT_ONE) - 0.5;
     ((t + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())) as u32
+}
+
+/// [`to_fixed`] in `f32` and integers, for FPUs without `f64` (Cortex-M4F): `t` is exact
+/// (a power-of-two scale), its truncation is its floor (`t ≥ 0`), and an odd integer `t`
+/// is the tie that rounds down to even.
+#[cfg(any(test, not(any(target_arch = "x86", target_arch = "x86_64"))))]
+#[inline(always)]
+fn to_fixed_f32(v: f32) -> u32 {
+    let t = v * WEIGHT_ONE as f32;
+    let k = t as u32;
+    k - (u32::from(t == k as f32) & k & 1)
 }
 
 /// Fixed-point bilinear blend, rounded to nearest.
@@ -746,5 +766,35 @@ mod tests {
             f64::from(to_fixed(v)),
             (f64::from(v) * f64::from(WEIGHT_ONE)).floor()
         );
+    }
+
+    #[test]
+    fn both_fixed_point_conversions_agree_to_the_bit() {
+        let limit = FAST_PATH_LIMIT as f32;
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut values = vec![
+            0.0f32,
+            0.5,
+            1.0,
+            1.5,
+            3.0,
+            1e-30,
+            limit - 1.0,
+            limit.next_down(),
+        ];
+        // Integers and half-integers (the ties), steps of 1/2048 around them, and randoms.
+        for k in 0..4096u32 {
+            let base = k as f32 * 0.5;
+            values.extend([base, base + 1.0 / 2048.0, (base - 1.0 / 2048.0).max(0.0)]);
+        }
+        for _ in 0..100_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push((state >> 40) as f32 / (1u64 << 24) as f32 * limit);
+        }
+        for v in values {
+            assert_eq!(to_fixed_f64(v), to_fixed_f32(v), "{v}");
+        }
     }
 }
