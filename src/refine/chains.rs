@@ -7,7 +7,7 @@
 //! where a line's contrast flips (a chessboard row at each corner, a marking on a road
 //! whose brightness changes) it stays one curve.
 
-use super::edges::{EdgeMap, EdgePoint};
+use super::edges::{pixel_of, EdgeMap, EdgePoint};
 
 /// Neighbouring points whose edge orientations differ by more than this (|cosine|) do not
 /// link.
@@ -72,7 +72,7 @@ pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<
 fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
     let p = edges.points[i];
     let (tx, ty) = (-p.ny * side, p.nx * side);
-    let (px, py) = (p.x.round() as i64, p.y.round() as i64);
+    let (px, py) = (pixel_of(p.x), pixel_of(p.y));
     let mut best: Option<(f32, usize)> = None;
     for dy in -1..=1 {
         for dx in -1..=1 {

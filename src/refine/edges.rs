@@ -11,6 +11,22 @@ const KERNEL_RADIUS_SIGMAS: f32 = 3.0;
 /// pixel and are dropped.
 const MAX_SUBPIXEL_OFFSET: f32 = 0.5;
 
+/// The pixel a coordinate falls in: `v.round()` (halves away from zero) as an integer,
+/// without the call to `roundf` that `f32::round` is on x86-64's baseline (no SSE4.1).
+/// Exact for `|v| < 2²³`, where truncation and the fraction are exact.
+#[inline(always)]
+pub(crate) fn pixel_of(v: f32) -> i64 {
+    let whole = v as i64;
+    let fraction = v - whole as f32;
+    if fraction >= 0.5 {
+        whole + 1
+    } else if fraction <= -0.5 {
+        whole - 1
+    } else {
+        whole
+    }
+}
+
 /// One edge point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct EdgePoint {
@@ -77,13 +93,12 @@ impl EdgeMap {
             let t = 0.5 * step as f32;
             [1.0f32, -1.0].iter().any(|&side| {
                 let (qx, qy) = (p.x + side * t * p.nx, p.y + side * t * p.ny);
-                self.at(qx.round() as i64, qy.round() as i64)
-                    .is_some_and(|j| {
-                        let q = self.points[j];
-                        let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
-                        let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
-                        opposite && across > 0.5 && across <= max_width
-                    })
+                self.at(pixel_of(qx), pixel_of(qy)).is_some_and(|j| {
+                    let q = self.points[j];
+                    let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
+                    let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
+                    opposite && across > 0.5 && across <= max_width
+                })
             })
         })
     }
@@ -104,16 +119,19 @@ impl EdgeMap {
 pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) -> EdgeMap {
     let (w, h) = (size.width as usize, size.height as usize);
     let smooth = gaussian(gray, w, h, sigma);
-    let mut gx = vec![0f32; w * h];
-    let mut gy = vec![0f32; w * h];
+    // Central differences; only the magnitude is kept for the whole image (the direction is
+    // recomputed, the same way, at the few pixels that pass the threshold): fewer full-size
+    // buffers, whose first touch costs page faults.
+    let gradient = |i: usize| {
+        let dx = 0.5 * (smooth[i + 1] - smooth[i - 1]);
+        let dy = 0.5 * (smooth[i + w] - smooth[i - w]);
+        (dx, dy)
+    };
     let mut magnitude = vec![0f32; w * h];
     for y in 1..h.saturating_sub(1) {
         for x in 1..w - 1 {
             let i = y * w + x;
-            let dx = 0.5 * (smooth[i + 1] - smooth[i - 1]);
-            let dy = 0.5 * (smooth[i + w] - smooth[i - w]);
-            gx[i] = dx;
-            gy[i] = dy;
+            let (dx, dy) = gradient(i);
             magnitude[i] = (dx * dx + dy * dy).sqrt();
         }
     }
@@ -128,7 +146,8 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
             if m < low {
                 continue;
             }
-            let (nx, ny) = (gx[i] / m, gy[i] / m);
+            let (dx, dy) = gradient(i);
+            let (nx, ny) = (dx / m, dy / m);
             let (fx, fy) = (x as f32, y as f32);
             let before = sample(fx - nx, fy - ny);
             let after = sample(fx + nx, fy + ny);
@@ -161,7 +180,9 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
     }
 }
 
-/// Separable Gaussian smoothing with clamped borders.
+/// Separable Gaussian smoothing with clamped borders: each row smoothed along x into a ring
+/// of the `2·radius + 1` rows the current output row needs, then those combined along y
+/// (one full-size buffer, the result).
 fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     let radius = (KERNEL_RADIUS_SIGMAS * sigma).ceil().max(1.0) as usize;
     let mut taps: Vec<f32> = (0..=2 * radius)
@@ -173,10 +194,8 @@ fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     let total: f32 = taps.iter().sum();
     taps.iter_mut().for_each(|t| *t /= total);
     let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
-    let mut rows = vec![0f32; w * h];
-    for y in 0..h {
-        let src = &gray[y * w..(y + 1) * w];
-        let dst = &mut rows[y * w..(y + 1) * w];
+    let along_x = |src: &[f32], dst: &mut [f32]| {
+        dst.fill(0.0);
         if w > 2 * radius {
             // Interior: one pass per tap over the whole row (vectorizes).
             let inner = w - 2 * radius;
@@ -196,13 +215,23 @@ fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
                 .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize, w)])
                 .sum();
         }
-    }
+    };
+    let rows = taps.len();
+    let mut ring = vec![0f32; rows * w];
+    let mut next = 0;
     let mut out = vec![0f32; w * h];
     for y in 0..h {
+        while next <= (y + radius).min(h - 1) {
+            along_x(
+                &gray[next * w..(next + 1) * w],
+                &mut ring[(next % rows) * w..][..w],
+            );
+            next += 1;
+        }
         let dst = &mut out[y * w..(y + 1) * w];
         for (k, t) in taps.iter().enumerate() {
             let sy = clamp(y as isize + k as isize - radius as isize, h);
-            let src = &rows[sy * w..(sy + 1) * w];
+            let src = &ring[(sy % rows) * w..][..w];
             for (o, v) in dst.iter_mut().zip(src) {
                 *o += t * v;
             }
@@ -228,6 +257,26 @@ fn bilinear(plane: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pixel_of_is_round() {
+        let mut values = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.499_999_97,
+            -0.499_999_97,
+        ];
+        values.extend((0..20_000).map(|k| (k as f32 - 10_000.0) * 0.137_5 + 0.01 * (k % 7) as f32));
+        values.extend([8_388_607.5f32, -8_388_607.5, 8_388_607.0]);
+        for v in values {
+            assert_eq!(pixel_of(v), v.round() as i64, "{v}");
+        }
+    }
 
     /// A vertical step edge between columns, anti-aliased at a known sub-pixel position.
     fn step_image(w: usize, h: usize, edge_x: f32) -> Vec<f32> {

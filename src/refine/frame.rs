@@ -52,7 +52,7 @@ impl FrameMask {
 
     /// Whether the point `(x, y)` lies within the margin of the frame or of the border.
     pub(crate) fn near(&self, x: f32, y: f32) -> bool {
-        let (px, py) = (x.round() as i64, y.round() as i64);
+        let (px, py) = (super::edges::pixel_of(x), super::edges::pixel_of(y));
         let (w, h) = (self.width as i64, self.height as i64);
         let m = self.margin;
         if px < m || py < m || px >= w - m || py >= h - m {
