@@ -82,6 +82,7 @@ mod maps;
 mod mesh;
 mod metrics;
 mod model;
+mod numeric;
 mod optimal;
 mod parameters;
 mod ranges;

@@ -400,15 +400,13 @@ pub const FIXED_BITS: u32 = 5;
 pub(crate) fn fixed_point<T: Real>(u: T, v: T) -> (i32, i32, u16) {
     let scale = T::from_u32(1u32 << FIXED_BITS);
     // Plain arithmetic that vectorizes, where the saturating `as` cast does not: `max` takes
-    // NaN to the lowest value; within the clamp, adding 1.5·2⁵² rounds to an integer, ties to
-    // even (the ulp there is 1), and leaves it in the low 32 bits, two's complement.
-    const MAGIC: f64 = 1.5 * (1u64 << 52) as f64;
+    // NaN to the lowest value; within the clamp, the rounding ties to even.
     let to_int = |t: T| {
         let clamped = (t * scale)
             .to_f64()
             .max(f64::from(i32::MIN))
             .min(f64::from(i32::MAX));
-        (clamped + MAGIC).to_bits() as u32 as i32
+        crate::numeric::rounded_low_bits(clamped) as i32
     };
     let (iu, iv) = (to_int(u), to_int(v));
     let mask = (1 << FIXED_BITS) - 1;

@@ -9,6 +9,7 @@
 //! valid domain is replaced by the farthest invertible point on its ray from the principal
 //! point, so the rectangles cover what can be undistorted and nothing else.
 
+use crate::numeric::{ceil, larger, smaller};
 use crate::{Camera, Criteria, Error, ImageSize, Intrinsics, Real};
 
 /// A rectangle of pixels: `x, y` of its top-left pixel and its size.
@@ -141,23 +142,23 @@ impl<T: Real> Camera<T> {
             let (u, v) = T::xy(p);
             let (x, y) = self.farthest_invertible(u, v)?;
             outer = Bounds {
-                x0: min(outer.x0, x),
-                y0: min(outer.y0, y),
-                x1: max(outer.x1, x),
-                y1: max(outer.y1, y),
+                x0: smaller(outer.x0, x),
+                y0: smaller(outer.y0, y),
+                x1: larger(outer.x1, x),
+                y1: larger(outer.y1, y),
             };
             let (ui, vi) = (u.to_f64() as u32, v.to_f64() as u32);
             if ui == 0 {
-                inner.x0 = max(inner.x0, x);
+                inner.x0 = larger(inner.x0, x);
             }
             if ui == w {
-                inner.x1 = min(inner.x1, x);
+                inner.x1 = smaller(inner.x1, x);
             }
             if vi == 0 {
-                inner.y0 = max(inner.y0, y);
+                inner.y0 = larger(inner.y0, y);
             }
             if vi == h {
-                inner.y1 = min(inner.y1, y);
+                inner.y1 = smaller(inner.y1, y);
             }
         }
         if !(inner.x1 > inner.x0 && inner.y1 > inner.y0) {
@@ -192,24 +193,4 @@ impl<T: Real> Camera<T> {
         }
         Ok(best)
     }
-}
-
-fn min<T: Real>(a: T, b: T) -> T {
-    if b < a {
-        b
-    } else {
-        a
-    }
-}
-
-fn max<T: Real>(a: T, b: T) -> T {
-    if b > a {
-        b
-    } else {
-        a
-    }
-}
-
-fn ceil(v: f64) -> f64 {
-    -Real::floor(-v)
 }

@@ -8,10 +8,6 @@
 
 mod radial_start;
 
-#[cfg(feature = "std")]
-#[cfg(feature = "std")]
-pub(crate) use radial_start::solve_symmetric;
-
 use radial_start::RadialStart;
 
 use crate::batch::{map_chunks_in_place, map_chunks_into, Chunk, ChunkKernel, LANES};

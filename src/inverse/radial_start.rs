@@ -183,39 +183,6 @@ fn least_squares<T: Real, const M: usize, const N: usize>(
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Solves the symmetric positive definite system `a·x = b` by Cholesky; `None` when `a` is
-/// not numerically positive definite. (For the refinement and the lens table, feature `std`.)
-#[cfg(feature = "std")]
-pub(crate) fn solve_symmetric<const N: usize>(
-    mut a: [[f64; N]; N],
-    mut b: [f64; N],
-) -> Option<[f64; N]> {
-    let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(u, v)| u * v).sum::<f64>();
-    // a = L·Lᵀ, L stored in the lower triangle of a.
-    for i in 0..N {
-        for j in 0..=i {
-            let sum = a[i][j] - dot(&a[i][..j], &a[j][..j]);
-            if i == j {
-                if sum.is_nan() || sum <= 0.0 {
-                    return None;
-                }
-                a[i][i] = sum.sqrt();
-            } else {
-                a[i][j] = sum / a[j][j];
-            }
-        }
-    }
-    // L·z = b, then Lᵀ·x = z.
-    for i in 0..N {
-        b[i] = (b[i] - dot(&a[i][..i], &b[..i])) / a[i][i];
-    }
-    for i in (0..N).rev() {
-        let column: [f64; N] = core::array::from_fn(|k| a[k][i]);
-        b[i] = (b[i] - dot(&column[i + 1..], &b[i + 1..])) / a[i][i];
-    }
-    b.iter().all(|v| v.is_finite()).then_some(b)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -145,7 +145,7 @@ pub(crate) fn brown_from_division(
             }
         }
     }
-    let k = crate::inverse::solve_symmetric(a, b)?;
+    let k = crate::numeric::cholesky_solve(&a, &b, &[true; 3])?;
     let camera = first
         .with_distortion(Distortion {
             k1: k[0],

@@ -493,42 +493,7 @@ fn solve_symmetric(
     b: &[f64; PARAMETERS],
     free: &Free,
 ) -> [f64; PARAMETERS] {
-    let index: Vec<usize> = (0..PARAMETERS).filter(|&j| free[j]).collect();
-    let m = index.len();
-    let mut l = [[0.0; PARAMETERS]; PARAMETERS];
-    for i in 0..m {
-        for j in 0..=i {
-            let sum = a[index[i]][index[j]]
-                - l[i][..j]
-                    .iter()
-                    .zip(&l[j][..j])
-                    .map(|(x, y)| x * y)
-                    .sum::<f64>();
-            if i == j {
-                if sum <= 0.0 {
-                    return [0.0; PARAMETERS];
-                }
-                l[i][i] = sum.sqrt();
-            } else {
-                l[i][j] = sum / l[j][j];
-            }
-        }
-    }
-    let mut y = [0.0; PARAMETERS];
-    for i in 0..m {
-        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
-        y[i] = (b[index[i]] - s) / l[i][i];
-    }
-    let mut x = [0.0; PARAMETERS];
-    for i in (0..m).rev() {
-        let s: f64 = (i + 1..m).map(|k| l[k][i] * x[k]).sum();
-        x[i] = (y[i] - s) / l[i][i];
-    }
-    let mut out = [0.0; PARAMETERS];
-    for (i, &j) in index.iter().enumerate() {
-        out[j] = x[i];
-    }
-    out
+    crate::numeric::cholesky_solve(a, b, free).unwrap_or([0.0; PARAMETERS])
 }
 
 #[cfg(test)]

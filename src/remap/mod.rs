@@ -89,15 +89,12 @@ fn to_fixed(v: f32) -> u32 {
     return to_fixed_f32(v);
 }
 
-/// [`to_fixed`] on x86: `t - 1/2` is rounded by adding `1.5·2⁵²` in `f64` (whose ulp there
-/// is 1) and subtracting it again in the bits, plain arithmetic that vectorizes, where the
-/// saturating `as` casts do not.
+/// [`to_fixed`] on x86: `t - 1/2` rounded in `f64` by `numeric::rounded_low_bits`, which
+/// vectorizes.
 #[cfg(any(test, target_arch = "x86", target_arch = "x86_64"))]
 #[inline(always)]
 fn to_fixed_f64(v: f32) -> u32 {
-    const MAGIC: f64 = 1.5 * (1u64 << 52) as f64;
-    let t = f64::from(v) * f64::from(WEIGHT_ONE) - 0.5;
-    ((t + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())) as u32
+    crate::numeric::rounded_low_bits(f64::from(v) * f64::from(WEIGHT_ONE) - 0.5)
 }
 
 /// [`to_fixed`] in `f32` and integers, for FPUs without `f64` (Cortex-M4F): `t` is exact

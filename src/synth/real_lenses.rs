@@ -157,7 +157,8 @@ impl LensProfile {
             row[i] = 1.0;
         }
         let singular = Error::invalid("profile", "the radial fit is singular");
-        let [a1, a3, a5, a7] = crate::inverse::solve_symmetric(normal, rhs).ok_or(singular)?;
+        let [a1, a3, a5, a7] =
+            crate::numeric::cholesky_solve(&normal, &rhs, &[true; 4]).ok_or(singular)?;
         if a1 <= 0.0 {
             return Err(singular);
         }
