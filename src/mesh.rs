@@ -74,6 +74,20 @@ impl MeshGrid {
         Ok(MeshGrid::of(size.width, size.height, step_log2))
     }
 
+    /// [`MeshGrid::new`] for a table of `format`, whose hardware may fix the step: a DW100
+    /// mesh has 16-pixel blocks ([`DW100_STEP_LOG2`]).
+    ///
+    /// # Errors
+    /// As [`MeshGrid::new`], and [`Error::InvalidArgument`] for a DW100 step other than 4.
+    pub fn for_format(
+        size: ImageSize,
+        step_log2: u32,
+        format: MeshFormat,
+    ) -> Result<MeshGrid, Error> {
+        check_step(step_log2, format, "step_log2")?;
+        MeshGrid::new(size, step_log2)
+    }
+
     /// Vertex count, `cols · rows`.
     #[must_use]
     pub const fn vertices(&self) -> usize {
@@ -113,6 +127,18 @@ pub enum MeshFormat {
     Dw100,
 }
 
+/// Fails for a step that `format`'s hardware does not have (DW100: 16-pixel blocks only),
+/// naming the argument `name`.
+fn check_step(step_log2: u32, format: MeshFormat, name: &'static str) -> Result<(), Error> {
+    if format == MeshFormat::Dw100 && step_log2 != DW100_STEP_LOG2 {
+        return Err(Error::invalid(
+            name,
+            "a DW100 mesh has 16-pixel blocks (step_log2 = 4)",
+        ));
+    }
+    Ok(())
+}
+
 /// A filled mesh table and its grid, ready to sample.
 #[derive(Clone, Copy, Debug)]
 pub enum Mesh<'a> {
@@ -139,12 +165,7 @@ impl Mesh<'_> {
             Mesh::F32(_, t) => (MeshFormat::F32, t.len()),
             Mesh::TiLdc(_, t) => (MeshFormat::TiLdc, t.len()),
             Mesh::Dw100(g, t) => {
-                if g.step_log2 != DW100_STEP_LOG2 {
-                    return Err(Error::invalid(
-                        "mesh",
-                        "a DW100 mesh has 16-pixel blocks (m = 4)",
-                    ));
-                }
+                check_step(g.step_log2, MeshFormat::Dw100, "mesh")?;
                 (MeshFormat::Dw100, t.len())
             }
         };

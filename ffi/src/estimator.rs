@@ -174,14 +174,16 @@ pub unsafe extern "C" fn bc_estimator_estimate_refined_u8(
         crate::guard::check_pointer(est, "est")?;
         // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
         let estimator = unsafe { &(*est).inner };
-        let options = options_or_default(options)?;
+        // SAFETY: the caller's contract.
+        let options = unsafe { options_or_default(options)? };
         let out = output!(out);
         // SAFETY: the caller's contract: the photo's bytes at `pixels`.
         let data = unsafe { photo(pixels, width, height, stride, channels)? };
         let result =
             estimator.estimate_refined_u8(data, width, height, stride, channels, &options)?;
         let network = bc_camera::from_camera(&result.network.camera);
-        write_report(report, bc_refine_report::new(&result.refinement, &network))?;
+        // SAFETY: the caller's contract.
+        unsafe { write_report(report, bc_refine_report::new(&result.refinement, &network))? };
         *out = bc_camera::from_camera(result.camera());
         Ok(())
     })

@@ -43,6 +43,32 @@ impl Failure {
     }
 }
 
+/// What a panic inside the library becomes: `BC_PANIC`'s text and the last error's.
+pub(crate) const PANIC_TEXT: &std::ffi::CStr = c"internal panic (a bug in brown-conrady)";
+
+/// Decodes a C enum that arrives as an integer (so that an unknown value is an error, not
+/// undefined behaviour): `decode!(value, "argument", bc_enum { VARIANT => result, ... })`
+/// gives `Ok(result)` for the variant whose number `value` is, or a failure naming the
+/// argument, the value and the enum.
+macro_rules! decode {
+    ($value:expr, $name:expr, $enum:ident { $($variant:ident => $result:expr),+ $(,)? }) => {{
+        let value: u32 = $value;
+        $(
+            if value == $enum::$variant as u32 {
+                Ok($result)
+            } else
+        )+
+        {
+            Err($crate::guard::Failure::invalid(format!(
+                "{} = {} is not a {}",
+                $name,
+                value,
+                stringify!($enum)
+            )))
+        }
+    }};
+}
+
 /// Runs the body of an exported function: its failure or panic becomes the status, and its
 /// message the thread's last error.
 pub(crate) fn boundary(body: impl FnOnce() -> Result<(), Failure>) -> bc_status {
@@ -51,7 +77,7 @@ pub(crate) fn boundary(body: impl FnOnce() -> Result<(), Failure>) -> bc_status 
         Ok(Err(f)) => (f.status, f.message),
         Err(_) => (
             bc_status::BC_PANIC,
-            "internal panic (a bug in brown-conrady)".to_owned(),
+            PANIC_TEXT.to_string_lossy().into_owned(),
         ),
     };
     let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
@@ -77,7 +103,7 @@ macro_rules! output {
     }};
 }
 
-pub(crate) use {input, output};
+pub(crate) use {decode, input, output};
 
 /// Fails for a NULL or misaligned pointer.
 pub(crate) fn check_pointer<T>(ptr: *const T, name: &str) -> Result<(), Failure> {

@@ -178,18 +178,17 @@ pub type bc_status_value = u32;
 /// A static, NUL-terminated description of a status code; never NULL.
 #[no_mangle]
 pub extern "C" fn bc_status_string(status: bc_status_value) -> *const core::ffi::c_char {
-    let text: &'static core::ffi::CStr = match status {
-        0 => c"ok",
-        1 => c"null pointer",
-        2 => c"invalid argument",
-        3 => c"buffer too small",
-        4 => c"point outside the valid domain of the distortion model",
-        5 => c"iterative solver did not converge",
-        6 => c"internal panic (a bug in brown-conrady)",
-        7 => c"invalid model file",
-        _ => c"unknown status",
-    };
-    text.as_ptr()
+    let text: Result<&'static core::ffi::CStr, _> = guard::decode!(status, "status", bc_status {
+        BC_OK => c"ok",
+        BC_NULL_POINTER => c"null pointer",
+        BC_INVALID_ARGUMENT => c"invalid argument",
+        BC_BUFFER_TOO_SMALL => c"buffer too small",
+        BC_OUT_OF_DOMAIN => c"point outside the valid domain of the distortion model",
+        BC_NOT_CONVERGED => c"iterative solver did not converge",
+        BC_PANIC => guard::PANIC_TEXT,
+        BC_INVALID_MODEL => c"invalid model file",
+    });
+    text.unwrap_or(c"unknown status").as_ptr()
 }
 
 pub use guard::bc_last_error_message;

@@ -10,7 +10,11 @@ use crate::{bc_camera, bc_status};
 
 /// The camera and the output view of a map call: `new_cam` NULL means `cam`'s intrinsics,
 /// `rotation` NULL the identity (else 9 doubles, row-major).
-pub(crate) fn map_cameras(
+///
+/// # Safety
+/// `cam` points to a `bc_camera`, a non-NULL `new_cam` too, a non-NULL `rotation` to 9
+/// doubles (NULL `cam` is an error).
+pub(crate) unsafe fn map_cameras(
     cam: *const bc_camera,
     rotation: *const f64,
     new_cam: *const bc_camera,
@@ -149,7 +153,8 @@ pub unsafe extern "C" fn bc_undistort_rectify_map_f32(
     len: usize,
 ) -> bc_status {
     boundary(|| {
-        let (camera, output) = map_cameras(cam, R, new_cam)?;
+        // SAFETY: the caller's contract.
+        let (camera, output) = unsafe { map_cameras(cam, R, new_cam)? };
         let (size, stride, _) = map_layout(width, height, map_stride, len)?;
         // SAFETY: the caller's contract.
         let (mx, my) = unsafe { float_planes(map_x, map_y, len)? };
@@ -218,7 +223,8 @@ pub unsafe extern "C" fn bc_undistort_rectify_map_fixed(
     len: usize,
 ) -> bc_status {
     boundary(|| {
-        let (camera, output) = map_cameras(cam, R, new_cam)?;
+        // SAFETY: the caller's contract.
+        let (camera, output) = unsafe { map_cameras(cam, R, new_cam)? };
         let (size, stride, _) = map_layout(width, height, map_stride, len)?;
         let xy_len = len
             .checked_mul(2)
@@ -264,7 +270,8 @@ pub unsafe extern "C" fn bc_distort_map_f32(
     unmapped: *mut usize,
 ) -> bc_status {
     boundary(|| {
-        let (camera, source) = map_cameras(cam, R, source_cam)?;
+        // SAFETY: the caller's contract.
+        let (camera, source) = unsafe { map_cameras(cam, R, source_cam)? };
         let (size, stride, _) = map_layout(width, height, map_stride, len)?;
         if !unmapped.is_null() {
             crate::guard::check_pointer(unmapped.cast_const(), "unmapped")?;

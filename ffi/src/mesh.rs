@@ -2,7 +2,7 @@
 
 use brown_conrady::{Camera, ImageSize, Mesh, MeshFormat, MeshGrid, OutputCamera};
 
-use crate::guard::{boundary, check_pointer, input, output, slice, slice_mut, Failure};
+use crate::guard::{boundary, check_pointer, decode, input, output, slice, slice_mut, Failure};
 use crate::maps::map_cameras;
 use crate::{bc_camera, bc_status};
 
@@ -38,14 +38,11 @@ pub enum bc_mesh_format {
 pub type bc_mesh_format_value = u32;
 
 pub(crate) fn mesh_format(value: bc_mesh_format_value) -> Result<MeshFormat, Failure> {
-    match value {
-        0 => Ok(MeshFormat::F32),
-        1 => Ok(MeshFormat::TiLdc),
-        2 => Ok(MeshFormat::Dw100),
-        other => Err(Failure::invalid(format!(
-            "format = {other} is not a bc_mesh_format"
-        ))),
-    }
+    decode!(value, "format", bc_mesh_format {
+        BC_MESH_F32 => MeshFormat::F32,
+        BC_MESH_TI_LDC => MeshFormat::TiLdc,
+        BC_MESH_DW100 => MeshFormat::Dw100,
+    })
 }
 
 /// The size of a mesh table before filling it: the grid is `cols × rows` vertices, `2^step_log2`
@@ -69,7 +66,7 @@ pub unsafe extern "C" fn bc_mesh_size(
     boundary(|| {
         let format = mesh_format(format)?;
         let out = output!(elements);
-        let grid = mesh_grid(ImageSize::new(width, height)?, step_log2, format)?;
+        let grid = MeshGrid::for_format(ImageSize::new(width, height)?, step_log2, format)?;
         *out = grid.table_len(format);
         // SAFETY: optional outputs, written when non-NULL (alignment checked by `output!`).
         if !cols.is_null() {
@@ -80,20 +77,6 @@ pub unsafe extern "C" fn bc_mesh_size(
         }
         Ok(())
     })
-}
-
-/// The grid of a `format` mesh over `size`; DW100 blocks are 16 pixels.
-pub(crate) fn mesh_grid(
-    size: ImageSize,
-    step_log2: u32,
-    format: MeshFormat,
-) -> Result<MeshGrid, Failure> {
-    if format == MeshFormat::Dw100 && step_log2 != brown_conrady::DW100_STEP_LOG2 {
-        return Err(Failure::invalid(
-            "a DW100 mesh has 16-pixel blocks: step_log2 must be 4".to_owned(),
-        ));
-    }
-    Ok(MeshGrid::new(size, step_log2)?)
 }
 
 /// Fills a mesh table of `format` for the undistorted `width × height` output of `cam`
@@ -119,10 +102,11 @@ pub unsafe extern "C" fn bc_mesh_build(
     max_error_px: *mut f64,
 ) -> bc_status {
     boundary(|| {
-        let (camera, view) = map_cameras(cam, core::ptr::null(), new_cam)?;
+        // SAFETY: the caller's contract.
+        let (camera, view) = unsafe { map_cameras(cam, core::ptr::null(), new_cam)? };
         let format = mesh_format(format)?;
         let size = ImageSize::new(width, height)?;
-        let grid = mesh_grid(size, step_log2, format)?;
+        let grid = MeshGrid::for_format(size, step_log2, format)?;
         if !max_error_px.is_null() {
             check_pointer(max_error_px as *const f64, "max_error_px")?;
         }

@@ -3,7 +3,7 @@
 use brown_conrady::glam::{DVec2, Vec2};
 use brown_conrady::{Camera, Criteria, Real};
 
-use crate::guard::{boundary, input, Failure};
+use crate::guard::{boundary, checked_bytes, ensure_disjoint, input, Failure};
 use crate::{bc_camera, bc_status};
 
 // The C side passes interleaved x, y scalars; they are read as glam's 2-vectors, which must
@@ -28,10 +28,7 @@ unsafe fn points<'a, T: Real>(
 ) -> Result<Points<'a, T::Vec2>, Failure> {
     crate::guard::check_pointer(xy_in, "xy_in")?;
     crate::guard::check_pointer(xy_out as *const T, "xy_out")?;
-    let bytes = n
-        .checked_mul(size_of::<T::Vec2>())
-        .filter(|&b| b <= isize::MAX as usize)
-        .ok_or_else(|| Failure::invalid(format!("n = {n} points do not fit in memory")))?;
+    let bytes = checked_bytes::<T::Vec2>(n, "n")?;
     let (a, b) = (xy_in as usize, xy_out as usize);
     if a == b {
         // SAFETY: caller guarantees 2·n writable scalars; aligned and non-null (checked),
@@ -39,11 +36,11 @@ unsafe fn points<'a, T: Real>(
         let all = unsafe { core::slice::from_raw_parts_mut(xy_out.cast::<T::Vec2>(), n) };
         return Ok(Points::InPlace(all));
     }
-    if a < b + bytes && b < a + bytes {
-        return Err(Failure::invalid(
-            "xy_in and xy_out overlap without being the same buffer".to_owned(),
-        ));
-    }
+    ensure_disjoint(
+        (a, bytes),
+        (b, bytes),
+        "xy_in and xy_out (not the same buffer)",
+    )?;
     // SAFETY: as above, and the two ranges are disjoint (checked), so the shared and the
     // mutable slice do not alias.
     let (input, output) = unsafe {

@@ -2,26 +2,16 @@
 
 use brown_conrady::{BisectionCriteria, Coefficient, ImageSize, ShiftBudget, SplitMix64};
 
-use crate::guard::{boundary, input, output, Failure};
+use crate::guard::{boundary, decode, input, output, Failure};
 use crate::{bc_camera, bc_coefficient, bc_coefficient_value, bc_status};
 
 fn coefficient(which: bc_coefficient_value) -> Result<Coefficient, Failure> {
-    const K1: u32 = bc_coefficient::BC_K1 as u32;
-    const K2: u32 = bc_coefficient::BC_K2 as u32;
-    const K3: u32 = bc_coefficient::BC_K3 as u32;
-    const P1: u32 = bc_coefficient::BC_P1 as u32;
-    const P2: u32 = bc_coefficient::BC_P2 as u32;
-    Ok(match which {
-        K1 => Coefficient::K1,
-        K2 => Coefficient::K2,
-        K3 => Coefficient::K3,
-        P1 => Coefficient::P1,
-        P2 => Coefficient::P2,
-        other => {
-            return Err(Failure::invalid(format!(
-                "which = {other} is not a bc_coefficient"
-            )))
-        }
+    decode!(which, "which", bc_coefficient {
+        BC_K1 => Coefficient::K1,
+        BC_K2 => Coefficient::K2,
+        BC_K3 => Coefficient::K3,
+        BC_P1 => Coefficient::P1,
+        BC_P2 => Coefficient::P2,
     })
 }
 

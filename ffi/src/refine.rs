@@ -124,7 +124,10 @@ impl bc_refine_report {
 }
 
 /// The options behind a possibly NULL pointer: the defaults for NULL.
-pub(crate) fn options_or_default(
+///
+/// # Safety
+/// A non-NULL `options` points to a `bc_refine_options`.
+pub(crate) unsafe fn options_or_default(
     options: *const bc_refine_options,
 ) -> Result<RefineOptions, Failure> {
     if options.is_null() {
@@ -134,7 +137,10 @@ pub(crate) fn options_or_default(
 }
 
 /// Writes the report where `report` points, unless it is NULL.
-pub(crate) fn write_report(
+///
+/// # Safety
+/// A non-NULL `report` points to writable memory for a `bc_refine_report`.
+pub(crate) unsafe fn write_report(
     report: *mut bc_refine_report,
     value: bc_refine_report,
 ) -> Result<(), Failure> {
@@ -185,12 +191,14 @@ pub unsafe extern "C" fn bc_refine_u8(
     boundary(|| {
         let first = input!(initial);
         let camera = first.to_camera()?;
-        let options = options_or_default(options)?;
+        // SAFETY: the caller's contract.
+        let options = unsafe { options_or_default(options)? };
         let out = output!(out);
         // SAFETY: the caller's contract: the photo's bytes at `pixels`.
         let data = unsafe { photo(pixels, width, height, stride, channels)? };
         let refinement = refine_u8(&camera, data, width, height, stride, channels, &options)?;
-        write_report(report, bc_refine_report::new(&refinement, &first))?;
+        // SAFETY: the caller's contract.
+        unsafe { write_report(report, bc_refine_report::new(&refinement, &first))? };
         *out = bc_camera::from_camera(&refinement.camera);
         Ok(())
     })

@@ -5,13 +5,14 @@ use core::ffi::c_void;
 
 use brown_conrady::{
     image_samples, map_entries, remap_fixed_strided_parallel, remap_mesh_parallel,
-    remap_strided_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh, MeshFormat, Sample,
+    remap_strided_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh, MeshFormat, MeshGrid,
+    Sample,
 };
 
 use crate::guard::{
-    boundary, checked_bytes, ensure_disjoint, input, output, slice, slice_mut, Failure,
+    boundary, checked_bytes, decode, ensure_disjoint, input, output, slice, slice_mut, Failure,
 };
-use crate::mesh::{mesh_format, mesh_grid};
+use crate::mesh::mesh_format;
 use crate::{bc_mesh_format_value, bc_status};
 
 /// The type of one sample (one channel of one pixel).
@@ -119,35 +120,30 @@ struct Options {
 }
 
 impl Options {
-    fn from_c(options: *const bc_remap_options) -> Result<Options, Failure> {
+    /// The checked options behind a possibly NULL pointer (the defaults for NULL).
+    ///
+    /// # Safety
+    /// A non-NULL `options` points to a `bc_remap_options`.
+    unsafe fn from_c(options: *const bc_remap_options) -> Result<Options, Failure> {
         let o = if options.is_null() {
             bc_remap_options::default()
         } else {
             input!(options)
         };
-        let interpolation = match o.interpolation {
-            0 => Interpolation::Nearest,
-            1 => Interpolation::Bilinear,
-            other => {
-                return Err(Failure::invalid(format!(
-                    "options.interpolation = {other} is not a bc_interpolation"
-                )))
-            }
-        };
-        let border = match o.border {
-            0 if o.border_value.is_finite() => Some(o.border_value),
-            0 => {
-                return Err(Failure::invalid(
-                    "options.border_value is not finite".to_owned(),
-                ))
-            }
-            1 => None,
-            other => {
-                return Err(Failure::invalid(format!(
-                    "options.border = {other} is not a bc_border_mode"
-                )))
-            }
-        };
+        let interpolation = decode!(o.interpolation, "options.interpolation", bc_interpolation {
+            BC_INTER_NEAREST => Interpolation::Nearest,
+            BC_INTER_LINEAR => Interpolation::Bilinear,
+        })?;
+        let constant = decode!(o.border, "options.border", bc_border_mode {
+            BC_BORDER_CONSTANT => true,
+            BC_BORDER_REPLICATE => false,
+        })?;
+        if constant && !o.border_value.is_finite() {
+            return Err(Failure::invalid(
+                "options.border_value is not finite".to_owned(),
+            ));
+        }
+        let border = constant.then_some(o.border_value);
         Ok(Options {
             interpolation,
             border,
@@ -213,20 +209,29 @@ pub(crate) unsafe fn remap_views(
     options: *const bc_remap_options,
 ) -> Result<(), Failure> {
     let (src, dst) = (input!(src), input!(dst));
-    let options = Options::from_c(options)?;
+    // SAFETY: the caller's contract.
+    let options = unsafe { Options::from_c(options)? };
     if src.pixel_type != dst.pixel_type {
         return Err(Failure::invalid(
             "src and dst have different pixel types".to_owned(),
         ));
     }
     // SAFETY (each arm): the caller's contract, passed on.
-    match src.pixel_type {
-        0 => unsafe { remap_typed::<u8>(&src, &dst, positions, inputs, &options) },
-        1 => unsafe { remap_typed::<u16>(&src, &dst, positions, inputs, &options) },
-        2 => unsafe { remap_typed::<f32>(&src, &dst, positions, inputs, &options) },
-        other => Err(Failure::invalid(format!(
-            "src.pixel_type = {other} is not a bc_pixel_type"
-        ))),
+    let pixel_type = decode!(src.pixel_type, "src.pixel_type", bc_pixel_type {
+        BC_PIXEL_U8 => bc_pixel_type::BC_PIXEL_U8,
+        BC_PIXEL_U16 => bc_pixel_type::BC_PIXEL_U16,
+        BC_PIXEL_F32 => bc_pixel_type::BC_PIXEL_F32,
+    })?;
+    match pixel_type {
+        bc_pixel_type::BC_PIXEL_U8 => unsafe {
+            remap_typed::<u8>(&src, &dst, positions, inputs, &options)
+        },
+        bc_pixel_type::BC_PIXEL_U16 => unsafe {
+            remap_typed::<u16>(&src, &dst, positions, inputs, &options)
+        },
+        bc_pixel_type::BC_PIXEL_F32 => unsafe {
+            remap_typed::<f32>(&src, &dst, positions, inputs, &options)
+        },
     }
 }
 
@@ -294,8 +299,12 @@ unsafe fn remap_typed<S: Sample + Send + Sync>(
     }?)
 }
 
-/// The destination's size and the map stride to use (0 means the destination's width).
-fn map_layout(dst: *const bc_image, map_stride: usize) -> Result<(usize, usize), Failure> {
+/// The entries a map for the destination spans and the map stride to use (0 means the
+/// destination's width).
+///
+/// # Safety
+/// `dst` points to a `bc_image` (NULL is an error).
+unsafe fn map_layout(dst: *const bc_image, map_stride: usize) -> Result<(usize, usize), Failure> {
     let d = input!(dst);
     let stride = if map_stride == 0 {
         d.width as usize
@@ -327,7 +336,8 @@ pub unsafe extern "C" fn bc_remap(
     options: *const bc_remap_options,
 ) -> bc_status {
     boundary(|| {
-        let (n, stride) = map_layout(dst, map_stride)?;
+        // SAFETY: the caller's contract.
+        let (n, stride) = unsafe { map_layout(dst, map_stride)? };
         let bytes = checked_bytes::<f32>(n, "maps")?;
         // SAFETY: the caller's contract: n floats at each map.
         let (x, y) = unsafe { (slice(map_x, n, "map_x")?, slice(map_y, n, "map_y")?) };
@@ -356,7 +366,8 @@ pub unsafe extern "C" fn bc_remap_fixed(
     options: *const bc_remap_options,
 ) -> bc_status {
     boundary(|| {
-        let (n, stride) = map_layout(dst, map_stride)?;
+        // SAFETY: the caller's contract.
+        let (n, stride) = unsafe { map_layout(dst, map_stride)? };
         let (xy_bytes, frac_bytes) = (
             checked_bytes::<[i16; 2]>(n, "xy")?,
             checked_bytes::<u16>(n, "frac")?,
@@ -395,7 +406,7 @@ pub unsafe extern "C" fn bc_remap_mesh(
     boundary(|| {
         let format = mesh_format(format)?;
         let d = input!(dst);
-        let grid = mesh_grid(
+        let grid = MeshGrid::for_format(
             brown_conrady::ImageSize::new(d.width, d.height)?,
             step_log2,
             format,
