@@ -27,7 +27,9 @@ use brown_conrady::estimator::Estimator;
 use brown_conrady::image::DynamicImage;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::DatasetConfig;
-use brown_conrady::{error_map, line_profiles, undistort_image, Camera, ImageSize, OutputCamera};
+use brown_conrady::{
+    error_map, line_profiles, undistort_image, Camera, CameraRecord, ImageSize, OutputCamera,
+};
 use serde_json::json;
 
 struct Options {
@@ -66,14 +68,10 @@ fn parse() -> Result<Options, String> {
     Ok(o)
 }
 
+/// The camera file of `camera` (the library's `CameraRecord`), as a JSON value to extend.
 fn camera_json(camera: &Camera<f64>, size: ImageSize) -> serde_json::Value {
-    let k = camera.intrinsics();
-    let d = camera.distortion();
-    json!({
-        "width": size.width, "height": size.height, "hfov_deg": camera.hfov_deg(size.width),
-        "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
-        "k1": d.k1, "k2": d.k2, "k3": d.k3, "p1": d.p1, "p2": d.p2,
-    })
+    let record = CameraRecord::new(*camera, size).to_json();
+    serde_json::from_str(&record).expect("a CameraRecord is JSON")
 }
 
 /// The network's standard deviations in the camera file's units (degrees, pixels).

@@ -5,7 +5,8 @@
 //! ```
 //!
 //! Camera files: `{"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"}`
-//! (missing coefficients are zero). Prints the summary readably, or with `--json` one JSON
+//! (the library's `CameraRecord`, which `calibrate` and `generate` write; missing
+//! coefficients are zero). Prints the summary readably, or with `--json` one JSON
 //! object with `top`, `middle` and `bottom` (each `[min, max]`), `invalid_fraction`, `mean`
 //! and `max`. `--png` writes a heat map of the error map above a plot of the three line
 //! profiles.
@@ -13,8 +14,8 @@
 use std::process::ExitCode;
 
 use brown_conrady::image::{Rgb, RgbImage};
-use brown_conrady::{error_map, line_profiles, Camera, Distortion, ImageSize, Intrinsics};
-use serde_json::{json, Value};
+use brown_conrady::{error_map, line_profiles, Camera, CameraRecord, ImageSize};
+use serde_json::json;
 
 struct Options {
     truth: String,
@@ -44,42 +45,11 @@ fn parse() -> Result<Options, String> {
     })
 }
 
-/// A camera file: its camera and image size.
+/// A camera file (the library's `CameraRecord`): its camera and image size.
 fn read_camera(path: &str) -> Result<(Camera<f64>, ImageSize), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-    let v: Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
-    let number = |key: &str, default: Option<f64>| match v.get(key) {
-        Some(x) => x
-            .as_f64()
-            .ok_or_else(|| format!("{path}: `{key}` is not a number")),
-        None => default.ok_or_else(|| format!("{path}: `{key}` is missing")),
-    };
-    let side = |key: &str| -> Result<u32, String> {
-        let x = number(key, None)?;
-        if x.fract() == 0.0 && x >= 1.0 && x <= f64::from(u32::MAX) {
-            Ok(x as u32)
-        } else {
-            Err(format!("{path}: `{key}` must be a positive integer"))
-        }
-    };
-    let size =
-        ImageSize::new(side("width")?, side("height")?).map_err(|e| format!("{path}: {e}"))?;
-    let k = Intrinsics {
-        fx: number("fx", None)?,
-        fy: number("fy", None)?,
-        cx: number("cx", None)?,
-        cy: number("cy", None)?,
-    };
-    let z = Some(0.0);
-    let d = Distortion {
-        k1: number("k1", z)?,
-        k2: number("k2", z)?,
-        k3: number("k3", z)?,
-        p1: number("p1", z)?,
-        p2: number("p2", z)?,
-    };
-    let camera = Camera::new(k, d).map_err(|e| format!("{path}: {e}"))?;
-    Ok((camera, size))
+    let record = CameraRecord::from_json(&text).map_err(|e| format!("{path}: {e}"))?;
+    Ok((record.camera, record.size))
 }
 
 /// A blue → red colour ramp for `t` in [0, 1].

@@ -23,8 +23,8 @@ use std::process::ExitCode;
 use brown_conrady::estimator::Estimator;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
-    accumulate, error_map, line_profiles, Camera, CameraParameters, Distortion, ImageMut,
-    ImageSize, Intrinsics, SplitMix64, Transform, TransformKind, PARAMETER_NAMES,
+    accumulate, error_map, line_profiles, Camera, CameraParameters, CameraRecord, ImageMut,
+    ImageSize, SplitMix64, Transform, TransformKind, PARAMETER_NAMES,
 };
 use serde_json::{json, Value};
 
@@ -72,28 +72,10 @@ fn parse() -> Result<Options, String> {
     Ok(o)
 }
 
-/// The camera of a label line.
-fn label_camera(v: &Value) -> Result<(Camera<f64>, ImageSize), String> {
-    let n = |k: &str| v[k].as_f64().ok_or(format!("label has no `{k}`"));
-    let size =
-        ImageSize::new(n("width")? as u32, n("height")? as u32).map_err(|e| e.to_string())?;
-    let camera = Camera::new(
-        Intrinsics {
-            fx: n("fx")?,
-            fy: n("fy")?,
-            cx: n("cx")?,
-            cy: n("cy")?,
-        },
-        Distortion {
-            k1: n("k1")?,
-            k2: n("k2")?,
-            k3: n("k3")?,
-            p1: n("p1")?,
-            p2: n("p2")?,
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    Ok((camera, size))
+/// The camera of a label line (the library's `CameraRecord`).
+fn label_camera(line: &str) -> Result<(Camera<f64>, ImageSize), String> {
+    let record = CameraRecord::from_json(line).map_err(|e| format!("label: {e}"))?;
+    Ok((record.camera, record.size))
 }
 
 /// Mixed into each image index to seed its transforms.
@@ -155,7 +137,7 @@ fn run(o: &Options) -> Result<(), String> {
             if v["split"].as_str() != Some(o.split.as_str()) {
                 continue;
             }
-            let (truth, size) = label_camera(&v)?;
+            let (truth, size) = label_camera(line)?;
             let file = format!("{dir}/{}", v["file"].as_str().ok_or("label has no `file`")?);
             let image = brown_conrady::image::open(&file)
                 .map_err(|e| format!("{file}: {e}"))?

@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use brown_conrady::image::RgbImage;
 use brown_conrady::synth::real_lenses::{parse_profiles, LensProfile};
 use brown_conrady::synth::{shard_range, DatasetConfig, Sample};
-use brown_conrady::ImageSize;
+use brown_conrady::{CameraRecord, ImageSize};
 use serde_json::json;
 
 struct Options {
@@ -133,18 +133,17 @@ fn parse() -> Result<Options, String> {
 }
 
 /// The label line of one sample.
-fn label(sample: &Sample, file: &str) -> String {
-    let k = sample.camera.intrinsics();
-    let d = sample.camera.distortion();
+fn label(sample: &Sample, file: &str) -> Result<String, String> {
     let (w, h) = sample.image.dimensions();
-    json!({
-        "index": sample.index, "file": file, "width": w, "height": h,
-        "hfov_deg": sample.camera.hfov_deg(w),
-        "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
-        "k1": d.k1, "k2": d.k2, "k3": d.k3, "p1": d.p1, "p2": d.p2,
-        "split": sample.split.as_str(),
-    })
-    .to_string()
+    let size = ImageSize::new(w, h).map_err(|e| e.to_string())?;
+    // The camera's keys as the library writes them (`CameraRecord`), and the label's own.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&CameraRecord::new(sample.camera, size).to_json())
+            .map_err(|e| e.to_string())?;
+    v["index"] = json!(sample.index);
+    v["file"] = json!(file);
+    v["split"] = json!(sample.split.as_str());
+    Ok(v.to_string())
 }
 
 /// A one-line progress bar on a terminal, redrawn at most ten times a second.
@@ -227,7 +226,7 @@ fn run(options: &Options) -> Result<(), String> {
                         s.image
                             .save(&path)
                             .map_err(|e| format!("{}: {e}", path.display()))?;
-                        Ok(label(&s, &file))
+                        label(&s, &file)
                     });
                 match written {
                     Ok(line) => {

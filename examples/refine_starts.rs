@@ -37,7 +37,9 @@ use brown_conrady::estimator::Estimator;
 use brown_conrady::image::RgbImage;
 use brown_conrady::refine::{refine_u8, RefineOptions, Refinement};
 use brown_conrady::synth::{barrel_lens, PhotoArtifacts, RenderOptions, Scene, View};
-use brown_conrady::{accumulate, error_map, line_profiles, Camera, ImageSize, SplitMix64};
+use brown_conrady::{
+    accumulate, error_map, line_profiles, Camera, CameraRecord, ImageSize, SplitMix64,
+};
 use serde_json::json;
 
 const STARTS: [&str; 3] = ["zero", "truth", "network"];
@@ -214,17 +216,12 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 image
                     .save(&path)
                     .map_err(|e| format!("{}: {e}", path.display()))?;
-                // The true camera beside it, as a camera file (the `error_map` example's).
-                let (k, d) = (truth.intrinsics(), truth.distortion());
-                let file = json!({
-                    "width": image.width(), "height": image.height(),
-                    "hfov_deg": truth.hfov_deg(image.width()),
-                    "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
-                    "k1": d.k1, "k2": d.k2, "k3": d.k3, "p1": d.p1, "p2": d.p2,
-                });
+                // The true camera beside it, as a camera file (the library's CameraRecord).
+                let size =
+                    ImageSize::new(image.width(), image.height()).map_err(|e| e.to_string())?;
+                let file = CameraRecord::new(truth, size).to_json();
                 let path = path.with_extension("json");
-                std::fs::write(&path, file.to_string())
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                std::fs::write(&path, file).map_err(|e| format!("{}: {e}", path.display()))?;
             }
             let s = ImageSize::new(image.width(), image.height()).map_err(|e| e.to_string())?;
             let (w, h) = (s.width, s.height);

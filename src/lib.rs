@@ -88,6 +88,8 @@ mod parameters;
 mod ranges;
 mod real;
 #[cfg(feature = "std")]
+mod record;
+#[cfg(feature = "std")]
 pub mod refine;
 mod remap;
 mod sampler;
@@ -119,6 +121,8 @@ pub use parameters::{
 };
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;
+#[cfg(feature = "std")]
+pub use record::CameraRecord;
 pub use remap::{
     image_samples, map_entries, remap, remap_fixed, remap_fixed_strided, remap_strided, Border,
     ImageMut, ImageRef, Interpolation, Sample,
