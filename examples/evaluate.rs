@@ -23,8 +23,8 @@ use std::process::ExitCode;
 use brown_conrady::estimator::Estimator;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
-    accumulate, error_map, line_profiles, Camera, CameraParameters, CameraRecord, ImageMut,
-    ImageSize, SplitMix64, Transform, TransformKind, PARAMETER_NAMES,
+    error_map, Camera, CameraParameters, CameraRecord, ImageMut, ImageSize, MeanMap, SplitMix64,
+    Transform, TransformKind, PARAMETER_NAMES,
 };
 use serde_json::{json, Value};
 
@@ -97,11 +97,6 @@ struct RefineTally {
     better: usize,
     worse: usize,
     seconds: f64,
-}
-
-struct MeanMap {
-    sum: Vec<f64>,
-    count: usize,
 }
 
 fn run(o: &Options) -> Result<(), String> {
@@ -337,14 +332,13 @@ fn add_error_map(
 ) -> Result<f64, String> {
     let mut errors = vec![0.0; size.pixel_count()];
     let summary = error_map(truth, estimate, size, &mut errors).map_err(|e| e.to_string())?;
-    let entry = maps
-        .entry((size.width, size.height))
-        .or_insert_with(|| MeanMap {
-            sum: vec![0.0; size.pixel_count()],
-            count: 0,
-        });
-    accumulate(&mut entry.sum, &errors).map_err(|e| e.to_string())?;
-    entry.count += 1;
+    let entry = match maps.entry((size.width, size.height)) {
+        std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::btree_map::Entry::Vacant(e) => {
+            e.insert(MeanMap::new(size).map_err(|e| e.to_string())?)
+        }
+    };
+    entry.add(&errors).map_err(|e| e.to_string())?;
     Ok(summary.mean)
 }
 
@@ -352,11 +346,9 @@ fn add_error_map(
 fn line_table(maps: &BTreeMap<(u32, u32), MeanMap>) -> Result<Vec<Value>, String> {
     let mut table = Vec::new();
     for ((w, h), m) in maps {
-        let size = ImageSize::new(*w, *h).map_err(|e| e.to_string())?;
-        let mean: Vec<f64> = m.sum.iter().map(|s| s / m.count as f64).collect();
-        let p = line_profiles(&mean, size).map_err(|e| e.to_string())?;
+        let p = m.line_profiles().map_err(|e| e.to_string())?;
         table.push(json!({
-            "width": w, "height": h, "images": m.count,
+            "width": w, "height": h, "images": m.count(),
             "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max],
             "bottom": [p.bottom.min, p.bottom.max],
         }));

@@ -38,7 +38,7 @@ use brown_conrady::image::RgbImage;
 use brown_conrady::refine::{refine_u8, RefineOptions, Refinement};
 use brown_conrady::synth::{barrel_lens, PhotoArtifacts, RenderOptions, Scene, View};
 use brown_conrady::{
-    accumulate, error_map, line_profiles, Camera, CameraRecord, ImageSize, SplitMix64,
+    error_map, line_profiles, Camera, CameraRecord, ImageSize, MeanMap, SplitMix64,
 };
 use serde_json::json;
 
@@ -150,8 +150,8 @@ fn case(
 }
 
 /// A fixed guess: H-FOV, corner displacement (fraction of the width), the camera, and the
-/// sum of its error maps.
-type Guess = (f64, f64, Camera<f64>, Vec<f64>);
+/// mean of its error maps.
+type Guess = (f64, f64, Camera<f64>, MeanMap);
 
 /// The fixed guesses for images of `size`, their sums zeroed.
 fn fixed_guesses(size: ImageSize) -> Result<Vec<Guess>, String> {
@@ -162,23 +162,33 @@ fn fixed_guesses(size: ImageSize) -> Result<Vec<Guess>, String> {
             .map_err(|e| e.to_string())?;
         for corner in [0.01, 0.02, 0.03, 0.04] {
             let camera = barrel_lens(&pinhole, size, corner, 0).map_err(|e| e.to_string())?;
-            guesses.push((hfov, corner, camera, vec![0.0; size.pixel_count()]));
+            let mean = MeanMap::new(size).map_err(|e| e.to_string())?;
+            guesses.push((hfov, corner, camera, mean));
         }
     }
     Ok(guesses)
 }
 
-/// The paper's figure for a sum of error maps over `n` images.
-fn worst_line(sum: &[f64], n: usize, size: ImageSize) -> f64 {
-    let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1) as f64).collect();
-    let p = line_profiles(&mean, size).expect("sizes match");
-    p.top.max.max(p.middle.max).max(p.bottom.max)
+/// The paper's figure for one error map of an image of `size`.
+fn worst_line(errors: &[f64], size: ImageSize) -> Result<f64, String> {
+    Ok(line_profiles(errors, size)
+        .map_err(|e| e.to_string())?
+        .worst())
+}
+
+/// The paper's figure for a mean map (NaN when nothing was added).
+fn mean_worst_line(mean: Option<&MeanMap>) -> Result<f64, String> {
+    match mean {
+        Some(m) => Ok(m.line_profiles().map_err(|e| e.to_string())?.worst()),
+        None => Ok(f64::NAN),
+    }
 }
 
 #[derive(Default)]
 struct Tally {
-    before: Vec<f64>,
-    after: Vec<f64>,
+    /// The mean maps of the first estimates and of the returned cameras.
+    before: Option<MeanMap>,
+    after: Option<MeanMap>,
     outcomes: BTreeMap<&'static str, usize>,
     /// Per image: the outcome, the confidence, the expected error, the actual worst line
     /// error of the returned camera's error map, and the true and returned distortions.
@@ -250,16 +260,12 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             if guesses.is_empty() {
                 guesses = fixed_guesses(s)?;
             }
-            for (_, _, guess, sum) in &mut guesses {
+            for (_, _, guess, mean) in &mut guesses {
                 error_map(&truth, guess, s, &mut errors).map_err(|e| e.to_string())?;
-                accumulate(sum, &errors).map_err(|e| e.to_string())?;
+                mean.add(&errors).map_err(|e| e.to_string())?;
             }
             for (start, first) in STARTS.iter().zip([zero, truth, network]) {
                 let tally = tallies.entry(start).or_default();
-                if tally.before.is_empty() {
-                    tally.before = vec![0.0; s.pixel_count()];
-                    tally.after = vec![0.0; s.pixel_count()];
-                }
                 let r: Refinement = if first.image_in_domain(s) {
                     refine_u8(
                         &first,
@@ -275,11 +281,22 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     continue;
                 };
                 error_map(&truth, &first, s, &mut errors).map_err(|e| e.to_string())?;
-                accumulate(&mut tally.before, &errors).map_err(|e| e.to_string())?;
-                let first_error = worst_line(&errors, 1, s);
+                let new_map = || MeanMap::new(s).map_err(|e| e.to_string());
+                if tally.before.is_none() {
+                    tally.before = Some(new_map()?);
+                }
+                if let Some(before) = &mut tally.before {
+                    before.add(&errors).map_err(|e| e.to_string())?;
+                }
+                let first_error = worst_line(&errors, s)?;
                 error_map(&truth, &r.camera, s, &mut errors).map_err(|e| e.to_string())?;
-                accumulate(&mut tally.after, &errors).map_err(|e| e.to_string())?;
-                let actual = worst_line(&errors, 1, s);
+                if tally.after.is_none() {
+                    tally.after = Some(new_map()?);
+                }
+                if let Some(after) = &mut tally.after {
+                    after.add(&errors).map_err(|e| e.to_string())?;
+                }
+                let actual = worst_line(&errors, s)?;
                 let focal_error = |c: &Camera<f64>| (c.intrinsics().fx / k.fx - 1.0).abs();
                 tally.focal.push((
                     focal_error(&first),
@@ -304,11 +321,15 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             }
             n += 1;
         }
-        let Some(size) = size else { continue };
+        if size.is_none() {
+            continue;
+        }
         let mut set_report = serde_json::Map::new();
         let (hfov, corner, best) = guesses
             .iter()
-            .map(|(hfov, corner, _, sum)| (*hfov, *corner, worst_line(sum, n, size)))
+            .map(|(hfov, corner, _, mean)| Ok((*hfov, *corner, mean_worst_line(Some(mean))?)))
+            .collect::<Result<Vec<_>, String>>()?
+            .into_iter()
             .min_by(|a, b| a.2.total_cmp(&b.2))
             .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
         if !o.json {
@@ -323,8 +344,8 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         );
         for (start, t) in &tallies {
             let (before, after) = (
-                worst_line(&t.before, n, size),
-                worst_line(&t.after, n, size),
+                mean_worst_line(t.before.as_ref())?,
+                mean_worst_line(t.after.as_ref())?,
             );
             let median = |mut v: Vec<f64>| {
                 v.sort_by(f64::total_cmp);

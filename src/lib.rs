@@ -111,6 +111,8 @@ pub use maps::{OutputCamera, FIXED_BITS};
 #[cfg(feature = "std")]
 pub use mesh::remap_mesh_parallel;
 pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
+#[cfg(feature = "std")]
+pub use metrics::MeanMap;
 pub use metrics::{
     accumulate, error_map, line_profiles, ErrorMapSummary, LineProfiles, RowRange,
     INVALID_PIXEL_ERROR,

@@ -43,6 +43,79 @@ pub struct LineProfiles {
     pub bottom: RowRange,
 }
 
+impl LineProfiles {
+    /// The largest error on any of the three rows: the figure the paper's tables compare.
+    #[must_use]
+    pub fn worst(&self) -> f64 {
+        self.top.max.max(self.middle.max).max(self.bottom.max)
+    }
+}
+
+/// The paper's mean error map over images of one size (its Table 2): error maps added one
+/// at a time, the mean's line profiles on demand (feature `std`).
+#[cfg(feature = "std")]
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeanMap {
+    size: ImageSize,
+    sum: Vec<f64>,
+    count: usize,
+}
+
+#[cfg(feature = "std")]
+impl MeanMap {
+    /// An empty mean map for images of `size`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a zero size.
+    pub fn new(size: ImageSize) -> Result<Self, Error> {
+        size.validate()?;
+        Ok(MeanMap {
+            size,
+            sum: vec![0.0; size.pixel_count()],
+            count: 0,
+        })
+    }
+
+    /// Adds one error map ([`error_map`]'s, of this size).
+    ///
+    /// # Errors
+    /// [`Error::BufferTooSmall`] when `errors` holds fewer than `width · height` values.
+    pub fn add(&mut self, errors: &[f64]) -> Result<(), Error> {
+        let n = self.sum.len();
+        ensure_capacity(n, errors.len())?;
+        accumulate(&mut self.sum, &errors[..n])?;
+        self.count += 1;
+        Ok(())
+    }
+
+    /// The image size.
+    #[must_use]
+    pub fn size(&self) -> ImageSize {
+        self.size
+    }
+
+    /// How many maps were added.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// The mean map (all zeros before any was added).
+    #[must_use]
+    pub fn mean(&self) -> Vec<f64> {
+        let n = self.count.max(1) as f64;
+        self.sum.iter().map(|s| s / n).collect()
+    }
+
+    /// The line profiles of the mean map: Table 2's row for this size.
+    ///
+    /// # Errors
+    /// None in practice: the mean map has the size's pixels ([`line_profiles`]'s errors).
+    pub fn line_profiles(&self) -> Result<LineProfiles, Error> {
+        line_profiles(&self.mean(), self.size)
+    }
+}
+
 /// Pixels solved at a time, in a stack buffer.
 const BLOCK: usize = 64;
 
@@ -133,4 +206,27 @@ pub fn accumulate(sum: &mut [f64], errors: &[f64]) -> Result<(), Error> {
         *s += e;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(feature = "std")]
+    #[test]
+    fn a_mean_map_is_the_mean_of_what_was_added() {
+        let size = ImageSize::new(4, 3).unwrap();
+        let mut m = MeanMap::new(size).unwrap();
+        let a: Vec<f64> = (0..12).map(f64::from).collect();
+        let b = vec![2.0; 12];
+        m.add(&a).unwrap();
+        m.add(&b).unwrap();
+        assert_eq!(m.count(), 2);
+        assert_eq!(m.mean()[5], (5.0 + 2.0) / 2.0);
+        let p = m.line_profiles().unwrap();
+        // Bottom row: pixels 8..12, means (8 + 2) / 2 .. (11 + 2) / 2.
+        assert_eq!((p.bottom.min, p.bottom.max), (5.0, 6.5));
+        assert_eq!(p.worst(), 6.5);
+        assert!(matches!(m.add(&b[..11]), Err(Error::BufferTooSmall { .. })));
+    }
 }
