@@ -260,20 +260,21 @@ unsafe fn remap_typed<S: Sample + Send + Sync>(
             slice_mut(dst.data.cast::<S>(), dst_len, "dst.data")?,
         )
     };
-    let src = ImageRef {
-        data: src_data,
-        width: src.width,
-        height: src.height,
-        stride: src.stride / size_of::<S>(),
-        channels: src.channels,
-    };
-    let mut dst = ImageMut {
-        data: dst_data,
-        width: dst.width,
-        height: dst.height,
-        stride: dst.stride / size_of::<S>(),
-        channels: dst.channels,
-    };
+    let size = size_of::<S>();
+    let src = ImageRef::new(
+        src_data,
+        src.width,
+        src.height,
+        src.stride / size,
+        src.channels,
+    )?;
+    let mut dst = ImageMut::new(
+        dst_data,
+        dst.width,
+        dst.height,
+        dst.stride / size,
+        dst.channels,
+    )?;
     let (interpolation, border, threads) = (
         options.interpolation,
         options.border::<S>(),

@@ -256,6 +256,54 @@ pub struct ImageMut<'a, S> {
     pub channels: u32,
 }
 
+impl<'a, S> ImageRef<'a, S> {
+    /// A view of `data` as an image of `width × height` pixels of `channels` samples, rows
+    /// `stride` samples apart, checked: the constructor a binding uses before any call.
+    ///
+    /// # Errors
+    /// As [`image_samples`], and [`Error::BufferTooSmall`] when `data` is shorter than the
+    /// layout.
+    pub fn new(
+        data: &'a [S],
+        width: u32,
+        height: u32,
+        stride: usize,
+        channels: u32,
+    ) -> Result<Self, Error> {
+        check_layout(width, height, stride, channels, data.len())?;
+        Ok(ImageRef {
+            data,
+            width,
+            height,
+            stride,
+            channels,
+        })
+    }
+}
+
+impl<'a, S> ImageMut<'a, S> {
+    /// [`ImageRef::new`] for a writable image.
+    ///
+    /// # Errors
+    /// As [`ImageRef::new`].
+    pub fn new(
+        data: &'a mut [S],
+        width: u32,
+        height: u32,
+        stride: usize,
+        channels: u32,
+    ) -> Result<Self, Error> {
+        check_layout(width, height, stride, channels, data.len())?;
+        Ok(ImageMut {
+            data,
+            width,
+            height,
+            stride,
+            channels,
+        })
+    }
+}
+
 /// How a position between pixel centres is sampled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
@@ -763,6 +811,24 @@ mod tests {
             f64::from(to_fixed(v)),
             (f64::from(v) * f64::from(WEIGHT_ONE)).floor()
         );
+    }
+
+    #[test]
+    fn checked_views_refuse_what_does_not_fit() {
+        let mut data = [0u8; 30];
+        assert!(ImageRef::new(&data, 3, 3, 10, 3).is_ok());
+        assert!(matches!(
+            ImageRef::new(&data[..28], 3, 3, 10, 3),
+            Err(Error::BufferTooSmall { needed: 29, .. })
+        ));
+        assert!(matches!(
+            ImageMut::new(&mut data, 0, 3, 10, 3),
+            Err(Error::InvalidArgument { .. })
+        ));
+        assert!(matches!(
+            ImageMut::new(&mut data, 4, 3, 10, 3),
+            Err(Error::InvalidArgument { name: "stride", .. })
+        ));
     }
 
     #[test]
