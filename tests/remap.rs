@@ -567,3 +567,101 @@ fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
         Err(Error::InvalidArgument { .. })
     ));
 }
+
+#[test]
+fn fixed_maps_remap_as_the_float_positions_they_encode_for_every_sample_type() {
+    use brown_conrady::remap_fixed;
+    // Wider than two segments of 128 pixels, and a wide view of a strong lens: the middle
+    // segments sample inside (the fixed-point fast path), those at the sides partly outside
+    // (the border path).
+    let (w, h) = (300u32, 57u32);
+    let size = ImageSize::new(w, h).unwrap();
+    let cam = support::camera::<f64>(
+        [160.0, 161.0, 150.3, 28.1],
+        [-0.45, 0.2, -0.03, 0.002, -0.001],
+    );
+    let out = OutputCamera::new(brown_conrady::Intrinsics {
+        fx: 90.0,
+        fy: 90.0,
+        cx: 150.0,
+        cy: 28.0,
+    });
+    let n = size.pixel_count();
+    let (mut xy, mut frac) = (vec![0i16; 2 * n], vec![0u16; n]);
+    cam.undistort_map_fixed(&out, size, &mut xy, &mut frac)
+        .unwrap();
+    let decode = |i: usize| {
+        let f = frac[i] & 1023;
+        (
+            f32::from(xy[2 * i]) + f32::from(f & 31) / 32.0,
+            f32::from(xy[2 * i + 1]) + f32::from(f >> 5) / 32.0,
+        )
+    };
+    let (mx, my): (Vec<f32>, Vec<f32>) = (0..n).map(decode).unzip();
+    assert!(mx.iter().any(|&x| x < 0.0), "some positions fall outside");
+    let row = 28 * w as usize;
+    assert!(
+        mx[row + 128..row + 256]
+            .iter()
+            .all(|&x| x >= 0.0 && x < w as f32 - 1.0),
+        "a middle segment samples inside"
+    );
+    fn check<S: Sample>(
+        src_data: &[S],
+        (w, h, channels): (u32, u32, u32),
+        (xy, frac): (&[i16], &[u16]),
+        (mx, my): (&[f32], &[f32]),
+        border: Border<S>,
+    ) {
+        let src = ImageRef {
+            data: src_data,
+            width: w,
+            height: h,
+            stride: (w * channels) as usize,
+            channels,
+        };
+        let len = (w * h * channels) as usize;
+        let (mut a, mut b) = (vec![S::default(); len], vec![S::default(); len]);
+        let view = |data| ImageMut {
+            data,
+            width: w,
+            height: h,
+            stride: (w * channels) as usize,
+            channels,
+        };
+        remap_fixed(
+            &src,
+            xy,
+            frac,
+            &mut view(&mut a),
+            Interpolation::Bilinear,
+            border,
+        )
+        .unwrap();
+        remap(
+            &src,
+            mx,
+            my,
+            &mut view(&mut b),
+            Interpolation::Bilinear,
+            border,
+        )
+        .unwrap();
+        assert!(a == b, "{} channels, {border:?}", channels);
+    }
+    for channels in [1u32, 3, 4] {
+        let bytes = texture(w, h, channels, 9);
+        let words: Vec<u16> = bytes.iter().map(|&v| u16::from(v) * 257 + 3).collect();
+        let floats: Vec<f32> = bytes.iter().map(|&v| f32::from(v) / 7.0 - 3.0).collect();
+        let maps = ((&xy[..], &frac[..]), (&mx[..], &my[..]));
+        for border in [Border::Constant(17u8), Border::Replicate] {
+            check(&bytes, (w, h, channels), maps.0, maps.1, border);
+        }
+        for border in [Border::Constant(600u16), Border::Replicate] {
+            check(&words, (w, h, channels), maps.0, maps.1, border);
+        }
+        for border in [Border::Constant(-1.5f32), Border::Replicate] {
+            check(&floats, (w, h, channels), maps.0, maps.1, border);
+        }
+    }
+}

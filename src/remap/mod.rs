@@ -470,18 +470,11 @@ pub fn remap_fixed_strided<S: Sample>(
     let n = map_entries(dst.width, dst.height, map_stride)?;
     ensure_capacity(2 * n, xy.len())?;
     ensure_capacity(n, frac.len())?;
-    const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
-    let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
-        // The segment's entries sliced once: no bounds check per entry.
-        let (start, len) = (v * map_stride + u0, xs.len());
-        let pairs = xy[2 * start..2 * (start + len)].chunks_exact(2);
-        let fractions = &frac[start..start + len];
-        for (((x, y), pair), &f) in xs.iter_mut().zip(ys.iter_mut()).zip(pairs).zip(fractions) {
-            let f = f & 1023;
-            *x = f32::from(pair[0]) + f32::from(f & 31) * SCALE;
-            *y = f32::from(pair[1]) + f32::from(f >> 5) * SCALE;
-        }
-    });
+    let positions = FixedMap {
+        xy,
+        frac,
+        stride: map_stride,
+    };
     remap_with(src, dst, interpolation, border, 1, positions)
 }
 
@@ -496,6 +489,79 @@ pub(crate) trait SourcePositions {
         xs: &'a mut [f32],
         ys: &'a mut [f32],
     ) -> (&'a [f32], &'a [f32]);
+
+    /// The same positions in the fast path's fixed point ([`to_fixed`]'s values) into `xf`
+    /// and `yf`, for a source that holds them so (OpenCV's fixed-point maps), when every one
+    /// has its four neighbours inside `[0, last.0) × [0, last.1)`: `true` then, else `false`
+    /// (and the segment takes the float positions). Sources without them say `false`.
+    #[inline(always)]
+    fn fixed_inside(
+        &mut self,
+        _v: usize,
+        _u0: usize,
+        _xf: &mut [u32],
+        _yf: &mut [u32],
+        _last: (u32, u32),
+    ) -> bool {
+        false
+    }
+}
+
+/// OpenCV's fixed-point map pair, rows `stride` pixels apart.
+struct FixedMap<'m> {
+    xy: &'m [i16],
+    frac: &'m [u16],
+    stride: usize,
+}
+
+impl SourcePositions for FixedMap<'_> {
+    #[inline(always)]
+    fn segment<'a>(
+        &'a mut self,
+        v: usize,
+        u0: usize,
+        xs: &'a mut [f32],
+        ys: &'a mut [f32],
+    ) -> (&'a [f32], &'a [f32]) {
+        const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
+        // The segment's entries sliced once: no bounds check per entry.
+        let (start, len) = (v * self.stride + u0, xs.len());
+        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
+        let fractions = &self.frac[start..start + len];
+        for (((x, y), pair), &f) in xs.iter_mut().zip(ys.iter_mut()).zip(pairs).zip(fractions) {
+            let f = f & 1023;
+            *x = f32::from(pair[0]) + f32::from(f & 31) * SCALE;
+            *y = f32::from(pair[1]) + f32::from(f >> 5) * SCALE;
+        }
+        (xs, ys)
+    }
+
+    /// The integer part and the 1/32 fraction shifted to 1/2048: exactly what [`to_fixed`]
+    /// gives for the float position `int + frac/32` (an even multiple of 1/2048, so no tie
+    /// rounds down). Inside iff `0 ≤ int < last`, as the float test.
+    #[inline(always)]
+    fn fixed_inside(
+        &mut self,
+        v: usize,
+        u0: usize,
+        xf: &mut [u32],
+        yf: &mut [u32],
+        (last_x, last_y): (u32, u32),
+    ) -> bool {
+        const SHIFT: u32 = WEIGHT_BITS - crate::FIXED_BITS;
+        let (start, len) = (v * self.stride + u0, xf.len());
+        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
+        let fractions = &self.frac[start..start + len];
+        let mut inside = true;
+        for (((x, y), pair), &f) in xf.iter_mut().zip(yf.iter_mut()).zip(pairs).zip(fractions) {
+            let (ix, iy) = (i32::from(pair[0]), i32::from(pair[1]));
+            inside &= (ix >= 0) & (iy >= 0) & (ix < last_x as i32) & (iy < last_y as i32);
+            let f = u32::from(f & 1023);
+            *x = ((ix as u32) << WEIGHT_BITS) | ((f & 31) << SHIFT);
+            *y = ((iy as u32) << WEIGHT_BITS) | ((f >> 5) << SHIFT);
+        }
+        inside
+    }
 }
 
 /// A dense float map, read in place.
@@ -598,9 +664,15 @@ fn rows<S: Sample, const C: usize>(
         for u0 in (0..width).step_by(SEGMENT) {
             let len = SEGMENT.min(width - u0);
             for v in v0..(v0 + band).min(height) {
-                let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
                 let start = v * stride + u0 * C;
                 let out = &mut dst.data[start..start + len * C];
+                if interpolation == Interpolation::Bilinear
+                    && positions.fixed_inside(v, u0, &mut xf[..len], &mut yf[..len], sampler.last)
+                {
+                    sampler.blend_fixed_segment::<C>((&xf[..len], &yf[..len]), out);
+                    continue;
+                }
+                let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
                 let pixels = out.chunks_exact_mut(C).zip(px).zip(py);
                 match interpolation {
                     Interpolation::Bilinear => {
@@ -628,6 +700,8 @@ struct Sampler<'a, S> {
     /// all four neighbours inside and take the fixed-point fast path.
     last_x: f32,
     last_y: f32,
+    /// The same as integers.
+    last: (u32, u32),
 }
 
 impl<'a, S: Sample> Sampler<'a, S> {
@@ -638,6 +712,10 @@ impl<'a, S: Sample> Sampler<'a, S> {
             channels: src.channels as usize,
             last_x: (src.width - 1).min(FAST_PATH_LIMIT) as f32,
             last_y: (src.height - 1).min(FAST_PATH_LIMIT) as f32,
+            last: (
+                (src.width - 1).min(FAST_PATH_LIMIT),
+                (src.height - 1).min(FAST_PATH_LIMIT),
+            ),
         }
     }
 
@@ -711,6 +789,21 @@ impl<'a, S: Sample> Sampler<'a, S> {
         }
     }
 
+    /// The bilinear blends of fixed-point positions that all have their four neighbours
+    /// inside; `f32` samples take their fractions from the fixed point, exactly the float
+    /// position's (a fixed-point map's fractions are multiples of 1/32).
+    #[inline(always)]
+    fn blend_fixed_segment<const C: usize>(&self, (xf, yf): (&[u32], &[u32]), out: &mut [S]) {
+        const ONE: f32 = 1.0 / WEIGHT_ONE as f32;
+        for ((px, &x), &y) in out.chunks_exact_mut(C).zip(xf).zip(yf) {
+            let exact = (
+                (x & (WEIGHT_ONE - 1)) as f32 * ONE,
+                (y & (WEIGHT_ONE - 1)) as f32 * ONE,
+            );
+            self.blend_fixed_with::<C>((x, y), exact, px);
+        }
+    }
+
     /// The bilinear blend at fixed-point position `(xf, yf)` (see [`to_fixed`]) of `(x, y)`,
     /// whose four neighbours are inside.
     #[inline(always)]
@@ -720,9 +813,21 @@ impl<'a, S: Sample> Sampler<'a, S> {
         (x, y): (f32, f32),
         out: &mut [S],
     ) {
+        let (xi, yi) = (xf >> WEIGHT_BITS, yf >> WEIGHT_BITS);
+        let exact = (x - xi as f32, y - yi as f32);
+        self.blend_fixed_with::<C>((xf, yf), exact, out);
+    }
+
+    /// [`Sampler::blend_fixed_at`] with the exact fractions given (for `f32` samples).
+    #[inline(always)]
+    fn blend_fixed_with<const C: usize>(
+        &self,
+        (xf, yf): (u32, u32),
+        exact: (f32, f32),
+        out: &mut [S],
+    ) {
         let (xi, yi) = ((xf >> WEIGHT_BITS) as usize, (yf >> WEIGHT_BITS) as usize);
         let w = (xf & (WEIGHT_ONE - 1), yf & (WEIGHT_ONE - 1));
-        let exact = (x - xi as f32, y - yi as f32);
         let stride = self.src.stride;
         let base = yi * stride + xi * C;
         // One bounds check for the 2×2 neighbourhood (and one sample past it where the
