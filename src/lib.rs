@@ -126,13 +126,11 @@ pub use real::Real;
 #[cfg(feature = "std")]
 pub use record::CameraRecord;
 pub use remap::{
-    image_samples, map_entries, remap, remap_fixed, remap_fixed_strided, remap_strided, Border,
-    ImageMut, ImageRef, Interpolation, Sample,
+    image_samples, map_entries, remap, remap_fixed, remap_from, Border, ImageMut, ImageRef,
+    Interpolation, Sample, SourceMap,
 };
 #[cfg(feature = "std")]
-pub use remap::{
-    remap_fixed_parallel, remap_fixed_strided_parallel, remap_parallel, remap_strided_parallel,
-};
+pub use remap::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 #[cfg(feature = "std")]
 pub use transforms::{Transform, TransformKind};

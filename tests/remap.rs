@@ -459,7 +459,7 @@ fn padded<T: Copy>(dense: &[T], width: usize, stride: usize, per_pixel: usize, f
 
 #[test]
 fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
-    use brown_conrady::{remap_fixed, remap_fixed_strided, remap_strided};
+    use brown_conrady::{remap_fixed, remap_from, SourceMap};
     let (w, h, stride) = (97u32, 61u32, 131usize);
     let size = ImageSize::new(w, h).unwrap();
     let cam = support::camera::<f64>(
@@ -518,26 +518,32 @@ fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
     };
     let (bi, border) = (Interpolation::Bilinear, Border::Constant(9));
     let dense = remapped(&|d| remap(&src, &mx, &my, d, bi, border).unwrap());
-    let strided = remapped(&|d| remap_strided(&src, &sx, &sy, stride, d, bi, border).unwrap());
+    let float = SourceMap::Float {
+        x: &sx,
+        y: &sy,
+        stride,
+    };
+    let fixed = SourceMap::Fixed {
+        xy: &sxy,
+        frac: &sfrac,
+        stride,
+    };
+    let strided = remapped(&|d| remap_from(&src, &float, d, bi, border).unwrap());
     assert_eq!(dense, strided);
     let dense = remapped(&|d| remap_fixed(&src, &xy, &frac, d, bi, border).unwrap());
-    let strided =
-        remapped(&|d| remap_fixed_strided(&src, &sxy, &sfrac, stride, d, bi, border).unwrap());
+    let strided = remapped(&|d| remap_from(&src, &fixed, d, bi, border).unwrap());
     assert_eq!(dense, strided);
     #[cfg(feature = "std")]
     for threads in [2, 3, 64] {
-        use brown_conrady::{remap_fixed_strided_parallel, remap_strided_parallel};
-        let parallel = remapped(&|d| {
-            remap_strided_parallel(&src, &sx, &sy, stride, d, bi, border, threads).unwrap()
-        });
+        use brown_conrady::remap_from_parallel;
+        let parallel =
+            remapped(&|d| remap_from_parallel(&src, &float, d, bi, border, threads).unwrap());
         assert_eq!(
             parallel,
             remapped(&|d| remap(&src, &mx, &my, d, bi, border).unwrap())
         );
-        let parallel = remapped(&|d| {
-            remap_fixed_strided_parallel(&src, &sxy, &sfrac, stride, d, bi, border, threads)
-                .unwrap()
-        });
+        let parallel =
+            remapped(&|d| remap_from_parallel(&src, &fixed, d, bi, border, threads).unwrap());
         assert_eq!(strided, parallel);
     }
 
@@ -551,11 +557,31 @@ fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
         channels: 3,
     };
     assert!(matches!(
-        remap_strided(&src, &sx, &sy, w as usize - 1, &mut dst, bi, border),
+        remap_from(
+            &src,
+            &SourceMap::Float {
+                x: &sx,
+                y: &sy,
+                stride: w as usize - 1
+            },
+            &mut dst,
+            bi,
+            border
+        ),
         Err(Error::InvalidArgument { .. })
     ));
     assert!(matches!(
-        remap_strided(&src, &sx[..m - 1], &sy, stride, &mut dst, bi, border),
+        remap_from(
+            &src,
+            &SourceMap::Float {
+                x: &sx[..m - 1],
+                y: &sy,
+                stride
+            },
+            &mut dst,
+            bi,
+            border
+        ),
         Err(Error::BufferTooSmall { .. })
     ));
     assert!(matches!(

@@ -4,9 +4,8 @@
 use core::ffi::c_void;
 
 use brown_conrady::{
-    image_samples, map_entries, remap_fixed_strided_parallel, remap_mesh_parallel,
-    remap_strided_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh, MeshFormat, MeshGrid,
-    Sample,
+    image_samples, map_entries, remap_from_parallel, Border, ImageMut, ImageRef, Interpolation,
+    Mesh, MeshFormat, MeshGrid, Sample, SourceMap,
 };
 
 use crate::guard::{
@@ -159,24 +158,6 @@ impl Options {
     }
 }
 
-/// Where the destination's pixels sample the source.
-pub(crate) enum Positions<'a> {
-    /// Float maps, rows `stride` entries apart.
-    Float {
-        x: &'a [f32],
-        y: &'a [f32],
-        stride: usize,
-    },
-    /// OpenCV's fixed-point pair, rows `stride` pixels apart.
-    Fixed {
-        xy: &'a [i16],
-        frac: &'a [u16],
-        stride: usize,
-    },
-    /// A mesh table whose grid is the destination's.
-    Mesh(Mesh<'a>),
-}
-
 /// An image view's samples: the checked slice length for samples of `S`.
 fn samples<S>(image: &bc_image, name: &str) -> Result<(usize, usize), Failure> {
     let size = size_of::<S>();
@@ -195,7 +176,7 @@ fn samples<S>(image: &bc_image, name: &str) -> Result<(usize, usize), Failure> {
     Ok((len, checked_bytes::<S>(len, name)?))
 }
 
-/// Remaps `src` into `dst` through `positions`, whose buffers span `inputs` (address,
+/// Remaps `src` into `dst` through `map`, whose buffers span `inputs` (address,
 /// bytes) and must not overlap `dst`.
 ///
 /// # Safety
@@ -204,7 +185,7 @@ fn samples<S>(image: &bc_image, name: &str) -> Result<(usize, usize), Failure> {
 pub(crate) unsafe fn remap_views(
     src: *const bc_image,
     dst: *const bc_image,
-    positions: Positions<'_>,
+    map: SourceMap<'_>,
     inputs: &[(usize, usize)],
     options: *const bc_remap_options,
 ) -> Result<(), Failure> {
@@ -224,13 +205,13 @@ pub(crate) unsafe fn remap_views(
     })?;
     match pixel_type {
         bc_pixel_type::BC_PIXEL_U8 => unsafe {
-            remap_typed::<u8>(&src, &dst, positions, inputs, &options)
+            remap_typed::<u8>(&src, &dst, map, inputs, &options)
         },
         bc_pixel_type::BC_PIXEL_U16 => unsafe {
-            remap_typed::<u16>(&src, &dst, positions, inputs, &options)
+            remap_typed::<u16>(&src, &dst, map, inputs, &options)
         },
         bc_pixel_type::BC_PIXEL_F32 => unsafe {
-            remap_typed::<f32>(&src, &dst, positions, inputs, &options)
+            remap_typed::<f32>(&src, &dst, map, inputs, &options)
         },
     }
 }
@@ -242,7 +223,7 @@ pub(crate) unsafe fn remap_views(
 unsafe fn remap_typed<S: Sample + Send + Sync>(
     src: &bc_image,
     dst: &bc_image,
-    positions: Positions<'_>,
+    map: SourceMap<'_>,
     inputs: &[(usize, usize)],
     options: &Options,
 ) -> Result<(), Failure> {
@@ -280,24 +261,14 @@ unsafe fn remap_typed<S: Sample + Send + Sync>(
         options.border::<S>(),
         options.threads,
     );
-    Ok(match positions {
-        Positions::Float { x, y, stride } => {
-            remap_strided_parallel(&src, x, y, stride, &mut dst, interpolation, border, threads)
-        }
-        Positions::Fixed { xy, frac, stride } => remap_fixed_strided_parallel(
-            &src,
-            xy,
-            frac,
-            stride,
-            &mut dst,
-            interpolation,
-            border,
-            threads,
-        ),
-        Positions::Mesh(mesh) => {
-            remap_mesh_parallel(&src, &mesh, &mut dst, interpolation, border, threads)
-        }
-    }?)
+    Ok(remap_from_parallel(
+        &src,
+        &map,
+        &mut dst,
+        interpolation,
+        border,
+        threads,
+    )?)
 }
 
 /// The entries a map for the destination spans and the map stride to use (0 means the
@@ -343,9 +314,9 @@ pub unsafe extern "C" fn bc_remap(
         // SAFETY: the caller's contract: n floats at each map.
         let (x, y) = unsafe { (slice(map_x, n, "map_x")?, slice(map_y, n, "map_y")?) };
         let inputs = [(map_x as usize, bytes), (map_y as usize, bytes)];
-        let positions = Positions::Float { x, y, stride };
+        let map = SourceMap::Float { x, y, stride };
         // SAFETY: the caller's contract, passed on.
-        unsafe { remap_views(src, dst, positions, &inputs, options) }
+        unsafe { remap_views(src, dst, map, &inputs, options) }
     })
 }
 
@@ -376,13 +347,13 @@ pub unsafe extern "C" fn bc_remap_fixed(
         // SAFETY: the caller's contract: 2n int16 at xy, n uint16 at frac.
         let (xy_s, frac_s) = unsafe { (slice(xy, 2 * n, "xy")?, slice(frac, n, "frac")?) };
         let inputs = [(xy as usize, xy_bytes), (frac as usize, frac_bytes)];
-        let positions = Positions::Fixed {
+        let map = SourceMap::Fixed {
             xy: xy_s,
             frac: frac_s,
             stride,
         };
         // SAFETY: the caller's contract, passed on.
-        unsafe { remap_views(src, dst, positions, &inputs, options) }
+        unsafe { remap_views(src, dst, map, &inputs, options) }
     })
 }
 
@@ -431,6 +402,6 @@ pub unsafe extern "C" fn bc_remap_mesh(
         };
         let inputs = [(table as usize, bytes)];
         // SAFETY: the caller's contract, passed on.
-        unsafe { remap_views(src, dst, Positions::Mesh(mesh), &inputs, options) }
+        unsafe { remap_views(src, dst, SourceMap::Mesh(mesh), &inputs, options) }
     })
 }

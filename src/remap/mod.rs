@@ -14,9 +14,7 @@ mod sse2;
 #[cfg(feature = "std")]
 pub(crate) use parallel::in_bands;
 #[cfg(feature = "std")]
-pub use parallel::{
-    remap_fixed_parallel, remap_fixed_strided_parallel, remap_parallel, remap_strided_parallel,
-};
+pub use parallel::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
 
 mod sealed {
     pub trait Sealed {}
@@ -389,14 +387,113 @@ pub(crate) fn check_layout(
     Ok(width as usize * channels as usize)
 }
 
-/// Remaps `src` into `dst` through a float map (`dst.width · dst.height` entries per axis,
-/// source pixel positions, centres at integers). A NaN or infinite map entry gives the
-/// border value (black under [`Border::Replicate`]).
+/// Where each destination pixel samples the source: the three kinds of table remap reads.
+/// Pixel `(u, v)` of the destination has entry `v · stride + u` of a map (rows may be
+/// padded: a view into a larger map, or a `cv::Mat` with a row step).
+#[derive(Clone, Copy, Debug)]
+pub enum SourceMap<'a> {
+    /// Float maps (OpenCV's `CV_32FC1` pair), rows `stride` entries apart. A NaN or
+    /// infinite entry gives the border value (black under [`Border::Replicate`]).
+    Float {
+        /// Source column of each destination pixel.
+        x: &'a [f32],
+        /// Source row of each destination pixel.
+        y: &'a [f32],
+        /// Entries from one row to the next (at least the destination's width).
+        stride: usize,
+    },
+    /// OpenCV's fixed-point pair (`CV_16SC2` + `CV_16UC1`, see
+    /// [`crate::Camera::undistort_map_fixed`]), rows `stride` pixels apart: entry `i` is at
+    /// `xy[2i] + (frac[i] & 31) / 32`, `xy[2i+1] + (frac[i] >> 5) / 32`.
+    Fixed {
+        /// Integer parts, `x, y` per pixel.
+        xy: &'a [i16],
+        /// Fractions in 1/32 px, `y·32 + x` per pixel.
+        frac: &'a [u16],
+        /// Pixels from one row to the next (at least the destination's width).
+        stride: usize,
+    },
+    /// A mesh table whose grid matches the destination's size, interpolated per pixel as
+    /// an LDC block does (see [`crate::remap_mesh`]).
+    Mesh(crate::Mesh<'a>),
+}
+
+impl SourceMap<'_> {
+    /// Checks the map's size against a destination of `width × height` (not for meshes,
+    /// which check their grid themselves).
+    fn check(&self, width: u32, height: u32) -> Result<(), Error> {
+        match *self {
+            SourceMap::Float { x, y, stride } => {
+                let n = map_entries(width, height, stride)?;
+                ensure_capacity(n, x.len())?;
+                ensure_capacity(n, y.len())
+            }
+            SourceMap::Fixed { xy, frac, stride } => {
+                let n = map_entries(width, height, stride)?;
+                ensure_capacity(2 * n, xy.len())?;
+                ensure_capacity(n, frac.len())
+            }
+            SourceMap::Mesh(_) => Ok(()),
+        }
+    }
+
+    /// A float or fixed map from destination row `first` on (a band of the destination).
+    #[cfg(feature = "std")]
+    fn rows_from(&self, first: usize) -> Self {
+        match *self {
+            SourceMap::Float { x, y, stride } => SourceMap::Float {
+                x: &x[first * stride..],
+                y: &y[first * stride..],
+                stride,
+            },
+            SourceMap::Fixed { xy, frac, stride } => SourceMap::Fixed {
+                xy: &xy[2 * first * stride..],
+                frac: &frac[first * stride..],
+                stride,
+            },
+            SourceMap::Mesh(mesh) => SourceMap::Mesh(mesh),
+        }
+    }
+}
+
+/// Remaps `src` into `dst` through `map`: `dst(u, v) = src(position of (u, v))`, with the
+/// interpolation and the border rule given.
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] for zero sizes, channels other than 1, 3 or 4, channel counts
-/// that differ, or a stride smaller than a row; [`Error::BufferTooSmall`] for short image
-/// data or maps.
+/// that differ, a stride smaller than a row, a map stride below `dst.width`, or a mesh whose
+/// grid does not fit `dst`; [`Error::BufferTooSmall`] for short image data or maps.
+pub fn remap_from<S: Sample>(
+    src: &ImageRef<'_, S>,
+    map: &SourceMap<'_>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+) -> Result<(), Error> {
+    map.check(dst.width, dst.height)?;
+    match *map {
+        SourceMap::Float { x, y, stride } => {
+            let map = DenseMap {
+                map_x: x,
+                map_y: y,
+                stride,
+            };
+            remap_with(src, dst, interpolation, border, 1, map)
+        }
+        SourceMap::Fixed { xy, frac, stride } => {
+            let map = FixedMap { xy, frac, stride };
+            remap_with(src, dst, interpolation, border, 1, map)
+        }
+        SourceMap::Mesh(mesh) => crate::remap_mesh(src, &mesh, dst, interpolation, border),
+    }
+}
+
+/// Remaps `src` into `dst` through a float map (`dst.width · dst.height` entries per axis,
+/// source pixel positions, centres at integers): [`remap_from`] with a
+/// [`SourceMap::Float`] of unpadded rows.
+///
+/// # Errors
+/// As [`remap_from`].
 pub fn remap<S: Sample>(
     src: &ImageRef<'_, S>,
     map_x: &[f32],
@@ -405,41 +502,20 @@ pub fn remap<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
-    let stride = dst.width as usize;
-    remap_strided(src, map_x, map_y, stride, dst, interpolation, border)
-}
-
-/// [`remap`] through a map whose rows are `map_stride` entries apart (a map that is a view
-/// into a larger one, or a `cv::Mat` with padded rows): entry `v · map_stride + u` is
-/// destination pixel `(u, v)`'s.
-///
-/// # Errors
-/// As [`remap`]; [`Error::InvalidArgument`] when `map_stride` is below `dst.width`.
-pub fn remap_strided<S: Sample>(
-    src: &ImageRef<'_, S>,
-    map_x: &[f32],
-    map_y: &[f32],
-    map_stride: usize,
-    dst: &mut ImageMut<'_, S>,
-    interpolation: Interpolation,
-    border: Border<S>,
-) -> Result<(), Error> {
-    let n = map_entries(dst.width, dst.height, map_stride)?;
-    ensure_capacity(n, map_x.len())?;
-    ensure_capacity(n, map_y.len())?;
-    let map = DenseMap {
-        map_x,
-        map_y,
-        stride: map_stride,
+    let map = SourceMap::Float {
+        x: map_x,
+        y: map_y,
+        stride: dst.width as usize,
     };
-    remap_with(src, dst, interpolation, border, 1, map)
+    remap_from(src, &map, dst, interpolation, border)
 }
 
-/// Remaps through OpenCV's fixed-point map pair (see [`crate::Camera::undistort_map_fixed`]):
-/// the position of pixel `i` is `xy[2i] + (frac[i] & 31) / 32`, `xy[2i+1] + (frac[i] >> 5) / 32`.
+/// Remaps through OpenCV's fixed-point map pair of unpadded rows: [`remap_from`] with a
+/// [`SourceMap::Fixed`]. `xy` holds `2 · dst.width · dst.height` values and `frac` half
+/// that.
 ///
 /// # Errors
-/// As [`remap`]; `xy` must hold `2 · dst.width · dst.height` values and `frac` half that.
+/// As [`remap_from`].
 pub fn remap_fixed<S: Sample>(
     src: &ImageRef<'_, S>,
     xy: &[i16],
@@ -448,34 +524,12 @@ pub fn remap_fixed<S: Sample>(
     interpolation: Interpolation,
     border: Border<S>,
 ) -> Result<(), Error> {
-    let stride = dst.width as usize;
-    remap_fixed_strided(src, xy, frac, stride, dst, interpolation, border)
-}
-
-/// [`remap_fixed`] through maps whose rows are `map_stride` pixels apart: `frac[v ·
-/// map_stride + u]` and `xy[2 · (v · map_stride + u)..][..2]` are destination pixel
-/// `(u, v)`'s.
-///
-/// # Errors
-/// As [`remap_strided`].
-pub fn remap_fixed_strided<S: Sample>(
-    src: &ImageRef<'_, S>,
-    xy: &[i16],
-    frac: &[u16],
-    map_stride: usize,
-    dst: &mut ImageMut<'_, S>,
-    interpolation: Interpolation,
-    border: Border<S>,
-) -> Result<(), Error> {
-    let n = map_entries(dst.width, dst.height, map_stride)?;
-    ensure_capacity(2 * n, xy.len())?;
-    ensure_capacity(n, frac.len())?;
-    let positions = FixedMap {
+    let map = SourceMap::Fixed {
         xy,
         frac,
-        stride: map_stride,
+        stride: dst.width as usize,
     };
-    remap_with(src, dst, interpolation, border, 1, positions)
+    remap_from(src, &map, dst, interpolation, border)
 }
 
 /// Where the remap loop gets the source positions of a segment of destination pixels.

@@ -4,10 +4,9 @@
 //! result is the same to the bit as one thread's.
 
 use super::{
-    check_layout, map_entries, remap_fixed_strided, remap_strided, Border, ImageMut, ImageRef,
-    Interpolation, Sample,
+    check_layout, remap_from, Border, ImageMut, ImageRef, Interpolation, Sample, SourceMap,
 };
-use crate::error::{ensure_capacity, Error};
+use crate::error::Error;
 
 /// The threads to use for `requested` (0: one per available core) on `rows` rows.
 fn thread_count(requested: usize, rows: usize) -> usize {
@@ -79,6 +78,28 @@ pub(crate) fn in_bands<S: Sample + Send>(
     })
 }
 
+/// [`remap_from`] on `threads` threads (0: one per available core), bit for bit the same
+/// result: float and fixed maps in bands of rows, meshes in bands of whole mesh blocks.
+///
+/// # Errors
+/// As [`remap_from`].
+pub fn remap_from_parallel<S: Sample + Send + Sync>(
+    src: &ImageRef<'_, S>,
+    map: &SourceMap<'_>,
+    dst: &mut ImageMut<'_, S>,
+    interpolation: Interpolation,
+    border: Border<S>,
+    threads: usize,
+) -> Result<(), Error> {
+    if let SourceMap::Mesh(mesh) = map {
+        return crate::remap_mesh_parallel(src, mesh, dst, interpolation, border, threads);
+    }
+    map.check(dst.width, dst.height)?;
+    in_bands(dst, threads, 1, |first, band| {
+        remap_from(src, &map.rows_from(first), band, interpolation, border)
+    })
+}
+
 /// [`remap`](super::remap) on `threads` threads (0: one per available core), bit for bit the same result.
 ///
 /// # Errors
@@ -92,50 +113,12 @@ pub fn remap_parallel<S: Sample + Send + Sync>(
     border: Border<S>,
     threads: usize,
 ) -> Result<(), Error> {
-    let stride = dst.width as usize;
-    remap_strided_parallel(
-        src,
-        map_x,
-        map_y,
-        stride,
-        dst,
-        interpolation,
-        border,
-        threads,
-    )
-}
-
-/// [`remap_strided`] on `threads` threads (0: one per available core), bit for bit the same
-/// result.
-///
-/// # Errors
-/// As [`remap_strided`].
-#[allow(clippy::too_many_arguments)] // remap_strided's arguments and the thread count
-pub fn remap_strided_parallel<S: Sample + Send + Sync>(
-    src: &ImageRef<'_, S>,
-    map_x: &[f32],
-    map_y: &[f32],
-    map_stride: usize,
-    dst: &mut ImageMut<'_, S>,
-    interpolation: Interpolation,
-    border: Border<S>,
-    threads: usize,
-) -> Result<(), Error> {
-    let n = map_entries(dst.width, dst.height, map_stride)?;
-    ensure_capacity(n, map_x.len())?;
-    ensure_capacity(n, map_y.len())?;
-    in_bands(dst, threads, 1, |first, band| {
-        let rows = first * map_stride..n;
-        remap_strided(
-            src,
-            &map_x[rows.clone()],
-            &map_y[rows],
-            map_stride,
-            band,
-            interpolation,
-            border,
-        )
-    })
+    let map = SourceMap::Float {
+        x: map_x,
+        y: map_y,
+        stride: dst.width as usize,
+    };
+    remap_from_parallel(src, &map, dst, interpolation, border, threads)
 }
 
 /// [`remap_fixed`](super::remap_fixed) on `threads` threads (0: one per available core), bit for bit the same
@@ -152,41 +135,12 @@ pub fn remap_fixed_parallel<S: Sample + Send + Sync>(
     border: Border<S>,
     threads: usize,
 ) -> Result<(), Error> {
-    let stride = dst.width as usize;
-    remap_fixed_strided_parallel(src, xy, frac, stride, dst, interpolation, border, threads)
-}
-
-/// [`remap_fixed_strided`] on `threads` threads (0: one per available core), bit for bit
-/// the same result.
-///
-/// # Errors
-/// As [`remap_fixed_strided`].
-#[allow(clippy::too_many_arguments)] // remap_fixed_strided's arguments and the thread count
-pub fn remap_fixed_strided_parallel<S: Sample + Send + Sync>(
-    src: &ImageRef<'_, S>,
-    xy: &[i16],
-    frac: &[u16],
-    map_stride: usize,
-    dst: &mut ImageMut<'_, S>,
-    interpolation: Interpolation,
-    border: Border<S>,
-    threads: usize,
-) -> Result<(), Error> {
-    let n = map_entries(dst.width, dst.height, map_stride)?;
-    ensure_capacity(2 * n, xy.len())?;
-    ensure_capacity(n, frac.len())?;
-    in_bands(dst, threads, 1, |first, band| {
-        let rows = first * map_stride..n;
-        remap_fixed_strided(
-            src,
-            &xy[2 * rows.start..2 * rows.end],
-            &frac[rows],
-            map_stride,
-            band,
-            interpolation,
-            border,
-        )
-    })
+    let map = SourceMap::Fixed {
+        xy,
+        frac,
+        stride: dst.width as usize,
+    };
+    remap_from_parallel(src, &map, dst, interpolation, border, threads)
 }
 
 #[cfg(test)]
