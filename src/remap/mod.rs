@@ -568,6 +568,25 @@ struct FixedMap<'m> {
     stride: usize,
 }
 
+impl<'m> FixedMap<'m> {
+    /// The integer parts and the fractions (`y·32 + x`, in 1/32 px) of destination pixels
+    /// `u0..u0 + len` of row `v`, sliced once: no bounds check per entry.
+    #[inline(always)]
+    fn entries(
+        &self,
+        v: usize,
+        u0: usize,
+        len: usize,
+    ) -> impl Iterator<Item = (i32, i32, u32)> + 'm {
+        let start = v * self.stride + u0;
+        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
+        let fractions = &self.frac[start..start + len];
+        pairs
+            .zip(fractions)
+            .map(|(pair, &f)| (i32::from(pair[0]), i32::from(pair[1]), u32::from(f & 1023)))
+    }
+}
+
 impl SourcePositions for FixedMap<'_> {
     #[inline(always)]
     fn segment<'a>(
@@ -578,14 +597,10 @@ impl SourcePositions for FixedMap<'_> {
         ys: &'a mut [f32],
     ) -> (&'a [f32], &'a [f32]) {
         const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
-        // The segment's entries sliced once: no bounds check per entry.
-        let (start, len) = (v * self.stride + u0, xs.len());
-        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
-        let fractions = &self.frac[start..start + len];
-        for (((x, y), pair), &f) in xs.iter_mut().zip(ys.iter_mut()).zip(pairs).zip(fractions) {
-            let f = f & 1023;
-            *x = f32::from(pair[0]) + f32::from(f & 31) * SCALE;
-            *y = f32::from(pair[1]) + f32::from(f >> 5) * SCALE;
+        let entries = self.entries(v, u0, xs.len());
+        for ((x, y), (ix, iy, f)) in xs.iter_mut().zip(ys.iter_mut()).zip(entries) {
+            *x = ix as f32 + (f & 31) as f32 * SCALE;
+            *y = iy as f32 + (f >> 5) as f32 * SCALE;
         }
         (xs, ys)
     }
@@ -603,14 +618,10 @@ impl SourcePositions for FixedMap<'_> {
         (last_x, last_y): (u32, u32),
     ) -> bool {
         const SHIFT: u32 = WEIGHT_BITS - crate::FIXED_BITS;
-        let (start, len) = (v * self.stride + u0, xf.len());
-        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
-        let fractions = &self.frac[start..start + len];
+        let entries = self.entries(v, u0, xf.len());
         let mut inside = true;
-        for (((x, y), pair), &f) in xf.iter_mut().zip(yf.iter_mut()).zip(pairs).zip(fractions) {
-            let (ix, iy) = (i32::from(pair[0]), i32::from(pair[1]));
+        for ((x, y), (ix, iy, f)) in xf.iter_mut().zip(yf.iter_mut()).zip(entries) {
             inside &= (ix >= 0) & (iy >= 0) & (ix < last_x as i32) & (iy < last_y as i32);
-            let f = u32::from(f & 1023);
             *x = ((ix as u32) << WEIGHT_BITS) | ((f & 31) << SHIFT);
             *y = ((iy as u32) << WEIGHT_BITS) | ((f >> 5) << SHIFT);
         }
