@@ -12,17 +12,7 @@
 
 #include "brown_conrady.h"
 
-static int passed = 0, failed = 0;
-
-#define EXPECT(cond)                                                            \
-    do {                                                                        \
-        if (cond) {                                                             \
-            ++passed;                                                           \
-        } else {                                                                \
-            ++failed;                                                           \
-            fprintf(stderr, "%s:%d: expected %s\n", __FILE__, __LINE__, #cond); \
-        }                                                                       \
-    } while (0)
+#include "expect.h"
 
 #define EXPECT_STATUS(call, status) EXPECT((call) == (status))
 

@@ -10,16 +10,7 @@
 
 #include "brown_conrady.hpp"
 
-static int passed = 0, failed = 0;
-#define EXPECT(cond)                                                                \
-    do {                                                                            \
-        if (cond) {                                                                 \
-            ++passed;                                                               \
-        } else {                                                                    \
-            ++failed;                                                               \
-            std::fprintf(stderr, "%s:%d: expected %s\n", __FILE__, __LINE__, #cond); \
-        }                                                                           \
-    } while (0)
+#include "../c/expect.h"
 
 template <typename F> static bc_status status_of(F&& f) {
     try {

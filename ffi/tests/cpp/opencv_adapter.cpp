@@ -9,16 +9,7 @@
 
 #include "brown_conrady_opencv.hpp"
 
-static int passed = 0, failed = 0;
-#define EXPECT(cond)                                                              \
-    do {                                                                          \
-        if (cond) {                                                               \
-            ++passed;                                                             \
-        } else {                                                                  \
-            ++failed;                                                             \
-            std::fprintf(stderr, "%s:%d: expected %s\n", __FILE__, __LINE__, #cond); \
-        }                                                                         \
-    } while (0)
+#include "../c/expect.h"
 
 // Largest absolute difference, and the share of entries that differ at all.
 static double max_abs(const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_INF); }
