@@ -197,12 +197,12 @@ pub(crate) unsafe fn remap_views(
             "src and dst have different pixel types".to_owned(),
         ));
     }
-    // SAFETY (each arm): the caller's contract, passed on.
     let pixel_type = decode!(src.pixel_type, "src.pixel_type", bc_pixel_type {
         BC_PIXEL_U8 => bc_pixel_type::BC_PIXEL_U8,
         BC_PIXEL_U16 => bc_pixel_type::BC_PIXEL_U16,
         BC_PIXEL_F32 => bc_pixel_type::BC_PIXEL_F32,
     })?;
+    // SAFETY (each arm): the caller's contract, passed on.
     match pixel_type {
         bc_pixel_type::BC_PIXEL_U8 => unsafe {
             remap_typed::<u8>(&src, &dst, map, inputs, &options)
