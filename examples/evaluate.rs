@@ -23,8 +23,8 @@ use std::process::ExitCode;
 use brown_conrady::estimator::Estimator;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
-    error_map, Camera, CameraParameters, CameraRecord, ImageMut, ImageSize, MeanMap, SplitMix64,
-    Transform, TransformKind, PARAMETER_NAMES,
+    error_map, Camera, CameraParameters, CameraRecord, Degradation, DegradationKind, ImageMut,
+    ImageSize, MeanMap, SplitMix64, PARAMETER_NAMES,
 };
 use serde_json::{json, Value};
 
@@ -81,12 +81,12 @@ fn label_camera(line: &str) -> Result<(Camera<f64>, ImageSize), String> {
 /// Mixed into each image index to seed its transforms.
 const TRANSFORM_SEED: u64 = 0x7AB1_E001;
 
-const TRANSFORMS: [(&str, Option<TransformKind>); 5] = [
+const TRANSFORMS: [(&str, Option<DegradationKind>); 5] = [
     ("none", None),
-    ("gaussian_blur", Some(TransformKind::GaussianBlur)),
-    ("motion_blur", Some(TransformKind::MotionBlur)),
-    ("gamma", Some(TransformKind::Gamma)),
-    ("dropout", Some(TransformKind::Dropout)),
+    ("gaussian_blur", Some(DegradationKind::GaussianBlur)),
+    ("motion_blur", Some(DegradationKind::MotionBlur)),
+    ("gamma", Some(DegradationKind::Gamma)),
+    ("dropout", Some(DegradationKind::Dropout)),
 ];
 
 /// What `--refine` tallies.
@@ -143,7 +143,7 @@ fn run(o: &Options) -> Result<(), String> {
                 let mut pixels = image.clone();
                 if let Some(kind) = kind {
                     let mut rng = SplitMix64::new(index ^ TRANSFORM_SEED);
-                    let t = Transform::random(kind, &mut rng);
+                    let t = Degradation::random(kind, &mut rng);
                     let (w, h) = pixels.dimensions();
                     let mut view = ImageMut {
                         data: &mut pixels,

@@ -110,7 +110,11 @@ pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
 #[cfg(feature = "std")]
 pub use mesh::remap_mesh_parallel;
-pub use mesh::{remap_mesh, Mesh, MeshError, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2};
+#[allow(deprecated)]
+pub use mesh::MeshError;
+pub use mesh::{
+    remap_mesh, Mesh, MeshAccuracy, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2,
+};
 #[cfg(feature = "std")]
 pub use metrics::MeanMap;
 pub use metrics::{
@@ -133,7 +137,8 @@ pub use remap::{
 pub use remap::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 #[cfg(feature = "std")]
-pub use transforms::{Transform, TransformKind};
+#[allow(deprecated)]
+pub use transforms::{Degradation, DegradationKind, Transform, TransformKind};
 
 /// glam, re-exported so that callers use the same point types.
 pub use glam;

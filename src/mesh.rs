@@ -421,7 +421,7 @@ impl<T: Real> Camera<T> {
         output: &OutputCamera<T>,
         size: ImageSize,
         mesh: &Mesh<'_>,
-    ) -> Result<MeshError<T>, Error> {
+    ) -> Result<MeshAccuracy<T>, Error> {
         mesh.validate()?;
         let grid = mesh.grid();
         if grid != MeshGrid::new(size, grid.step_log2)? {
@@ -449,21 +449,26 @@ impl<T: Real> Camera<T> {
                 }
             }
         }
-        Ok(MeshError {
+        Ok(MeshAccuracy {
             max_px,
             mean_px: sum / T::from_usize(size.pixel_count()),
         })
     }
 }
 
-/// How far an interpolated mesh strays from the exact map, in the camera's precision.
+/// How far an interpolated mesh strays from the exact map, in the camera's precision (a
+/// measurement, not an error type).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshError<T: Real = f64> {
+pub struct MeshAccuracy<T: Real = f64> {
     /// Largest distance over all output pixels, pixels.
     pub max_px: T,
     /// Mean distance, pixels.
     pub mean_px: T,
 }
+
+/// The old name of [`MeshAccuracy`].
+#[deprecated(note = "renamed MeshAccuracy: it is a measurement, not an error type")]
+pub type MeshError<T = f64> = MeshAccuracy<T>;
 
 /// `v` rounded to the nearest integer (ties to even) and clamped to `[lo, hi]`, in `T`.
 #[inline(always)]

@@ -1,13 +1,14 @@
 //! The robustness transforms of the paper's Table 1 (feature `std`): Gaussian blur, motion
 //! blur, gamma and pixel dropout, on 8-bit images of interleaved channels, seeded where
-//! random.
+//! random. They degrade an image's pixels; geometry is the camera's.
 
 use crate::remap::ImageMut;
 use crate::{Error, SplitMix64};
 
-/// One transform with its parameters.
+/// One degradation of the paper's Table 1 with its parameters (what the paper calls a
+/// transform; the name says it changes pixels, not geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Transform {
+pub enum Degradation {
     /// Gaussian blur of standard deviation `sigma` pixels (kernel radius `⌈3σ⌉`).
     GaussianBlur {
         /// Standard deviation, pixels.
@@ -32,9 +33,9 @@ pub enum Transform {
     },
 }
 
-/// Which transform [`Transform::random`] draws.
+/// Which transform [`Degradation::random`] draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TransformKind {
+pub enum DegradationKind {
     /// σ uniform in [0.5, 2] px.
     GaussianBlur,
     /// Length uniform in [3, 15] px, any angle.
@@ -45,22 +46,22 @@ pub enum TransformKind {
     Dropout,
 }
 
-impl Transform {
+impl Degradation {
     /// A transform of `kind` with parameters drawn from the documented ranges.
-    pub fn random(kind: TransformKind, rng: &mut SplitMix64) -> Transform {
+    pub fn random(kind: DegradationKind, rng: &mut SplitMix64) -> Degradation {
         let mut uniform = |lo: f64, hi: f64| (lo + (hi - lo) * rng.next_f64()) as f32;
         match kind {
-            TransformKind::GaussianBlur => Transform::GaussianBlur {
+            DegradationKind::GaussianBlur => Degradation::GaussianBlur {
                 sigma: uniform(0.5, 2.0),
             },
-            TransformKind::MotionBlur => Transform::MotionBlur {
+            DegradationKind::MotionBlur => Degradation::MotionBlur {
                 length: uniform(3.0, 15.0),
                 angle_deg: uniform(0.0, 180.0),
             },
-            TransformKind::Gamma => Transform::Gamma {
+            DegradationKind::Gamma => Degradation::Gamma {
                 gamma: 2f32.powf(uniform(-1.0, 1.0)),
             },
-            TransformKind::Dropout => Transform::Dropout {
+            DegradationKind::Dropout => Degradation::Dropout {
                 fraction: uniform(0.01, 0.1),
             },
         }
@@ -87,7 +88,7 @@ impl Transform {
             }
         };
         match *self {
-            Transform::GaussianBlur { sigma } => {
+            Degradation::GaussianBlur { sigma } => {
                 let sigma = positive("sigma", sigma)?;
                 let radius = (3.0 * sigma).ceil() as i32;
                 let weights: Vec<f32> = (-radius..=radius)
@@ -97,7 +98,7 @@ impl Transform {
                 convolve_axis(image, &weights, Axis::Y);
                 Ok(())
             }
-            Transform::MotionBlur { length, angle_deg } => {
+            Degradation::MotionBlur { length, angle_deg } => {
                 let length = positive("length", length)?;
                 if !angle_deg.is_finite() {
                     return Err(Error::invalid("angle_deg", "must be finite"));
@@ -112,7 +113,7 @@ impl Transform {
                     .collect();
                 convolve(image, &taps)
             }
-            Transform::Gamma { gamma } => {
+            Degradation::Gamma { gamma } => {
                 let gamma = positive("gamma", gamma)?;
                 let table: Vec<u8> = (0..256)
                     .map(|v| (255.0 * (v as f32 / 255.0).powf(gamma) + 0.5) as u8)
@@ -122,7 +123,7 @@ impl Transform {
                 });
                 Ok(())
             }
-            Transform::Dropout { fraction } => {
+            Degradation::Dropout { fraction } => {
                 if !(0.0..=1.0).contains(&fraction) {
                     return Err(Error::invalid("fraction", "must lie in [0, 1]"));
                 }
@@ -246,6 +247,14 @@ fn convolve(image: &mut ImageMut<'_, u8>, taps: &[(f32, f32, f32)]) -> Result<()
     }
     Ok(())
 }
+
+/// The old name of [`Degradation`].
+#[deprecated(note = "renamed Degradation: it degrades pixels, it is not a geometric transform")]
+pub type Transform = Degradation;
+
+/// The old name of [`DegradationKind`].
+#[deprecated(note = "renamed DegradationKind")]
+pub type TransformKind = DegradationKind;
 
 #[cfg(test)]
 mod tests {

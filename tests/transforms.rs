@@ -1,6 +1,6 @@
 //! The robustness transforms of the paper's Table 1.
 
-use brown_conrady::{ImageMut, SplitMix64, Transform, TransformKind};
+use brown_conrady::{Degradation, DegradationKind, ImageMut, SplitMix64};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -12,7 +12,7 @@ fn edges() -> Vec<u8> {
         .collect()
 }
 
-fn apply(t: Transform, data: &mut [u8], seed: u64) {
+fn apply(t: Degradation, data: &mut [u8], seed: u64) {
     let mut img = ImageMut {
         data,
         width: W,
@@ -27,7 +27,7 @@ fn apply(t: Transform, data: &mut [u8], seed: u64) {
 fn blurs_spread_edges_along_their_direction_only() {
     let original = edges();
     let mut blurred = original.clone();
-    apply(Transform::GaussianBlur { sigma: 1.5 }, &mut blurred, 0);
+    apply(Degradation::GaussianBlur { sigma: 1.5 }, &mut blurred, 0);
     let at = |img: &[u8], u: u32, v: u32| img[(v * W + u) as usize];
     // Across the vertical edge the step becomes a ramp; far from edges nothing changes.
     assert!(at(&blurred, 31, 30) > 40 && at(&blurred, 31, 30) < 200 && at(&blurred, 32, 30) < 200);
@@ -36,7 +36,7 @@ fn blurs_spread_edges_along_their_direction_only() {
     // A horizontal motion blur smears the vertical edge but keeps the horizontal one sharp.
     let mut moved = original.clone();
     apply(
-        Transform::MotionBlur {
+        Degradation::MotionBlur {
             length: 9.0,
             angle_deg: 0.0,
         },
@@ -47,7 +47,7 @@ fn blurs_spread_edges_along_their_direction_only() {
     assert_eq!((at(&moved, 10, 7), at(&moved, 10, 8)), (200, 40));
     // Zero blur is the identity.
     let mut same = original.clone();
-    apply(Transform::GaussianBlur { sigma: 0.0 }, &mut same, 0);
+    apply(Degradation::GaussianBlur { sigma: 0.0 }, &mut same, 0);
     assert_eq!(same, original);
 }
 
@@ -55,10 +55,10 @@ fn blurs_spread_edges_along_their_direction_only() {
 fn gamma_is_monotone_and_one_is_the_identity() {
     let ramp: Vec<u8> = (0..W * H).map(|i| (i % 256) as u8).collect();
     let mut one = ramp.clone();
-    apply(Transform::Gamma { gamma: 1.0 }, &mut one, 0);
+    apply(Degradation::Gamma { gamma: 1.0 }, &mut one, 0);
     assert_eq!(one, ramp);
     let mut dark = ramp.clone();
-    apply(Transform::Gamma { gamma: 2.0 }, &mut dark, 0);
+    apply(Degradation::Gamma { gamma: 2.0 }, &mut dark, 0);
     assert!(dark.iter().zip(&ramp).all(|(d, r)| d <= r));
     assert_eq!((dark[255], dark[128]), (255, 64));
 }
@@ -67,31 +67,31 @@ fn gamma_is_monotone_and_one_is_the_identity() {
 fn dropout_blackens_the_requested_fraction_deterministically() {
     let white = vec![255u8; (W * H) as usize];
     let (mut a, mut b) = (white.clone(), white.clone());
-    apply(Transform::Dropout { fraction: 0.1 }, &mut a, 7);
-    apply(Transform::Dropout { fraction: 0.1 }, &mut b, 7);
+    apply(Degradation::Dropout { fraction: 0.1 }, &mut a, 7);
+    apply(Degradation::Dropout { fraction: 0.1 }, &mut b, 7);
     assert_eq!(a, b, "same seed, same pixels");
     let dropped = a.iter().filter(|&&v| v == 0).count() as f64 / a.len() as f64;
     assert!((dropped - 0.1).abs() < 0.03, "{dropped}");
     let mut c = white.clone();
-    apply(Transform::Dropout { fraction: 0.1 }, &mut c, 8);
+    apply(Degradation::Dropout { fraction: 0.1 }, &mut c, 8);
     assert_ne!(a, c);
 }
 
 #[test]
 fn random_parameters_are_seeded_and_in_range_and_bad_ones_refused() {
     for kind in [
-        TransformKind::GaussianBlur,
-        TransformKind::MotionBlur,
-        TransformKind::Gamma,
-        TransformKind::Dropout,
+        DegradationKind::GaussianBlur,
+        DegradationKind::MotionBlur,
+        DegradationKind::Gamma,
+        DegradationKind::Dropout,
     ] {
-        let a = Transform::random(kind, &mut SplitMix64::new(1));
-        assert_eq!(a, Transform::random(kind, &mut SplitMix64::new(1)));
+        let a = Degradation::random(kind, &mut SplitMix64::new(1));
+        assert_eq!(a, Degradation::random(kind, &mut SplitMix64::new(1)));
         match a {
-            Transform::GaussianBlur { sigma } => assert!((0.5..=2.0).contains(&sigma)),
-            Transform::MotionBlur { length, .. } => assert!((3.0..=15.0).contains(&length)),
-            Transform::Gamma { gamma } => assert!((0.5..=2.0).contains(&gamma)),
-            Transform::Dropout { fraction } => assert!((0.01..=0.1).contains(&fraction)),
+            Degradation::GaussianBlur { sigma } => assert!((0.5..=2.0).contains(&sigma)),
+            Degradation::MotionBlur { length, .. } => assert!((3.0..=15.0).contains(&length)),
+            Degradation::Gamma { gamma } => assert!((0.5..=2.0).contains(&gamma)),
+            Degradation::Dropout { fraction } => assert!((0.01..=0.1).contains(&fraction)),
         }
     }
     let mut data = edges();
@@ -103,13 +103,13 @@ fn random_parameters_are_seeded_and_in_range_and_bad_ones_refused() {
         channels: 1,
     };
     let rng = &mut SplitMix64::new(0);
-    assert!(Transform::GaussianBlur { sigma: f32::NAN }
+    assert!(Degradation::GaussianBlur { sigma: f32::NAN }
         .apply(&mut img, rng)
         .is_err());
-    assert!(Transform::Gamma { gamma: -1.0 }
+    assert!(Degradation::Gamma { gamma: -1.0 }
         .apply(&mut img, rng)
         .is_err());
-    assert!(Transform::Dropout { fraction: 1.5 }
+    assert!(Degradation::Dropout { fraction: 1.5 }
         .apply(&mut img, rng)
         .is_err());
     let mut short = ImageMut {
@@ -119,7 +119,7 @@ fn random_parameters_are_seeded_and_in_range_and_bad_ones_refused() {
         stride: W as usize,
         channels: 1,
     };
-    assert!(Transform::Gamma { gamma: 1.0 }
+    assert!(Degradation::Gamma { gamma: 1.0 }
         .apply(&mut short, rng)
         .is_err());
 }

@@ -10,7 +10,7 @@ use super::random::Rng;
 use super::render::{RenderOptions, Scene};
 use super::views::{PhotoArtifacts, View};
 use crate::remap::ImageMut;
-use crate::{Camera, Error, ImageSize, Transform};
+use crate::{Camera, Degradation, Error, ImageSize};
 
 /// Which part of the dataset an image belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -167,7 +167,7 @@ impl DatasetConfig {
                 stride: width as usize * 3,
                 channels: 3,
             };
-            Transform::GaussianBlur { sigma }.apply(&mut { view }, post.inner())?;
+            Degradation::GaussianBlur { sigma }.apply(&mut { view }, post.inner())?;
         }
         // Optics first, then the camera's pipeline.
         if self.artifact_share > 0.0 && photo.unit() < self.artifact_share {
