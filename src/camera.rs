@@ -77,7 +77,7 @@ impl ImageSize {
 
     /// The centres of the four corner pixels: top left, top right, bottom left, bottom
     /// right.
-    #[cfg(feature = "std")]
+    #[cfg(any(feature = "refine", feature = "synth"))]
     pub(crate) fn corner_pixels(&self) -> [glam::DVec2; 4] {
         self.corner_pixels_of::<f64>()
     }

@@ -336,7 +336,7 @@ impl<T: Real> Camera<T> {
     }
 }
 
-#[cfg(feature = "std")]
+#[cfg(any(feature = "refine", feature = "synth"))]
 impl Camera<f64> {
     /// Whether the valid domain holds the image grown by `margin` pixels on every side.
     pub(crate) fn covers_with_margin(&self, size: ImageSize, margin: u32) -> bool {

@@ -1,4 +1,4 @@
-//! 8-bit interleaved samples to one gray plane (feature `std`).
+//! 8-bit interleaved samples to one gray plane (for the refinement and the estimator).
 
 use crate::remap::check_layout;
 use crate::{Error, ImageSize};
@@ -40,6 +40,7 @@ pub(crate) fn luma_from_u8(
 }
 
 /// [`luma_from_u8`] for an `image` crate image (any colour type, via 8-bit RGB).
+#[cfg(feature = "image")]
 pub(crate) fn luma_from_image(image: &image::DynamicImage) -> Result<(Vec<f32>, ImageSize), Error> {
     let rgb = image.to_rgb8();
     let (w, h) = rgb.dimensions();

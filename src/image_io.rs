@@ -1,4 +1,4 @@
-//! Conveniences for the `image` crate (feature `std`): undistort or distort a whole
+//! Conveniences for the `image` crate (feature `image`): undistort or distort a whole
 //! [`image::DynamicImage`] in one call.
 
 use image::{DynamicImage, ImageBuffer, Pixel};

@@ -73,9 +73,9 @@ mod domain;
 mod error;
 #[cfg(feature = "onnx")]
 pub mod estimator;
-#[cfg(feature = "std")]
+#[cfg(feature = "refine")]
 mod gray;
-#[cfg(feature = "std")]
+#[cfg(feature = "image")]
 mod image_io;
 mod inverse;
 mod maps;
@@ -89,22 +89,22 @@ mod ranges;
 mod real;
 #[cfg(feature = "std")]
 mod record;
-#[cfg(feature = "std")]
+#[cfg(feature = "refine")]
 pub mod refine;
 mod remap;
 mod sampler;
-#[cfg(feature = "std")]
+#[cfg(feature = "synth")]
 pub mod synth;
-#[cfg(feature = "std")]
+#[cfg(feature = "synth")]
 mod transforms;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
 pub use domain::SCALE_INTO_DOMAIN_TOLERANCE;
 pub use error::Error;
-/// The `image` crate, re-exported (feature `std`).
-#[cfg(feature = "std")]
+/// The `image` crate, re-exported (feature `image`).
+#[cfg(feature = "image")]
 pub use image;
-#[cfg(feature = "std")]
+#[cfg(feature = "image")]
 pub use image_io::{decode_image, distort_image, open_image, remap_buffer, undistort_image};
 pub use inverse::{BatchReport, Criteria, Undistortion};
 pub use maps::{OutputCamera, FIXED_BITS};
@@ -136,7 +136,7 @@ pub use remap::{
 #[cfg(feature = "std")]
 pub use remap::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
-#[cfg(feature = "std")]
+#[cfg(feature = "synth")]
 #[allow(deprecated)]
 pub use transforms::{Degradation, DegradationKind, Transform, TransformKind};
 

@@ -7,8 +7,8 @@ use crate::Real;
 /// where `free` is true (the others of `x` are 0 and their rows and columns are ignored).
 /// `None` when that part of `a` is not numerically positive definite (a pivot not above 0,
 /// NaN included) or the solution is not finite. (Its users, the refinement and the lens
-/// table, need `std`.)
-#[cfg(feature = "std")]
+/// table, features `refine` and `synth`.)
+#[cfg(any(feature = "refine", feature = "synth"))]
 pub(crate) fn cholesky_solve<const N: usize>(
     a: &[[f64; N]; N],
     b: &[f64; N],
@@ -95,7 +95,7 @@ pub(crate) fn ceil<T: Real>(v: T) -> T {
 mod tests {
     use super::*;
 
-    #[cfg(feature = "std")]
+    #[cfg(any(feature = "refine", feature = "synth"))]
     #[test]
     fn cholesky_solves_the_free_part_and_refuses_what_is_not_positive_definite() {
         let a = [[4.0, 2.0, 0.6], [2.0, 5.0, 1.0], [0.6, 1.0, 3.0]];

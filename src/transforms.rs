@@ -1,4 +1,4 @@
-//! The robustness transforms of the paper's Table 1 (feature `std`): Gaussian blur, motion
+//! The robustness transforms of the paper's Table 1 (feature `synth`): Gaussian blur, motion
 //! blur, gamma and pixel dropout, on 8-bit images of interleaved channels, seeded where
 //! random. They degrade an image's pixels; geometry is the camera's.
 

@@ -1,4 +1,4 @@
-//! Plumb-line refinement (feature `std`): the straight lines of the scene, seen through the
+//! Plumb-line refinement (feature `refine`): the straight lines of the scene, seen through the
 //! lens, make a first estimate of the camera (the network's, say) exact.
 //!
 //! 1. Edge points with sub-pixel positions along the exact gradient direction; those on or
@@ -45,7 +45,9 @@ mod solve;
 
 use glam::DVec2;
 
-use crate::gray::{luma_from_image, luma_from_u8};
+#[cfg(feature = "image")]
+use crate::gray::luma_from_image;
+use crate::gray::luma_from_u8;
 use crate::{Camera, Criteria, Distortion, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
 use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
@@ -286,10 +288,11 @@ pub fn refine_u8(
     refine_gray(initial, &gray, size, options)
 }
 
-/// [`refine_u8`] for an `image` crate image.
+/// [`refine_u8`] for an `image` crate image (feature `image`).
 ///
 /// # Errors
 /// As [`refine_u8`].
+#[cfg(feature = "image")]
 pub fn refine_image(
     initial: &Camera<f64>,
     image: &image::DynamicImage,

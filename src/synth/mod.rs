@@ -1,4 +1,4 @@
-//! Synthetic calibration data (feature `std`): procedural city scenes rendered through
+//! Synthetic calibration data (feature `synth`): procedural city scenes rendered through
 //! known Brown-Conrady cameras, as the paper trains on.
 //!
 //! A dataset is a [`DatasetConfig`] (size, seed, camera ranges, render options); image
