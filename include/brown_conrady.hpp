@@ -87,6 +87,13 @@ template <typename T> struct image_view {
 };
 template <typename T> using const_image_view = image_view<const T>;
 
+namespace detail {
+/// Entries a map of width x height spans with rows `stride` apart (0: the width).
+inline std::size_t map_entries(std::uint32_t width, std::uint32_t height, std::size_t stride) noexcept {
+    return width && height ? (std::size_t(height) - 1) * (stride ? stride : width) + width : 0;
+}
+}  // namespace detail
+
 /// A float map pair (OpenCV's CV_32FC1 map1/map2) in the caller's memory: entry
 /// v * stride + u of x and y is pixel (u, v)'s; stride counts entries (0: the width).
 template <typename F> struct basic_float_map_view {
@@ -95,9 +102,7 @@ template <typename F> struct basic_float_map_view {
     std::uint32_t width = 0, height = 0;
     std::size_t stride = 0;
     /// Entries one plane spans: (height - 1) * stride + width.
-    std::size_t entries() const noexcept {
-        return width && height ? (std::size_t(height) - 1) * (stride ? stride : width) + width : 0;
-    }
+    std::size_t entries() const noexcept { return detail::map_entries(width, height, stride); }
 };
 using float_map_view = basic_float_map_view<float>;
 using const_float_map_view = basic_float_map_view<const float>;
@@ -109,9 +114,8 @@ template <typename I, typename U> struct basic_fixed_map_view {
     U* frac = nullptr;
     std::uint32_t width = 0, height = 0;
     std::size_t stride = 0;
-    std::size_t entries() const noexcept {
-        return width && height ? (std::size_t(height) - 1) * (stride ? stride : width) + width : 0;
-    }
+    /// Pixels one map spans (xy holds two values per pixel).
+    std::size_t entries() const noexcept { return detail::map_entries(width, height, stride); }
 };
 using fixed_map_view = basic_fixed_map_view<std::int16_t, std::uint16_t>;
 using const_fixed_map_view = basic_fixed_map_view<const std::int16_t, const std::uint16_t>;

@@ -25,7 +25,7 @@ pub struct CameraRecord {
     pub size: ImageSize,
 }
 
-/// The keys a record must have, in the order it writes them (after `width`, `height` and
+/// The camera's keys, in the order a record writes them (after `width`, `height` and
 /// `hfov_deg`).
 const CAMERA_KEYS: [&str; 9] = ["fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"];
 
@@ -41,65 +41,42 @@ impl CameraRecord {
     ///
     /// # Errors
     /// [`Error::InvalidArgument`] naming the key that is missing (a size or intrinsic), not
-    /// a number, or (for `width` and `height`) not a positive integer; naming `json` for text that is not one
-    /// JSON object; and the camera's own errors for values it refuses (a focal length not
+    /// a number, or (for `width` and `height`) not a positive integer; naming `json` for
+    /// text that is not one JSON object; and the camera's own errors for values it refuses (a focal length not
     /// above zero, say).
     pub fn from_json(text: &str) -> Result<Self, Error> {
         let fields = Parser::new(text).object_numbers()?;
-        let get = |key: &'static str| {
-            fields
-                .iter()
-                .find(|(k, _)| k == key)
-                .map(|&(_, v)| v)
-                .ok_or(Error::invalid(key, "is missing"))?
-                .ok_or(Error::invalid(key, "is not a number"))
-        };
+        // The value of `key`, or `default` where it is absent (an error where there is none).
+        let number =
+            |key: &'static str, default: Option<f64>| match fields.iter().find(|(k, _)| k == key) {
+                Some(&(_, Some(v))) => Ok(v),
+                Some(&(_, None)) => Err(Error::invalid(key, "is not a number")),
+                None => default.ok_or(Error::invalid(key, "is missing")),
+            };
         let side = |key: &'static str| {
-            let v = get(key)?;
+            let v = number(key, None)?;
             if v.fract() == 0.0 && v >= 1.0 && v <= f64::from(u32::MAX) {
                 Ok(v as u32)
             } else {
                 Err(Error::invalid(key, "must be a positive integer"))
             }
         };
+        let size = ImageSize::new(side("width")?, side("height")?)?;
         // A coefficient that is absent is 0: a camera file for a one-coefficient lens may
         // leave out the others.
-        let coefficient = |key: &'static str| match get(key) {
-            Err(Error::InvalidArgument {
-                reason: "is missing",
-                ..
-            }) => Ok(0.0),
-            other => other,
-        };
-        let size = ImageSize::new(side("width")?, side("height")?)?;
-        let [fx, fy, cx, cy] = [
-            CAMERA_KEYS[0],
-            CAMERA_KEYS[1],
-            CAMERA_KEYS[2],
-            CAMERA_KEYS[3],
-        ]
-        .map(&get);
-        let [k1, k2, k3, p1, p2] = [
-            CAMERA_KEYS[4],
-            CAMERA_KEYS[5],
-            CAMERA_KEYS[6],
-            CAMERA_KEYS[7],
-            CAMERA_KEYS[8],
-        ]
-        .map(coefficient);
         let camera = Camera::new(
             Intrinsics {
-                fx: fx?,
-                fy: fy?,
-                cx: cx?,
-                cy: cy?,
+                fx: number("fx", None)?,
+                fy: number("fy", None)?,
+                cx: number("cx", None)?,
+                cy: number("cy", None)?,
             },
             Distortion {
-                k1: k1?,
-                k2: k2?,
-                k3: k3?,
-                p1: p1?,
-                p2: p2?,
+                k1: number("k1", Some(0.0))?,
+                k2: number("k2", Some(0.0))?,
+                k3: number("k3", Some(0.0))?,
+                p1: number("p1", Some(0.0))?,
+                p2: number("p2", Some(0.0))?,
             },
         )?;
         Ok(CameraRecord { camera, size })

@@ -169,6 +169,21 @@ pub(crate) unsafe fn photo<'a>(
     unsafe { slice(pixels, len, "pixels") }
 }
 
+/// The row stride of a map for a `width × height` destination (`map_stride` 0 means
+/// `width`) and the entries one plane of it spans.
+pub(crate) fn map_extent(
+    width: u32,
+    height: u32,
+    map_stride: usize,
+) -> Result<(usize, usize), Failure> {
+    let stride = if map_stride == 0 {
+        width as usize
+    } else {
+        map_stride
+    };
+    Ok((stride, brown_conrady::map_entries(width, height, stride)?))
+}
+
 /// The size in bytes of `len` elements, if it fits an `isize`.
 pub(crate) fn checked_bytes<T>(len: usize, name: &str) -> Result<usize, Failure> {
     len.checked_mul(size_of::<T>())

@@ -1,9 +1,9 @@
 //! Undistortion and distortion maps, and the 8-bit remap calls kept from the first ABI.
 
-use brown_conrady::{map_entries, Camera, ImageSize, OutputCamera};
+use brown_conrady::{Camera, ImageSize, OutputCamera};
 
 use crate::guard::{
-    boundary, checked_bytes, ensure_disjoint, input, output, slice, slice_mut, Failure,
+    boundary, checked_bytes, ensure_disjoint, input, map_extent, output, slice, slice_mut, Failure,
 };
 use crate::remap::{bc_image, bc_pixel_type, bc_remap, bc_remap_options};
 use crate::{bc_camera, bc_status};
@@ -48,12 +48,7 @@ fn map_layout(
     len: usize,
 ) -> Result<(ImageSize, usize, usize), Failure> {
     let size = ImageSize::new(width, height)?;
-    let stride = if map_stride == 0 {
-        width as usize
-    } else {
-        map_stride
-    };
-    let needed = map_entries(width, height, stride)?;
+    let (stride, needed) = map_extent(width, height, map_stride)?;
     if len < needed {
         return Err(brown_conrady::Error::BufferTooSmall {
             needed,

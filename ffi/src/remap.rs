@@ -4,12 +4,13 @@
 use core::ffi::c_void;
 
 use brown_conrady::{
-    image_samples, map_entries, remap_from_parallel, Border, ImageMut, ImageRef, Interpolation,
-    Mesh, MeshFormat, MeshGrid, Sample, SourceMap,
+    image_samples, remap_from_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh,
+    MeshFormat, MeshGrid, Sample, SourceMap,
 };
 
 use crate::guard::{
-    boundary, checked_bytes, decode, ensure_disjoint, input, output, slice, slice_mut, Failure,
+    boundary, checked_bytes, decode, ensure_disjoint, input, map_extent, output, slice, slice_mut,
+    Failure,
 };
 use crate::mesh::mesh_format;
 use crate::{bc_mesh_format_value, bc_status};
@@ -278,12 +279,8 @@ unsafe fn remap_typed<S: Sample + Send + Sync>(
 /// `dst` points to a `bc_image` (NULL is an error).
 unsafe fn map_layout(dst: *const bc_image, map_stride: usize) -> Result<(usize, usize), Failure> {
     let d = input!(dst);
-    let stride = if map_stride == 0 {
-        d.width as usize
-    } else {
-        map_stride
-    };
-    Ok((map_entries(d.width, d.height, stride)?, stride))
+    let (stride, n) = map_extent(d.width, d.height, map_stride)?;
+    Ok((n, stride))
 }
 
 /// Remaps an image through float maps: `dst(u, v) = src(map_x[i], map_y[i])` with
