@@ -79,17 +79,17 @@ fn sigma_json(sigma: &[f64; 8], size: ImageSize) -> serde_json::Value {
     json!({
         "hfov_deg": sigma[0].to_degrees(),
         "k1": sigma[1], "k2": sigma[2], "k3": sigma[3], "p1": sigma[4], "p2": sigma[5],
-        "cx": sigma[6] * f64::from(size.width), "cy": sigma[7] * f64::from(size.height),
+        "cx": sigma[6] * f64::from(size.width()), "cy": sigma[7] * f64::from(size.height()),
     })
 }
 
 fn describe(label: &str, camera: &Camera<f64>, size: ImageSize) {
     let k = camera.intrinsics();
     let d = camera.distortion();
-    println!("{label}: {}x{} px", size.width, size.height);
+    println!("{label}: {}x{} px", size.width(), size.height());
     println!(
         "  H-FOV {:.2} deg, fx = fy = {:.2} px",
-        camera.hfov_deg(size.width),
+        camera.hfov_deg(size.width()),
         k.fx
     );
     println!("  principal point ({:.2}, {:.2}) px", k.cx, k.cy);

@@ -66,7 +66,7 @@ fn ramp(t: f64) -> Rgb<u8> {
 /// The heat map above a plot of the top, middle and bottom rows.
 fn picture(errors: &[f64], size: ImageSize) -> RgbImage {
     const PLOT: u32 = 200;
-    let (w, h) = (size.width, size.height);
+    let (w, h) = (size.width(), size.height());
     let max = errors.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
     let mut img = RgbImage::from_pixel(w, h + PLOT, Rgb([255, 255, 255]));
     for (i, &e) in errors.iter().enumerate() {
@@ -96,7 +96,7 @@ fn run(o: &Options) -> Result<(), String> {
     let p = line_profiles(&errors, size).map_err(|e| e.to_string())?;
     if o.json {
         let out = json!({
-            "width": size.width, "height": size.height,
+            "width": size.width(), "height": size.height(),
             "top": [p.top.min, p.top.max], "middle": [p.middle.min, p.middle.max], "bottom": [p.bottom.min, p.bottom.max],
             "invalid_fraction": summary.invalid_fraction, "mean": summary.mean, "max": summary.max,
         });
@@ -104,7 +104,8 @@ fn run(o: &Options) -> Result<(), String> {
     } else {
         println!(
             "error map {}×{} (distance / width):",
-            size.width, size.height
+            size.width(),
+            size.height()
         );
         println!(
             "  mean {:.3e}, max {:.3e}, invalid pixels {:.2} %",

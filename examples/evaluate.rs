@@ -154,14 +154,14 @@ fn run(o: &Options) -> Result<(), String> {
                     };
                     t.apply(&mut view, &mut rng).map_err(|e| e.to_string())?;
                 }
-                let (raw, stride) = (pixels.as_raw(), size.width as usize * 3);
+                let (raw, stride) = (pixels.as_raw(), size.width() as usize * 3);
                 let estimate = if o.refine && kind.is_none() {
                     let clock = std::time::Instant::now();
                     let r = estimator
                         .estimate_refined_u8(
                             raw,
-                            size.width,
-                            size.height,
+                            size.width(),
+                            size.height(),
                             stride,
                             3,
                             &RefineOptions {
@@ -182,7 +182,7 @@ fn run(o: &Options) -> Result<(), String> {
                     r.network
                 } else {
                     estimator
-                        .estimate_u8(raw, size.width, size.height, stride, 3)
+                        .estimate_u8(raw, size.width(), size.height(), stride, 3)
                         .map_err(|e| format!("{file}: {e}"))?
                 };
                 *slot += norm
@@ -332,11 +332,9 @@ fn add_error_map(
 ) -> Result<f64, String> {
     let mut errors = vec![0.0; size.pixel_count()];
     let summary = error_map(truth, estimate, size, &mut errors).map_err(|e| e.to_string())?;
-    let entry = match maps.entry((size.width, size.height)) {
+    let entry = match maps.entry((size.width(), size.height())) {
         std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-        std::collections::btree_map::Entry::Vacant(e) => {
-            e.insert(MeanMap::new(size).map_err(|e| e.to_string())?)
-        }
+        std::collections::btree_map::Entry::Vacant(e) => e.insert(MeanMap::new(size)),
     };
     entry.add(&errors).map_err(|e| e.to_string())?;
     Ok(summary.mean)

@@ -265,8 +265,8 @@ fn run(options: &Options) -> Result<(), String> {
     if !options.quiet {
         eprintln!(
             "wrote {total} images ({}x{}) and {} in {seconds:.2} s: {:.1} images/s on {} threads",
-            options.config.size.width,
-            options.config.size.height,
+            options.config.size.width(),
+            options.config.size.height(),
             labels_path.display(),
             total as f64 / seconds.max(1e-9),
             options.jobs

@@ -114,7 +114,7 @@ fn case(
         ImageSize::new(1280, 720)
     }
     .map_err(|e| e.to_string())?;
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let hfov = uniform(45.0, 100.0);
     let (cx, cy) = (
         0.5 * (w - 1.0) + uniform(-0.02, 0.02) * w,
@@ -155,14 +155,14 @@ type Guess = (f64, f64, Camera<f64>, MeanMap);
 
 /// The fixed guesses for images of `size`, their sums zeroed.
 fn fixed_guesses(size: ImageSize) -> Result<Vec<Guess>, String> {
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let mut guesses = Vec::new();
     for hfov in [50.0, 60.0, 70.0, 80.0, 90.0] {
         let pinhole = Camera::from_hfov(hfov, size, 0.5 * (w - 1.0), 0.5 * (h - 1.0))
             .map_err(|e| e.to_string())?;
         for corner in [0.01, 0.02, 0.03, 0.04] {
             let camera = barrel_lens(&pinhole, size, corner, 0).map_err(|e| e.to_string())?;
-            let mean = MeanMap::new(size).map_err(|e| e.to_string())?;
+            let mean = MeanMap::new(size);
             guesses.push((hfov, corner, camera, mean));
         }
     }
@@ -234,7 +234,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 std::fs::write(&path, file).map_err(|e| format!("{}: {e}", path.display()))?;
             }
             let s = ImageSize::new(image.width(), image.height()).map_err(|e| e.to_string())?;
-            let (w, h) = (s.width, s.height);
+            let (w, h) = (s.width(), s.height());
             size = Some(s);
             let k = truth.intrinsics();
             let zero = Camera::from_hfov(
@@ -281,9 +281,9 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     continue;
                 };
                 error_map(&truth, &first, s, &mut errors).map_err(|e| e.to_string())?;
-                let new_map = || MeanMap::new(s).map_err(|e| e.to_string());
+                let new_map = || MeanMap::new(s);
                 if tally.before.is_none() {
-                    tally.before = Some(new_map()?);
+                    tally.before = Some(new_map());
                 }
                 if let Some(before) = &mut tally.before {
                     before.add(&errors).map_err(|e| e.to_string())?;
@@ -291,7 +291,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 let first_error = worst_line(&errors, s)?;
                 error_map(&truth, &r.camera, s, &mut errors).map_err(|e| e.to_string())?;
                 if tally.after.is_none() {
-                    tally.after = Some(new_map()?);
+                    tally.after = Some(new_map());
                 }
                 if let Some(after) = &mut tally.after {
                     after.add(&errors).map_err(|e| e.to_string())?;

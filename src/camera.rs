@@ -35,13 +35,11 @@ pub struct Distortion<T: Real = f64> {
     pub p2: T,
 }
 
-/// An image size in pixels; both sides must be non-zero.
+/// An image size in pixels, both sides non-zero: valid by construction ([`ImageSize::new`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ImageSize {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
+    width: u32,
+    height: u32,
 }
 
 impl ImageSize {
@@ -50,22 +48,33 @@ impl ImageSize {
     /// # Errors
     /// [`Error::InvalidArgument`] when a side is zero.
     pub fn new(width: u32, height: u32) -> Result<Self, Error> {
-        let size = ImageSize { width, height };
-        size.validate()?;
-        Ok(size)
-    }
-
-    /// Checks that both sides are non-zero.
-    ///
-    /// # Errors
-    /// [`Error::InvalidArgument`] naming the zero side.
-    pub fn validate(&self) -> Result<(), Error> {
-        if self.width == 0 {
+        if width == 0 {
             return Err(Error::invalid("width", "must be greater than zero"));
         }
-        if self.height == 0 {
+        if height == 0 {
             return Err(Error::invalid("height", "must be greater than zero"));
         }
+        Ok(ImageSize { width, height })
+    }
+
+    /// Width, pixels (non-zero).
+    #[must_use]
+    pub const fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height, pixels (non-zero).
+    #[must_use]
+    pub const fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Always `Ok`: an `ImageSize` is valid by construction.
+    ///
+    /// # Errors
+    /// None.
+    #[deprecated(note = "an ImageSize is valid by construction (ImageSize::new checks it)")]
+    pub fn validate(&self) -> Result<(), Error> {
         Ok(())
     }
 
@@ -175,13 +184,12 @@ impl<T: Real> Camera<T> {
     /// `fx = fy = (width / 2) / tan(hfov / 2)`.
     ///
     /// # Errors
-    /// [`Error::InvalidArgument`] when `hfov_deg` is not inside (0°, 180°), the size has a
-    /// zero side, or a value is not finite.
+    /// [`Error::InvalidArgument`] when `hfov_deg` is not inside (0°, 180°) or a value is not
+    /// finite.
     ///
     /// See also [`Camera::hfov_deg`], the way back.
     pub fn from_hfov(hfov_deg: T, size: ImageSize, cx: T, cy: T) -> Result<Self, Error> {
         ensure_finite("hfov_deg", hfov_deg)?;
-        size.validate()?;
         if !(hfov_deg > T::ZERO && hfov_deg < T::from_f64(180.0)) {
             return Err(Error::invalid(
                 "hfov_deg",

@@ -215,9 +215,6 @@ impl<T: Real> Camera<T> {
     /// without solving the border.
     #[must_use]
     pub fn image_in_domain(&self, size: ImageSize) -> bool {
-        if size.validate().is_err() {
-            return false;
-        }
         self.corners_inside_inner_disk(size) || self.border_undistorts(size)
     }
 
@@ -306,9 +303,9 @@ impl<T: Real> Camera<T> {
     /// (a network's, say) whose distortion folds inside the image.
     ///
     /// # Errors
-    /// [`crate::Error::InvalidArgument`] for a zero size.
+    /// [`crate::Error::InvalidArgument`] when a scaled coefficient is not finite (it cannot be
+    /// for a valid camera: kept for the signature).
     pub fn scaled_into_domain(&self, size: ImageSize) -> Result<(Camera<T>, T), crate::Error> {
-        size.validate()?;
         if self.image_in_domain(size) {
             return Ok((*self, T::ONE));
         }
@@ -363,8 +360,8 @@ impl Camera<f64> {
         )
         .ok()?;
         let grown = ImageSize::new(
-            size.width.checked_add(2 * margin)?,
-            size.height.checked_add(2 * margin)?,
+            size.width().checked_add(2 * margin)?,
+            size.height().checked_add(2 * margin)?,
         )
         .ok()?;
         Some((shifted, grown))
@@ -384,7 +381,7 @@ pub const SCALE_INTO_DOMAIN_TOLERANCE: f64 = 1e-3;
 
 /// Every pixel centre on the border of an image, each once.
 pub(crate) fn border_pixels<T: Real>(size: ImageSize) -> impl Iterator<Item = T::Vec2> {
-    let (w, h) = (size.width, size.height);
+    let (w, h) = (size.width(), size.height());
     let at = |u: u32, v: u32| T::vec2(T::from_u32(u), T::from_u32(v));
     let top_bottom = (0..w).flat_map(move |u| {
         let bottom = if h > 1 { Some(at(u, h - 1)) } else { None };
@@ -462,7 +459,7 @@ mod tests {
         for _ in 0..3000 {
             let size =
                 ImageSize::new(uniform(16.0, 120.0) as u32, uniform(16.0, 120.0) as u32).unwrap();
-            let (w, h) = (f64::from(size.width), f64::from(size.height));
+            let (w, h) = (f64::from(size.width()), f64::from(size.height()));
             let f = 0.5 * w / (0.5 * uniform(30.0, 150.0)).to_radians().tan();
             let t = |v: f64| T::from_f64(v);
             let Ok(camera) = Camera::new(

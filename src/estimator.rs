@@ -324,7 +324,7 @@ impl Estimator {
         let s = self.info.size_scale;
         let (raw, raw_sigma) = self.run_network_with_sigma(
             &input,
-            [size.width as f32 / s[0], size.height as f32 / s[1]],
+            [size.width() as f32 / s[0], size.height() as f32 / s[1]],
         )?;
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
@@ -363,7 +363,7 @@ pub fn preprocess(
     channels: u32,
     info: &ModelInfo,
 ) -> Result<Vec<f32>, Error> {
-    let (gray, size) = luma_from_u8(pixels, size.width, size.height, stride, channels)?;
+    let (gray, size) = luma_from_u8(pixels, size.width(), size.height(), stride, channels)?;
     Ok(network_input(&gray, size, info))
 }
 
@@ -376,7 +376,7 @@ pub const LETTERBOX_PAD: f32 = 0.5;
 /// does the same.
 #[must_use]
 pub fn letterbox_placement(size: ImageSize, info: &ModelInfo) -> (usize, usize, usize, usize) {
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let (ow, oh) = (info.input_width as usize, info.input_height as usize);
     let scale = (ow as f64 / w).min(oh as f64 / h);
     let side = |v: f64, max: usize| ((v * scale + 0.5).floor() as usize).clamp(1, max);
@@ -386,7 +386,7 @@ pub fn letterbox_placement(size: ImageSize, info: &ModelInfo) -> (usize, usize, 
 
 /// A luma plane box-filtered down to the model's input, scaled to `[0, 1]`.
 fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
-    let (w, h) = (size.width as usize, size.height as usize);
+    let (w, h) = (size.width() as usize, size.height() as usize);
     let (ow, oh) = (info.input_width as usize, info.input_height as usize);
     let (x0, y0, cw, ch) = if info.letterbox {
         letterbox_placement(size, info)

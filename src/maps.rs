@@ -124,8 +124,7 @@ fn invert3<T: Real>(m: &[[T; 3]; 3]) -> Option<[[T; 3]; 3]> {
 /// Checks a map pair of `size`, rows `stride` entries apart, against the lengths of its two
 /// planes; returns the entries one plane spans.
 fn map_len(size: ImageSize, stride: usize, map_x: usize, map_y: usize) -> Result<usize, Error> {
-    size.validate()?;
-    let n = crate::remap::map_entries(size.width, size.height, stride)?;
+    let n = crate::remap::map_entries(size.width(), size.height(), stride)?;
     ensure_capacity(n, map_x)?;
     ensure_capacity(n, map_y)?;
     Ok(n)
@@ -138,7 +137,7 @@ impl<T: Real> Camera<T> {
     /// gets a finite position (which may lie outside the source image).
     ///
     /// # Errors
-    /// [`Error::InvalidArgument`] for a zero size or a bad output camera (non-finite, focal
+    /// [`Error::InvalidArgument`] for a bad output camera (non-finite, focal
     /// lengths not above zero, singular rotation); [`Error::BufferTooSmall`] when a map holds
     /// fewer than `width · height` entries.
     pub fn undistort_map(
@@ -148,7 +147,7 @@ impl<T: Real> Camera<T> {
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<(), Error> {
-        undistort_map_dispatched(self, output, size, size.width as usize, map_x, map_y)
+        undistort_map_dispatched(self, output, size, size.width() as usize, map_x, map_y)
     }
 
     /// [`Camera::undistort_map`] into maps whose rows are `stride` entries apart (a view into
@@ -182,7 +181,7 @@ impl<T: Real> Camera<T> {
         xy: &mut [i16],
         frac: &mut [u16],
     ) -> Result<(), Error> {
-        self.undistort_map_fixed_strided(output, size, size.width as usize, xy, frac)
+        self.undistort_map_fixed_strided(output, size, size.width() as usize, xy, frac)
     }
 
     /// [`Camera::undistort_map_fixed`] into maps whose rows are `stride` pixels apart:
@@ -215,7 +214,7 @@ impl<T: Real> Camera<T> {
         xy: &mut [i32],
         frac: &mut [u16],
     ) -> Result<(), Error> {
-        fixed_map_dispatched(self, output, size, size.width as usize, xy, frac, |v| v)
+        fixed_map_dispatched(self, output, size, size.width() as usize, xy, frac, |v| v)
     }
 
     /// Calls `write(index, us, vs)` with the source positions of the output pixels from
@@ -248,12 +247,12 @@ impl<T: Real> Camera<T> {
         stride: usize,
         write: &mut impl FnMut(usize, &[T], &[T]),
     ) {
-        let width = size.width as usize;
+        let width = size.width() as usize;
         let mut lane_offsets = [T::ZERO; LANES];
         for (k, o) in lane_offsets.iter_mut().enumerate() {
             *o = T::from_usize(k);
         }
-        for row in 0..size.height as usize {
+        for row in 0..size.height() as usize {
             let v = T::from_usize(row);
             for start in (0..width).step_by(LANES) {
                 let u0 = T::from_usize(start);
@@ -300,7 +299,7 @@ impl<T: Real> Camera<T> {
         map_x: &mut [f32],
         map_y: &mut [f32],
     ) -> Result<BatchReport<T>, Error> {
-        self.distort_map_strided(source, size, size.width as usize, map_x, map_y)
+        self.distort_map_strided(source, size, size.width() as usize, map_x, map_y)
     }
 
     /// [`Camera::distort_map`] into maps whose rows are `stride` entries apart, as
@@ -322,9 +321,9 @@ impl<T: Real> Camera<T> {
         let project = source.ray_to_pixel()?;
         let criteria = Criteria::default();
         let mut report = BatchReport::default();
-        let width = size.width as usize;
+        let width = size.width() as usize;
         let mut block = [T::vec2(T::ZERO, T::ZERO); BLOCK];
-        for row in 0..size.height as usize {
+        for row in 0..size.height() as usize {
             for start in (0..width).step_by(BLOCK) {
                 let len = BLOCK.min(width - start);
                 let points = &mut block[..len];

@@ -65,13 +65,12 @@ impl MeshGrid {
     /// [`MeshGrid::of`], checked.
     ///
     /// # Errors
-    /// [`Error::InvalidArgument`] for a zero size or `step_log2 > MAX_STEP_LOG2`.
+    /// [`Error::InvalidArgument`] for `step_log2 > MAX_STEP_LOG2`.
     pub fn new(size: ImageSize, step_log2: u32) -> Result<MeshGrid, Error> {
-        size.validate()?;
         if step_log2 > MAX_STEP_LOG2 {
             return Err(Error::invalid("step_log2", "must be at most 10"));
         }
-        Ok(MeshGrid::of(size.width, size.height, step_log2))
+        Ok(MeshGrid::of(size.width(), size.height(), step_log2))
     }
 
     /// [`MeshGrid::new`] for a table of `format`, whose hardware may fix the step: a DW100
@@ -433,10 +432,10 @@ impl<T: Real> Camera<T> {
         let ray = output.pixel_to_ray()?;
         // The positions remap_mesh samples at, segment by segment, against the exact map.
         let (mut max_px, mut sum) = (T::ZERO, T::ZERO);
-        let width = size.width as usize;
+        let width = size.width() as usize;
         let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
         let mut vertices = SegmentVertices::new();
-        for v in 0..size.height as usize {
+        for v in 0..size.height() as usize {
             for u0 in (0..width).step_by(SEGMENT) {
                 let len = SEGMENT.min(width - u0);
                 vertices.row_sources(mesh, v, u0, &mut xs[..len], &mut ys[..len]);
@@ -592,12 +591,12 @@ mod tests {
             })
             .unwrap();
         let output = OutputCamera::same_as(&camera);
-        let (w, h) = (size.width as usize, size.height as usize);
+        let (w, h) = (size.width() as usize, size.height() as usize);
         let src_data: Vec<u8> = (0..w * h).map(|i| ((i * 31) ^ (i / 5)) as u8).collect();
         let src = ImageRef {
             data: &src_data,
-            width: size.width,
-            height: size.height,
+            width: size.width(),
+            height: size.height(),
             stride: w,
             channels: 1,
         };
@@ -612,8 +611,8 @@ mod tests {
                 let mut out = vec![0u8; w * h];
                 let mut dst = ImageMut {
                     data: &mut out,
-                    width: size.width,
-                    height: size.height,
+                    width: size.width(),
+                    height: size.height(),
                     stride: w,
                     channels: 1,
                 };
@@ -653,8 +652,8 @@ mod tests {
             let mut vertices = SegmentVertices::new();
             let (mut xs, mut ys) = ([0f32; SEGMENT], [0f32; SEGMENT]);
             for v in [0usize, 1, 17, 39] {
-                for u0 in (0..size.width as usize).step_by(SEGMENT) {
-                    let len = SEGMENT.min(size.width as usize - u0);
+                for u0 in (0..size.width() as usize).step_by(SEGMENT) {
+                    let len = SEGMENT.min(size.width() as usize - u0);
                     vertices.row_sources(&mesh, v, u0, &mut xs[..len], &mut ys[..len]);
                     for j in 0..len {
                         let (x, y) = interpolated(&mesh, u0 + j, v);

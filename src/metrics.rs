@@ -64,16 +64,13 @@ pub struct MeanMap {
 #[cfg(feature = "std")]
 impl MeanMap {
     /// An empty mean map for images of `size`.
-    ///
-    /// # Errors
-    /// [`Error::InvalidArgument`] for a zero size.
-    pub fn new(size: ImageSize) -> Result<Self, Error> {
-        size.validate()?;
-        Ok(MeanMap {
+    #[must_use]
+    pub fn new(size: ImageSize) -> Self {
+        MeanMap {
             size,
             sum: vec![0.0; size.pixel_count()],
             count: 0,
-        })
+        }
     }
 
     /// Adds one error map ([`error_map`]'s, of this size).
@@ -123,22 +120,21 @@ const BLOCK: usize = 64;
 /// `width · height` entries) and returns its summary.
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a zero size; [`Error::BufferTooSmall`] for a short map.
+/// [`Error::BufferTooSmall`] for a short map.
 pub fn error_map<T: Real>(
     truth: &Camera<T>,
     estimate: &Camera<T>,
     size: ImageSize,
     errors: &mut [f64],
 ) -> Result<ErrorMapSummary, Error> {
-    size.validate()?;
     let n = size.pixel_count();
     ensure_capacity(n, errors.len())?;
-    let width = size.width as usize;
+    let width = size.width() as usize;
     let criteria = Criteria::default();
-    let scale = 1.0 / f64::from(size.width);
+    let scale = 1.0 / f64::from(size.width());
     let (mut sum, mut max, mut invalid) = (0.0, 0.0f64, 0usize);
     let mut block = [T::vec2(T::ZERO, T::ZERO); BLOCK];
-    for row in 0..size.height as usize {
+    for row in 0..size.height() as usize {
         for start in (0..width).step_by(BLOCK) {
             let len = BLOCK.min(width - start);
             let ideal = |k: usize| (T::from_f64((start + k) as f64), T::from_f64(row as f64));
@@ -174,11 +170,10 @@ pub fn error_map<T: Real>(
 /// The top, middle and bottom row ranges of an error map (or of a mean map).
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a zero size; [`Error::BufferTooSmall`] for a short map.
+/// [`Error::BufferTooSmall`] for a short map.
 pub fn line_profiles(errors: &[f64], size: ImageSize) -> Result<LineProfiles, Error> {
-    size.validate()?;
     ensure_capacity(size.pixel_count(), errors.len())?;
-    let width = size.width as usize;
+    let width = size.width() as usize;
     let range = |row: u32| {
         let r = &errors[row as usize * width..(row as usize + 1) * width];
         let (min, max) = r
@@ -190,8 +185,8 @@ pub fn line_profiles(errors: &[f64], size: ImageSize) -> Result<LineProfiles, Er
     };
     Ok(LineProfiles {
         top: range(0),
-        middle: range(size.height / 2),
-        bottom: range(size.height - 1),
+        middle: range(size.height() / 2),
+        bottom: range(size.height() - 1),
     })
 }
 
@@ -216,7 +211,7 @@ mod tests {
     #[test]
     fn a_mean_map_is_the_mean_of_what_was_added() {
         let size = ImageSize::new(4, 3).unwrap();
-        let mut m = MeanMap::new(size).unwrap();
+        let mut m = MeanMap::new(size);
         let a: Vec<f64> = (0..12).map(f64::from).collect();
         let b = vec![2.0; 12];
         m.add(&a).unwrap();

@@ -53,7 +53,7 @@ impl<T: Real> Camera<T> {
     /// it); in between, the intrinsics are interpolated, as OpenCV does.
     ///
     /// # Errors
-    /// [`Error::InvalidArgument`] for zero sizes or `alpha` outside `[0, 1]`;
+    /// [`Error::InvalidArgument`] for `alpha` outside `[0, 1]`;
     /// [`Error::OutOfDomain`] when not even the principal point's neighbourhood can be
     /// undistorted (the principal point outside the image, say).
     pub fn optimal_new_intrinsics(
@@ -62,15 +62,13 @@ impl<T: Real> Camera<T> {
         alpha: T,
         new_size: ImageSize,
     ) -> Result<NewIntrinsics<T>, Error> {
-        size.validate()?;
-        new_size.validate()?;
         if !(alpha >= T::ZERO && alpha <= T::ONE) {
             return Err(Error::invalid("alpha", "must lie in [0, 1]"));
         }
         let (inner, outer) = self.undistorted_rectangles(size)?;
         let (nw, nh) = (
-            T::from_u32(new_size.width - 1),
-            T::from_u32(new_size.height - 1),
+            T::from_u32(new_size.width() - 1),
+            T::from_u32(new_size.height() - 1),
         );
         // Projections mapping each rectangle onto the new image, then their blend.
         let fit = |b: &Bounds<T>| {
@@ -102,12 +100,12 @@ impl<T: Real> Camera<T> {
         let (a, b) = (to_px(inner.x0, inner.y0), to_px(inner.x1, inner.y1));
         let clamp = |v: f64, hi: u32| v.clamp(0.0, f64::from(hi)) as u32;
         let (x0, y0) = (
-            clamp(ceil(a.0.to_f64()), new_size.width),
-            clamp(ceil(a.1.to_f64()), new_size.height),
+            clamp(ceil(a.0.to_f64()), new_size.width()),
+            clamp(ceil(a.1.to_f64()), new_size.height()),
         );
         let (x1, y1) = (
-            clamp(b.0.to_f64() + 1.0, new_size.width),
-            clamp(b.1.to_f64() + 1.0, new_size.height),
+            clamp(b.0.to_f64() + 1.0, new_size.width()),
+            clamp(b.1.to_f64() + 1.0, new_size.height()),
         );
         let valid_roi = Roi {
             x: x0,
@@ -137,7 +135,7 @@ impl<T: Real> Camera<T> {
             x1: -inf,
             y1: -inf,
         };
-        let (w, h) = (size.width - 1, size.height - 1);
+        let (w, h) = (size.width() - 1, size.height() - 1);
         for p in crate::domain::border_pixels::<T>(size) {
             let (u, v) = T::xy(p);
             let (x, y) = self.farthest_invertible(u, v)?;

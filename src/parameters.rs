@@ -30,14 +30,14 @@ impl CameraParameters {
         let k = camera.intrinsics();
         let d = camera.distortion();
         CameraParameters([
-            camera.hfov_deg(size.width).to_radians(),
+            camera.hfov_deg(size.width()).to_radians(),
             d.k1,
             d.k2,
             d.k3,
             d.p1,
             d.p2,
-            k.cx / f64::from(size.width),
-            k.cy / f64::from(size.height),
+            k.cx / f64::from(size.width()),
+            k.cy / f64::from(size.height()),
         ])
     }
 
@@ -50,8 +50,8 @@ impl CameraParameters {
         let pinhole = Camera::from_hfov(
             hfov.to_degrees(),
             size,
-            cx * f64::from(size.width),
-            cy * f64::from(size.height),
+            cx * f64::from(size.width()),
+            cy * f64::from(size.height()),
         )?;
         pinhole.with_distortion(Distortion { k1, k2, k3, p1, p2 })
     }

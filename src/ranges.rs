@@ -168,13 +168,12 @@ impl<T: Real> Camera<T> {
     /// `[0, width - 1] × [0, height - 1]` at every pixel centre.
     ///
     /// # Errors
-    /// [`Error::InvalidArgument`] for a zero size or a principal point not strictly inside
+    /// [`Error::InvalidArgument`] for a principal point not strictly inside
     /// the image; [`Error::OutOfDomain`] when part of the image cannot be undistorted.
     pub fn focal_scale_without_black_pixels(&self, size: ImageSize) -> Result<T, Error> {
-        size.validate()?;
         let k = *self.intrinsics();
-        let right = T::from_u32(size.width - 1);
-        let bottom = T::from_u32(size.height - 1);
+        let right = T::from_u32(size.width() - 1);
+        let bottom = T::from_u32(size.height() - 1);
         if !(k.cx > T::ZERO && k.cx < right) {
             return Err(Error::invalid("cx", "must lie strictly inside the image"));
         }

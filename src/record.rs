@@ -92,9 +92,9 @@ impl CameraRecord {
         let values = [k.fx, k.fy, k.cx, k.cy, d.k1, d.k2, d.k3, d.p1, d.p2];
         let mut text = format!(
             "{{\"width\": {}, \"height\": {}, \"hfov_deg\": {:?}",
-            self.size.width,
-            self.size.height,
-            self.camera.hfov_deg(self.size.width)
+            self.size.width(),
+            self.size.height(),
+            self.camera.hfov_deg(self.size.width())
         );
         for (key, value) in CAMERA_KEYS.iter().zip(values) {
             // `{:?}` is Rust's shortest representation that reads back exactly, and always
@@ -361,7 +361,7 @@ mod tests {
             "height": 480, "fx": 500, "fy": 500.0, "cx": 319.5, "cy": 239.5, "k1": -0.1,
             "k2": 0, "k3": 0, "p1": 0, "p2": 1E-3 } "#;
         let r = CameraRecord::from_json(text).unwrap();
-        assert_eq!((r.size.width, r.size.height), (640, 480));
+        assert_eq!((r.size.width(), r.size.height()), (640, 480));
         assert_eq!(r.camera.distortion().p2, 1e-3);
     }
 

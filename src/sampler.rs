@@ -60,7 +60,6 @@ impl<T: Real> Camera<T> {
         budget: &ShiftBudget<T>,
         rng: &mut SplitMix64,
     ) -> Result<Camera<T>, Error> {
-        size.validate()?;
         let criteria = BisectionCriteria::default();
         for _ in 0..MAX_SAMPLING_ATTEMPTS {
             let mut order = Coefficient::ALL;

@@ -125,14 +125,9 @@ fn sizes_and_fields_of_view_are_checked() {
             "{hfov}"
         );
     }
-    let zero = ImageSize {
-        width: 0,
-        height: 480,
-    };
-    assert_eq!(
-        invalid_name(Camera::from_hfov(60.0, zero, 320.0, 240.0)),
-        "width"
-    );
+    // A zero side cannot reach a camera: the size itself is refused.
+    assert_eq!(invalid_name(ImageSize::new(0, 480)), "width");
+    assert_eq!(invalid_name(ImageSize::new(640, 0)), "height");
     assert_eq!(
         invalid_name(Camera::from_hfov(60.0, size, f64::NAN, 240.0)),
         "cx"
@@ -266,10 +261,6 @@ fn ranges_check_their_budget_and_point_of_interest() {
         Err(Error::OutOfDomain)
     );
     assert!(!folded.image_in_domain(size));
-    assert!(!cam.image_in_domain(ImageSize {
-        width: 0,
-        height: 1
-    }));
 }
 
 #[test]

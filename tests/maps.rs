@@ -289,17 +289,6 @@ fn maps_check_their_buffers_and_output_camera() {
             ..
         })
     ));
-    assert!(cam
-        .undistort_map(
-            &out,
-            ImageSize {
-                width: 0,
-                height: 48
-            },
-            &mut mx,
-            &mut my
-        )
-        .is_err());
     // The identity camera maps every pixel onto itself.
     cam.undistort_map(&out, size, &mut mx, &mut my).unwrap();
     assert!(mx.iter().enumerate().all(|(i, &x)| x == (i % 64) as f32));

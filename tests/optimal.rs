@@ -66,10 +66,10 @@ fn roi_samples_inside(
     let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);
     cam.undistort_map(&OutputCamera::new(*new), size, &mut mx, &mut my)
         .unwrap();
-    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
+    let (w, h) = (f64::from(size.width() - 1), f64::from(size.height() - 1));
     (roi.y..roi.y + roi.height).all(|v| {
         (roi.x..roi.x + roi.width).all(|u| {
-            let i = (v * size.width + u) as usize;
+            let i = (v * size.width() + u) as usize;
             let (x, y) = (f64::from(mx[i]), f64::from(my[i]));
             // Inside the source, and from a pixel that truly maps there (not a fold's echo).
             (-0.5..=w + 0.5).contains(&x)

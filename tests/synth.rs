@@ -171,7 +171,7 @@ fn sampled_cameras_honour_their_ranges() {
     let count = 300;
     for i in 0..count {
         let camera = config.camera_of(i).unwrap();
-        let hfov = camera.hfov_deg(size.width);
+        let hfov = camera.hfov_deg(size.width());
         assert!((40.0 - 1e-9..=120.0 + 1e-9).contains(&hfov), "{hfov}");
         let k = camera.intrinsics();
         assert!((k.cx - 239.5).abs() <= 0.03 * 480.0 + 1e-9);
@@ -243,7 +243,7 @@ fn real_lens_cameras_look_like_real_lenses() {
             .map(|i| {
                 let camera = config.camera_of(i).unwrap();
                 assert!(camera.image_in_domain(size));
-                let hfov = camera.hfov_deg(size.width);
+                let hfov = camera.hfov_deg(size.width());
                 assert!((30.0 - 1e-9..=150.0 + 1e-9).contains(&hfov), "{hfov}");
                 corner_displacement(&camera, size).unwrap() / 1280.0
             })

@@ -105,7 +105,7 @@ impl EdgeMap {
 
     /// The point at pixel `(x, y)`, if any (coordinates outside the image have none).
     pub fn at(&self, x: i64, y: i64) -> Option<usize> {
-        let (w, h) = (i64::from(self.size.width), i64::from(self.size.height));
+        let (w, h) = (i64::from(self.size.width()), i64::from(self.size.height()));
         if x < 0 || y < 0 || x >= w || y >= h {
             return None;
         }
@@ -117,7 +117,7 @@ impl EdgeMap {
 /// Finds the edge points of a luma plane (grey levels) whose smoothed gradient magnitude is
 /// at least `low` and a local maximum along the gradient.
 pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) -> EdgeMap {
-    let (w, h) = (size.width as usize, size.height as usize);
+    let (w, h) = (size.width() as usize, size.height() as usize);
     let smooth = gaussian(gray, w, h, sigma);
     // Central differences; only the magnitude is kept for the whole image (the direction is
     // recomputed, the same way, at the few pixels that pass the threshold): fewer full-size

@@ -30,7 +30,7 @@ impl FrameMask {
     /// Finds the frame of a luma plane; `edge_sigma` is the smoothing the edge detector
     /// uses.
     pub(crate) fn find(gray: &[f32], size: ImageSize, edge_sigma: f32) -> FrameMask {
-        let (w, h) = (size.width as usize, size.height as usize);
+        let (w, h) = (size.width() as usize, size.height() as usize);
         let mut frame = vec![false; w * h];
         mark_strips(gray, w, h, &mut frame);
         mark_dark_border_regions(gray, w, h, &mut frame);

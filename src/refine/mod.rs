@@ -345,7 +345,7 @@ pub(crate) fn refine_gray(
         determined_parameters: Vec::new(),
         iterations: 0,
     };
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let diagonal = w.hypot(h);
     let sigma = prior_sigmas(initial, size, options.prior_sigma * w);
     let prior_error = problem(&[], size, 0, initial, sigma)
@@ -490,8 +490,8 @@ fn focal_from_vanishing_points(
         &image_lines,
         DVec2::new(k.cx, k.cy),
         principal_sd_px,
-        f64::from(size.width),
-        f64::from(size.height),
+        f64::from(size.width()),
+        f64::from(size.height()),
     )?;
     // With fx and fy scaled by s, normalized coordinates shrink by s: k_n scales by s^2n and
     // the tangential terms by s.
@@ -586,7 +586,7 @@ fn evidence_start(
     margin: u32,
     rule: &SegmentRule,
 ) -> Camera<f64> {
-    let diagonal = f64::from(size.width).hypot(f64::from(size.height));
+    let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let voted = search::best_division(curves, initial, size, rule);
     let division = search::brown_from_division(voted.lambda, initial, size);
     let score =

@@ -55,7 +55,7 @@ pub(crate) fn best_division(
     rule: &SegmentRule,
 ) -> Candidate {
     let k = first.intrinsics();
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let diagonal = w.hypot(h);
     let corner = farthest_corner_radius(first, size);
     let curves: Vec<Vec<DVec2>> = curves
@@ -122,7 +122,7 @@ pub(crate) fn brown_from_division(
     first: &Camera<f64>,
     size: ImageSize,
 ) -> Option<Camera<f64>> {
-    let (w, h) = (f64::from(size.width - 1), f64::from(size.height - 1));
+    let (w, h) = (f64::from(size.width() - 1), f64::from(size.height() - 1));
     let mut a = [[0.0f64; 3]; 3];
     let mut b = [0.0f64; 3];
     for i in 0..FIT_GRID {

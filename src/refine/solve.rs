@@ -503,7 +503,7 @@ mod tests {
 
     /// Points of straight scene lines seen through `camera`, one segment per line.
     fn line_segments(camera: &Camera<f64>, size: ImageSize) -> Vec<Segment> {
-        let (w, h) = (f64::from(size.width), f64::from(size.height));
+        let (w, h) = (f64::from(size.width()), f64::from(size.height()));
         let mut segments = Vec::new();
         for i in 0..6 {
             let t = (f64::from(i) + 0.5) / 6.0;

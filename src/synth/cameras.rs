@@ -101,14 +101,13 @@ impl CameraRanges {
     /// The pixel budget for the top-left pixel at `size`.
     #[must_use]
     pub fn shift_budget(&self, size: ImageSize) -> ShiftBudget<f64> {
-        ShiftBudget::at_top_left(self.max_shift_fraction * f64::from(size.width))
+        ShiftBudget::at_top_left(self.max_shift_fraction * f64::from(size.width()))
     }
 
     /// Draws one camera for images of `size` whose whole image lies in the valid domain.
     pub(crate) fn sample(&self, size: ImageSize, rng: &mut Rng) -> Result<Camera<f64>, Error> {
         self.validate()?;
-        size.validate()?;
-        let (w, h) = (f64::from(size.width), f64::from(size.height));
+        let (w, h) = (f64::from(size.width()), f64::from(size.height()));
         let mut last = Error::OutOfDomain;
         for _ in 0..MAX_CAMERA_ATTEMPTS {
             let hfov = rng.uniform_f64(self.hfov_deg[0], self.hfov_deg[1]);
@@ -142,7 +141,7 @@ impl CameraRanges {
         rng: &mut Rng,
     ) -> Result<Camera<f64>, Error> {
         let profiles = self.real_lenses;
-        let (w, h) = (f64::from(size.width), f64::from(size.height));
+        let (w, h) = (f64::from(size.width()), f64::from(size.height()));
         // Half the width in half-diagonals.
         let half_width = w / w.hypot(h);
         for _ in 0..MAX_PROFILE_DRAWS {

@@ -122,7 +122,6 @@ impl Scene {
         textures: &[RgbImage],
         noise_seed: u64,
     ) -> Result<RgbImage, Error> {
-        size.validate()?;
         if options.supersampling == 0 || options.supersampling > 8 {
             return Err(Error::invalid("supersampling", "must be in 1..=8"));
         }
@@ -138,8 +137,8 @@ impl Scene {
         let footprint = 1.0 / (camera32.intrinsics().fx * ss as f32);
         let encode = SrgbEncoder::new(self.look.exposure / (ss * ss) as f32);
         let mut noise = Rng::new(noise_seed);
-        let width = size.width as usize;
-        let mut image = RgbImage::new(size.width, size.height);
+        let width = size.width() as usize;
+        let mut image = RgbImage::new(size.width(), size.height());
         let mut rays = vec![Vec2::ZERO; width * ss * ss];
         let criteria = Criteria::<f32>::default();
         for (y, row) in image.chunks_exact_mut(width * 3).enumerate() {

@@ -103,12 +103,15 @@ impl View {
         let rotation = mul(&mul(&rot_x(ax), &rot_y(ay)), &rot_z(az));
         let k = camera.intrinsics();
         let board_width = f64::from(columns) + 2.0 * BOARD_MARGIN_SQUARES;
-        let depth = k.fx * board_width / (coverage * f64::from(size.width));
+        let depth = k.fx * board_width / (coverage * f64::from(size.width()));
         // The board centre anywhere its (untilted) outline stays inside the image.
         let slack = |side: u32, f: f64| 0.5 * (1.0 - coverage) * f64::from(side) / f;
-        let (sx, sy) = (slack(size.width, k.fx), slack(size.height, k.fy).max(0.0));
-        let centre_x = (k.cx - 0.5 * f64::from(size.width - 1)) / k.fx;
-        let centre_y = (k.cy - 0.5 * f64::from(size.height - 1)) / k.fy;
+        let (sx, sy) = (
+            slack(size.width(), k.fx),
+            slack(size.height(), k.fy).max(0.0),
+        );
+        let centre_x = (k.cx - 0.5 * f64::from(size.width() - 1)) / k.fx;
+        let centre_y = (k.cy - 0.5 * f64::from(size.height() - 1)) / k.fy;
         let translation = [
             depth * (rng.uniform_f64(-sx, sx) - centre_x),
             depth * (rng.uniform_f64(-sy, sy) - centre_y),
@@ -177,9 +180,9 @@ impl View {
     /// [`Error::OutOfDomain`] or [`Error::NotConverged`] when a pixel cannot be
     /// undistorted (the camera's valid domain must hold the image).
     pub fn render(&self) -> Result<RgbImage, Error> {
-        let w = self.size.width as usize;
+        let w = self.size.width() as usize;
         let ss = SUPERSAMPLING;
-        let mut image = RgbImage::new(self.size.width, self.size.height);
+        let mut image = RgbImage::new(self.size.width(), self.size.height());
         let mut rays = vec![DVec2::ZERO; w * ss * ss];
         let criteria = Criteria::<f64>::default();
         for (y, row) in image.chunks_exact_mut(w * 3).enumerate() {
@@ -256,7 +259,7 @@ impl View {
 
 /// The largest |x| and |y| of the normalized points of the image border.
 fn normalized_extent(camera: &Camera<f64>, size: ImageSize) -> Result<(f64, f64), Error> {
-    let (w, h) = (f64::from(size.width), f64::from(size.height));
+    let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let steps = 64;
     let mut border = Vec::with_capacity(4 * steps);
     for i in 0..steps {
@@ -448,7 +451,7 @@ pub fn barrel_lens(
         p1: rng.uniform_f64(-2e-3, 2e-3),
         p2: rng.uniform_f64(-2e-3, 2e-3),
     };
-    let target = corner_fraction * f64::from(size.width);
+    let target = corner_fraction * f64::from(size.width());
     let with_scale = |scale: f64| {
         pinhole.with_distortion(Distortion {
             k1: shape.k1 * scale,
