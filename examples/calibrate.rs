@@ -29,6 +29,7 @@ use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::DatasetConfig;
 use brown_conrady::{
     error_map, line_profiles, undistort_image, Camera, CameraRecord, ImageSize, OutputCamera,
+    Parameter,
 };
 use serde_json::json;
 
@@ -76,10 +77,13 @@ fn camera_json(camera: &Camera<f64>, size: ImageSize) -> serde_json::Value {
 
 /// The network's standard deviations in the camera file's units (degrees, pixels).
 fn sigma_json(sigma: &[f64; 8], size: ImageSize) -> serde_json::Value {
+    let s = |p: Parameter| sigma[p.index()];
     json!({
-        "hfov_deg": sigma[0].to_degrees(),
-        "k1": sigma[1], "k2": sigma[2], "k3": sigma[3], "p1": sigma[4], "p2": sigma[5],
-        "cx": sigma[6] * f64::from(size.width()), "cy": sigma[7] * f64::from(size.height()),
+        "hfov_deg": s(Parameter::Hfov).to_degrees(),
+        "k1": s(Parameter::K1), "k2": s(Parameter::K2), "k3": s(Parameter::K3),
+        "p1": s(Parameter::P1), "p2": s(Parameter::P2),
+        "cx": s(Parameter::Cx) * f64::from(size.width()),
+        "cy": s(Parameter::Cy) * f64::from(size.height()),
     })
 }
 
@@ -167,10 +171,10 @@ fn run(o: &Options) -> Result<(), String> {
             println!(
                 "  one standard deviation: H-FOV {:.1}°, k1 {:.3}, k2 {:.3}, p1 {:.4}, p2 {:.4}, cx {:.1} px, cy {:.1} px",
                 v["hfov_deg"].as_f64().unwrap_or(f64::NAN),
-                sigma[1],
-                sigma[2],
-                sigma[4],
-                sigma[5],
+                sigma[Parameter::K1.index()],
+                sigma[Parameter::K2.index()],
+                sigma[Parameter::P1.index()],
+                sigma[Parameter::P2.index()],
                 v["cx"].as_f64().unwrap_or(f64::NAN),
                 v["cy"].as_f64().unwrap_or(f64::NAN),
             );

@@ -24,7 +24,7 @@ use brown_conrady::estimator::Estimator;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::{
     error_map, Camera, CameraParameters, CameraRecord, Degradation, DegradationKind, ImageMut,
-    ImageSize, MeanMap, SplitMix64, PARAMETER_NAMES,
+    ImageSize, MeanMap, Parameter, SplitMix64, PARAMETER_NAMES,
 };
 use serde_json::{json, Value};
 
@@ -118,8 +118,17 @@ fn run(o: &Options) -> Result<(), String> {
     let mut z: Vec<[f64; 8]> = Vec::new();
     let mut sigmas: Vec<[f64; 8]> = Vec::new();
     let mut abs_errors: Vec<[f64; 8]> = Vec::new();
-    let mut pinhole_guess = norm.mean;
-    pinhole_guess[1..6].fill(0.0);
+    // The mean camera without distortion.
+    let mut pinhole_guess = CameraParameters(norm.mean);
+    for p in [
+        Parameter::K1,
+        Parameter::K2,
+        Parameter::K3,
+        Parameter::P1,
+        Parameter::P2,
+    ] {
+        pinhole_guess[p] = 0.0;
+    }
     let start = std::time::Instant::now();
     for dir in &o.data {
         let labels = std::fs::read_to_string(format!("{dir}/labels.jsonl"))
@@ -201,9 +210,7 @@ fn run(o: &Options) -> Result<(), String> {
                     if !o.refine {
                         add_error_map(&mut maps, &truth, &estimate.camera, size)?;
                     }
-                    let guess = CameraParameters(pinhole_guess)
-                        .to_camera(size)
-                        .map_err(|e| e.to_string())?;
+                    let guess = pinhole_guess.to_camera(size).map_err(|e| e.to_string())?;
                     add_error_map(&mut pinhole_maps, &truth, &guess, size)?;
                 }
             }

@@ -123,7 +123,8 @@ pub use metrics::{
 };
 pub use optimal::{NewIntrinsics, Roi};
 pub use parameters::{
-    CameraParameters, ParameterNormalization, MIN_PARAMETER_SCALE, PARAMETER_COUNT, PARAMETER_NAMES,
+    CameraParameters, Parameter, ParameterNormalization, MIN_PARAMETER_SCALE, PARAMETER_COUNT,
+    PARAMETER_NAMES,
 };
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
 pub use real::Real;

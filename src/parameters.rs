@@ -6,22 +6,104 @@ use crate::{Camera, Distortion, Error, ImageSize};
 /// How many numbers [`CameraParameters`] holds.
 pub const PARAMETER_COUNT: usize = 8;
 
-/// The names of the parameters, in order: the output order of the authors' network.
-pub const PARAMETER_NAMES: [&str; PARAMETER_COUNT] = [
-    "hfov_rad",
-    "k1",
-    "k2",
-    "k3",
-    "p1",
-    "p2",
-    "cx_over_width",
-    "cy_over_height",
-];
+/// One of the eight numbers of a camera as the network predicts it (and, but for the H-FOV,
+/// as the plumb-line refinement frees them): the one list of parameter names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Parameter {
+    /// Horizontal field of view (radians in [`CameraParameters`]).
+    Hfov,
+    /// First radial coefficient.
+    K1,
+    /// Second radial coefficient.
+    K2,
+    /// Third radial coefficient.
+    K3,
+    /// First tangential coefficient.
+    P1,
+    /// Second tangential coefficient.
+    P2,
+    /// Principal point, x (a fraction of the width in [`CameraParameters`]).
+    Cx,
+    /// Principal point, y (a fraction of the height in [`CameraParameters`]).
+    Cy,
+}
+
+impl Parameter {
+    /// All eight, in the order of [`CameraParameters`] (the network's output order).
+    pub const ALL: [Parameter; PARAMETER_COUNT] = [
+        Parameter::Hfov,
+        Parameter::K1,
+        Parameter::K2,
+        Parameter::K3,
+        Parameter::P1,
+        Parameter::P2,
+        Parameter::Cx,
+        Parameter::Cy,
+    ];
+
+    /// The short name: `hfov`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (as the
+    /// refinement reports the parameters it determined).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        self.names().0
+    }
+
+    /// The name of the network's value, with its unit: `hfov_rad`, `k1` … `p2`,
+    /// `cx_over_width`, `cy_over_height` (the model file's `parameter_names`).
+    #[must_use]
+    pub const fn network_name(self) -> &'static str {
+        self.names().1
+    }
+
+    /// The position in [`CameraParameters`] (and in a normalization or a `sigma` array).
+    #[must_use]
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    const fn names(self) -> (&'static str, &'static str) {
+        match self {
+            Parameter::Hfov => ("hfov", "hfov_rad"),
+            Parameter::K1 => ("k1", "k1"),
+            Parameter::K2 => ("k2", "k2"),
+            Parameter::K3 => ("k3", "k3"),
+            Parameter::P1 => ("p1", "p1"),
+            Parameter::P2 => ("p2", "p2"),
+            Parameter::Cx => ("cx", "cx_over_width"),
+            Parameter::Cy => ("cy", "cy_over_height"),
+        }
+    }
+}
+
+/// The network names of the parameters ([`Parameter::network_name`]), in order: the output
+/// order of the authors' network.
+pub const PARAMETER_NAMES: [&str; PARAMETER_COUNT] = {
+    let mut names = [""; PARAMETER_COUNT];
+    let mut i = 0;
+    while i < PARAMETER_COUNT {
+        names[i] = Parameter::ALL[i].network_name();
+        i += 1;
+    }
+    names
+};
 
 /// `[hfov (radians), k1, k2, k3, p1, p2, cx / width, cy / height]` of a camera with square
 /// pixels (`fx = fy`), as the network predicts them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraParameters(pub [f64; PARAMETER_COUNT]);
+
+impl core::ops::Index<Parameter> for CameraParameters {
+    type Output = f64;
+    fn index(&self, p: Parameter) -> &f64 {
+        &self.0[p.index()]
+    }
+}
+
+impl core::ops::IndexMut<Parameter> for CameraParameters {
+    fn index_mut(&mut self, p: Parameter) -> &mut f64 {
+        &mut self.0[p.index()]
+    }
+}
 
 impl CameraParameters {
     /// The parameters of `camera` for images of `size` (the H-FOV comes from `fx`).
@@ -148,5 +230,54 @@ impl ParameterNormalization {
             .map(|(x, y)| (x - y) * (x - y))
             .sum::<f64>()
             / PARAMETER_COUNT as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_are_named_once_in_the_network_order() {
+        for (i, p) in Parameter::ALL.iter().enumerate() {
+            assert_eq!(p.index(), i);
+        }
+        assert_eq!(
+            PARAMETER_NAMES,
+            [
+                "hfov_rad",
+                "k1",
+                "k2",
+                "k3",
+                "p1",
+                "p2",
+                "cx_over_width",
+                "cy_over_height"
+            ]
+        );
+        let short: [&str; PARAMETER_COUNT] = Parameter::ALL.map(Parameter::name);
+        assert_eq!(short, ["hfov", "k1", "k2", "k3", "p1", "p2", "cx", "cy"]);
+    }
+
+    #[test]
+    fn camera_parameters_read_and_write_by_name() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let camera = Camera::from_hfov(70.0, size, 330.0, 236.0)
+            .unwrap()
+            .with_distortion(Distortion {
+                k1: -0.2,
+                p2: 1e-3,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        let mut p = CameraParameters::from_camera(&camera, size);
+        assert_eq!(p[Parameter::K1], -0.2);
+        assert_eq!(p[Parameter::P2], 1e-3);
+        assert_eq!(p[Parameter::Cx], 330.0 / 640.0);
+        assert!((p[Parameter::Hfov] - 70f64.to_radians()).abs() < 1e-12);
+        p[Parameter::K1] = -0.1;
+        let back = p.to_camera(size).unwrap();
+        assert_eq!(back.distortion().k1, -0.1);
+        assert_eq!(back.intrinsics().cy, 236.0);
     }
 }

@@ -126,7 +126,7 @@ fn pixels_the_estimate_cannot_invert_count_as_one() {
 #[test]
 fn camera_parameters_round_trip_and_the_mse_is_zero_only_for_equal_cameras() {
     use brown_conrady::{
-        Camera, CameraParameters, Distortion, ParameterNormalization, PARAMETER_COUNT,
+        Camera, CameraParameters, Distortion, Parameter, ParameterNormalization, PARAMETER_COUNT,
     };
     let size = ImageSize::new(640, 360).unwrap();
     let camera = Camera::<f64>::from_hfov(75.0, size, 330.0, 170.0)
@@ -140,8 +140,8 @@ fn camera_parameters_round_trip_and_the_mse_is_zero_only_for_equal_cameras() {
         })
         .unwrap();
     let p = CameraParameters::from_camera(&camera, size);
-    assert!((p.0[0] - 75f64.to_radians()).abs() < 1e-12);
-    assert_eq!(p.0[6], 330.0 / 640.0);
+    assert!((p[Parameter::Hfov] - 75f64.to_radians()).abs() < 1e-12);
+    assert_eq!(p[Parameter::Cx], 330.0 / 640.0);
     let back = p.to_camera(size).unwrap();
     assert!((back.intrinsics().fx - camera.intrinsics().fx).abs() < 1e-9);
     assert_eq!(back.distortion(), camera.distortion());
@@ -166,7 +166,7 @@ fn camera_parameters_round_trip_and_the_mse_is_zero_only_for_equal_cameras() {
     );
     assert_eq!(norm.mse(&p, &p).unwrap(), 0.0);
     let mut other = p;
-    other.0[1] += norm.scale[1] * 2.0; // two standard deviations off in k1 alone
+    other[Parameter::K1] += norm.scale[Parameter::K1.index()] * 2.0; // two standard deviations off in k1 alone
     assert!((norm.mse(&p, &other).unwrap() - 4.0 / 8.0).abs() < 1e-12);
     assert!(ParameterNormalization::from_samples(std::iter::empty()).is_err());
     let bad = ParameterNormalization {

@@ -48,12 +48,11 @@ use glam::DVec2;
 #[cfg(feature = "image")]
 use crate::gray::luma_from_image;
 use crate::gray::luma_from_u8;
+use crate::parameters::Parameter;
 use crate::{Camera, Criteria, Distortion, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
-use solve::{Problem, ALL, PARAMETERS, RADIAL_PAIR};
+use solve::{slot, Problem, ALL, FREED, PARAMETERS, RADIAL_PAIR};
 
-/// Names of the parameters the solve may free, in its order.
-const PARAMETER_NAMES: [&str; PARAMETERS] = ["k1", "k2", "k3", "p1", "p2", "cx", "cy"];
 /// Edge points on either side of a ridge at most this wide (pixels) are not evidence:
 /// thin lines in photos are mostly hair, whiskers, wires, twigs and grass, which are
 /// rarely straight in the world (on chessboards in front of a furry texture they doubled
@@ -446,14 +445,15 @@ pub(crate) fn refine_gray(
     if result.refined() {
         result.camera = solution.camera;
         result.expected_error = solution.corner_sd_px / w;
-        result.determined_parameters = PARAMETER_NAMES
+        result.determined_parameters = FREED
             .iter()
             .zip(solution.posterior_sd)
             .filter(|(_, sd)| *sd <= DETERMINED_SD)
-            .map(|(name, _)| *name)
+            .map(|(p, _)| p.name())
             .collect();
         // The principal point's uncertainty after the solve, pixels.
-        let principal_sd = solution.posterior_sd[5].max(solution.posterior_sd[6]) * sigma[5];
+        let (cx, cy) = (slot(Parameter::Cx), slot(Parameter::Cy));
+        let principal_sd = solution.posterior_sd[cx].max(solution.posterior_sd[cy]) * sigma[cx];
         if let Some(camera) =
             focal_from_vanishing_points(&segments, &solution.camera, principal_sd, size)
         {

@@ -13,12 +13,30 @@
 use glam::{DMat2, DVec2};
 
 use super::segments::{fit_line, Segment};
+use crate::parameters::Parameter;
 use crate::{Camera, Criteria, Distortion, ImageSize, Intrinsics};
+
+/// The parameters the solve can free, in its order: all the network's but the H-FOV.
+pub(crate) const FREED: [Parameter; PARAMETERS] = [
+    Parameter::K1,
+    Parameter::K2,
+    Parameter::K3,
+    Parameter::P1,
+    Parameter::P2,
+    Parameter::Cx,
+    Parameter::Cy,
+];
 
 /// Number of parameters the solve can free.
 pub(crate) const PARAMETERS: usize = 7;
 
-/// Which parameters a solve frees, in the order k1, k2, k3, p1, p2, cx, cy.
+/// The position of `p` in the solve's vectors ([`FREED`]); the H-FOV has none and is not
+/// passed here.
+pub(crate) const fn slot(p: Parameter) -> usize {
+    p.index() - 1
+}
+
+/// Which parameters a solve frees, in the order of [`FREED`].
 pub(crate) type Free = [bool; PARAMETERS];
 
 /// k1 and k2 only.
@@ -110,15 +128,15 @@ impl Problem<'_> {
             Intrinsics {
                 fx: k.fx,
                 fy: k.fy,
-                cx: t[5],
-                cy: t[6],
+                cx: t[slot(Parameter::Cx)],
+                cy: t[slot(Parameter::Cy)],
             },
             Distortion {
-                k1: t[0],
-                k2: t[1],
-                k3: t[2],
-                p1: t[3],
-                p2: t[4],
+                k1: t[slot(Parameter::K1)],
+                k2: t[slot(Parameter::K2)],
+                k3: t[slot(Parameter::K3)],
+                p1: t[slot(Parameter::P1)],
+                p2: t[slot(Parameter::P2)],
             },
         )
         .ok()
@@ -455,8 +473,9 @@ impl Problem<'_> {
             };
             // The ideal pixel is `f ⊙ x + c`: the principal point moves it too.
             let mut d = self.point_derivatives(camera, s.point);
-            d[5].x += self.sigma[5];
-            d[6].y += self.sigma[6];
+            let (cx, cy) = (slot(Parameter::Cx), slot(Parameter::Cy));
+            d[cx].x += self.sigma[cx];
+            d[cy].y += self.sigma[cy];
             for axis in 0..2 {
                 let gradient: [f64; PARAMETERS] =
                     core::array::from_fn(|j| if free[j] { d[j].to_array()[axis] } else { 0.0 });
