@@ -5,11 +5,13 @@
 
 use std::hint::black_box;
 
-use brown_conrady::{
-    remap, remap_fixed, remap_fixed_parallel, remap_mesh, remap_mesh_parallel, remap_parallel,
-    Border, Camera, Distortion, ImageMut, ImageRef, ImageSize, Interpolation, Mesh, MeshFormat,
-    MeshGrid, OutputCamera, Real,
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::mesh::{remap_mesh, remap_mesh_parallel, Mesh, MeshFormat, MeshGrid};
+use brown_conrady::remap::{
+    remap, remap_fixed, remap_fixed_parallel, remap_parallel, Border, ImageMut, ImageRef,
+    Interpolation,
 };
+use brown_conrady::{Camera, Distortion, ImageSize, Real};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 const W: u32 = 1920;

@@ -5,7 +5,8 @@
 
 use std::hint::black_box;
 
-use brown_conrady::{Camera, Criteria, Distortion, ImageSize, Real, SplitMix64};
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::{Camera, Criteria, Distortion, ImageSize, Real};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 /// Points per batch.

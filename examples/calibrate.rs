@@ -25,12 +25,13 @@ use std::process::ExitCode;
 
 use brown_conrady::estimator::Estimator;
 use brown_conrady::image::DynamicImage;
+use brown_conrady::io::{undistort_image, CameraRecord};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::metrics::{error_map, line_profiles};
+use brown_conrady::parameters::Parameter;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::DatasetConfig;
-use brown_conrady::{
-    error_map, line_profiles, undistort_image, Camera, CameraRecord, ImageSize, OutputCamera,
-    Parameter,
-};
+use brown_conrady::{Camera, ImageSize};
 use serde_json::json;
 
 struct Options {
@@ -111,7 +112,7 @@ fn run(o: &Options) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     let (image, truth) = match &o.image {
         Some(path) => (
-            brown_conrady::open_image(path).map_err(|e| format!("{path}: {e}"))?,
+            brown_conrady::io::open_image(path).map_err(|e| format!("{path}: {e}"))?,
             None,
         ),
         None => {

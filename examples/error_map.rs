@@ -14,7 +14,9 @@
 use std::process::ExitCode;
 
 use brown_conrady::image::{Rgb, RgbImage};
-use brown_conrady::{error_map, line_profiles, Camera, CameraRecord, ImageSize};
+use brown_conrady::io::CameraRecord;
+use brown_conrady::metrics::{error_map, line_profiles};
+use brown_conrady::{Camera, ImageSize};
 use serde_json::json;
 
 struct Options {

@@ -21,11 +21,14 @@ use std::collections::BTreeMap;
 use std::process::ExitCode;
 
 use brown_conrady::estimator::Estimator;
+use brown_conrady::io::CameraRecord;
+use brown_conrady::metrics::{error_map, MeanMap};
+use brown_conrady::parameters::{CameraParameters, Parameter, PARAMETER_NAMES};
 use brown_conrady::refine::RefineOptions;
-use brown_conrady::{
-    error_map, Camera, CameraParameters, CameraRecord, Degradation, DegradationKind, ImageMut,
-    ImageSize, MeanMap, Parameter, SplitMix64, PARAMETER_NAMES,
-};
+use brown_conrady::remap::ImageMut;
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::synth::{Degradation, DegradationKind};
+use brown_conrady::{Camera, ImageSize};
 use serde_json::{json, Value};
 
 struct Options {

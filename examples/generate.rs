@@ -32,9 +32,10 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use brown_conrady::image::RgbImage;
+use brown_conrady::io::CameraRecord;
 use brown_conrady::synth::real_lenses::{parse_profiles, LensProfile};
 use brown_conrady::synth::{shard_range, DatasetConfig, Sample};
-use brown_conrady::{CameraRecord, ImageSize};
+use brown_conrady::ImageSize;
 use serde_json::json;
 
 struct Options {

@@ -9,9 +9,9 @@
 use std::process::ExitCode;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{
-    BisectionCriteria, Camera, Coefficient, Criteria, ImageSize, ShiftBudget, SplitMix64,
-};
+use brown_conrady::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::{Camera, Criteria, ImageSize};
 
 struct Options {
     hfov_deg: f64,

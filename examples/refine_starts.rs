@@ -35,11 +35,12 @@ use std::process::ExitCode;
 
 use brown_conrady::estimator::Estimator;
 use brown_conrady::image::RgbImage;
+use brown_conrady::io::CameraRecord;
+use brown_conrady::metrics::{error_map, line_profiles, MeanMap};
 use brown_conrady::refine::{refine_u8, RefineOptions, Refinement};
+use brown_conrady::sampler::SplitMix64;
 use brown_conrady::synth::{barrel_lens, PhotoArtifacts, RenderOptions, Scene, View};
-use brown_conrady::{
-    error_map, line_profiles, Camera, CameraRecord, ImageSize, MeanMap, SplitMix64,
-};
+use brown_conrady::{Camera, ImageSize};
 use serde_json::json;
 
 const STARTS: [&str; 3] = ["zero", "truth", "network"];

@@ -1,4 +1,10 @@
 //! The camera: pinhole intrinsics plus the five Brown-Conrady coefficients.
+//!
+//! Layer: the core (no std, no allocation). Uses nothing but [`crate::Error`] and
+//! [`crate::Real`]; every other module builds on it. The camera's methods live beside the math
+//! they run: the forward model ([`crate::model`]), the inverse ([`crate::inverse`]), the valid
+//! domain ([`crate::domain`]), the ranges ([`crate::ranges`]), the maps ([`crate::maps`]) and
+//! the meshes ([`crate::mesh`]).
 
 use crate::error::{ensure_finite, ensure_positive, Error};
 use crate::Real;

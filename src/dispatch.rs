@@ -60,7 +60,8 @@ pub(crate) use {simd_dispatched, vector_bytes};
 
 #[cfg(test)]
 mod tests {
-    use crate::{Camera, Criteria, Distortion, ImageSize, Real, SplitMix64};
+    use crate::sampler::SplitMix64;
+    use crate::{Camera, Criteria, Distortion, ImageSize, Real};
 
     /// The benchmark's strong lens on a 1920×1080, 90° camera.
     fn camera<T: Real>() -> Camera<T> {
@@ -144,8 +145,9 @@ mod tests {
 
     /// The dispatched maps against [`Camera::source_of`], pointwise and as built.
     fn the_maps_agree<T: Real>() {
+        use crate::maps::OutputCamera;
         use crate::maps::{fixed_point, FIXED_BITS};
-        use crate::{Intrinsics, OutputCamera};
+        use crate::Intrinsics;
 
         let cam = camera::<T>();
         let size = ImageSize::new(203, 37).expect("size");

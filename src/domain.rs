@@ -13,6 +13,8 @@
 //! `6r·(|p1| + |p2|)`. Where both radial eigenvalues exceed that bound, the Jacobian is
 //! positive definite (Weyl), so on the disk the model is the gradient of a strictly convex
 //! function, hence injective. Without tangential terms the disk is exactly the fold radius.
+//!
+//! Layer: the core. Uses [`crate::camera`] and [`crate::model`].
 
 use crate::{Camera, Distortion, ImageSize, Real};
 

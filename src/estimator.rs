@@ -7,6 +7,9 @@
 //! `input_height`, `size_scale`, `output_order`, `target_mean`, `target_scale`. The
 //! training recipe in `training/` writes such files; one is built into the crate
 //! ([`Estimator::shipped`]).
+//!
+//! Layer: std (feature `onnx`), the top. Uses the core, [`crate::parameters`],
+//! [`crate::refine`] and tract.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -14,11 +17,11 @@ use std::sync::Arc;
 use tract_onnx::prelude::*;
 
 use crate::gray::{luma_from_image, luma_from_u8};
-use crate::refine::{refine_gray, RefineOptions, Refinement};
-use crate::{
-    Camera, CameraParameters, Error, ImageSize, ParameterNormalization, PARAMETER_COUNT,
-    PARAMETER_NAMES,
+use crate::parameters::{
+    CameraParameters, ParameterNormalization, PARAMETER_COUNT, PARAMETER_NAMES,
 };
+use crate::refine::{refine_gray, RefineOptions, Refinement};
+use crate::{Camera, Error, ImageSize};
 
 /// The model shipped with the crate (see `models/README.md`).
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/dbc-compact.onnx");

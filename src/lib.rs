@@ -17,13 +17,29 @@
 //! Everything is written once for `f32` and `f64` ([`Real`]): `Camera<f64>` is the
 //! reference, `Camera<f32>` the firmware twin.
 //!
+//! ## Layers
+//!
+//! Each public module is one layer's page; a module uses only the layers above it in
+//! this table (the imports hold to it), and the everyday types are at the root and in
+//! [`prelude`].
+//!
+//! | layer | modules | what it holds | needs |
+//! |-------|---------|---------------|-------|
+//! | core | [`camera`], [`model`], [`inverse`], [`domain`], [`ranges`], [`sampler`], [`parameters`] | the camera, the forward model, its inverse, the valid domain, the paper's adaptive ranges and sampler, the network's parameter vector | nothing (`no_std`, no allocation) |
+//! | tables | [`maps`], [`mesh`], [`remap`](mod@remap) | dense float and fixed-point maps, ISP mesh tables, remap through any of them | the core |
+//! | metrics | [`metrics`] | the paper's error maps and line profiles (and, with `std`, their mean) | the core |
+//! | std | `io`, `synth`, `refine`, `estimator` | camera files and whole images; synthetic data; the plumb-line refinement; the network | the layers above, `std` |
+//!
 //! ## Features
 //!
-//! | feature | default | what it brings |
-//! |---------|---------|----------------|
-//! | `std`   | yes     | float functions from `std`; the `image` crate integration ([`undistort_image`], [`distort_image`]); synthetic data ([`synth`]); plumb-line refinement ([`refine`]); on x86-64, the point batches and maps run a copy compiled for AVX2 when the CPU has it (detected at run time; the same results to the bit) |
-//! | `libm`  | no      | float functions from `libm`, for `#![no_std]` builds |
-//! | `onnx`  | no      | single-image calibration with the shipped network, run by tract (`estimator`; implies `std`) |
+//! | feature  | default | what it brings |
+//! |----------|---------|----------------|
+//! | `std`    | yes     | float functions from `std`; threads (the `_parallel` remaps); on x86-64, a copy of the point batches and maps compiled for AVX2, chosen at run time when the CPU has it (the same results to the bit); `io::CameraRecord`; `metrics::MeanMap` |
+//! | `image`  | yes     | the `image` crate: `io::undistort_image`, `io::distort_image`, `io::decode_image` and the like (implies `std`) |
+//! | `refine` | yes     | the plumb-line refinement on raw pixels, `refine` (implies `std`) |
+//! | `synth`  | yes     | synthetic data: the renderer, camera priors, real lenses and the Table 1 degradations, `synth` (implies `image`) |
+//! | `onnx`   | no      | single-image calibration with the shipped network, run by tract, `estimator` (implies `image` and `refine`) |
+//! | `libm`   | no      | float functions from `libm`, for `#![no_std]` builds |
 //!
 //! With `--no-default-features --features libm` the crate is `#![no_std]` and allocates
 //! nothing: batch functions write into caller-provided slices.
@@ -66,80 +82,108 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-mod batch;
-mod camera;
-mod dispatch;
-mod domain;
-mod error;
+// The core: no std, no allocation, f32 and f64.
+pub mod camera;
+pub mod domain;
+pub mod inverse;
+pub mod model;
+pub mod parameters;
+pub mod ranges;
+pub mod sampler;
+
+// The tables.
+pub mod maps;
+pub mod mesh;
+pub mod remap;
+
+// The paper's metrics.
+pub mod metrics;
+
+// The std layers.
 #[cfg(feature = "onnx")]
 pub mod estimator;
-#[cfg(feature = "refine")]
-mod gray;
-#[cfg(feature = "image")]
-mod image_io;
-mod inverse;
-mod maps;
-mod mesh;
-mod metrics;
-mod model;
-mod numeric;
-mod optimal;
-mod parameters;
-mod ranges;
-mod real;
 #[cfg(feature = "std")]
-mod record;
+pub mod io;
 #[cfg(feature = "refine")]
 pub mod refine;
-mod remap;
-mod sampler;
 #[cfg(feature = "synth")]
 pub mod synth;
-#[cfg(feature = "synth")]
-mod transforms;
+
+// Private helpers of the layers.
+mod batch;
+mod dispatch;
+mod error;
+#[cfg(feature = "refine")]
+mod gray;
+mod numeric;
+mod optimal;
+mod real;
 
 pub use camera::{Camera, Distortion, ImageSize, Intrinsics};
-pub use domain::SCALE_INTO_DOMAIN_TOLERANCE;
 pub use error::Error;
+pub use inverse::Criteria;
+pub use real::Real;
+
+/// glam, re-exported so that callers use the same point types.
+pub use glam;
 /// The `image` crate, re-exported (feature `image`).
 #[cfg(feature = "image")]
 pub use image;
-#[cfg(feature = "image")]
-pub use image_io::{decode_image, distort_image, open_image, remap_buffer, undistort_image};
-pub use inverse::{BatchReport, Criteria, Undistortion};
-pub use maps::{OutputCamera, FIXED_BITS};
+
+/// The everyday types: `use brown_conrady::prelude::*;`.
+pub mod prelude {
+    pub use crate::{Camera, Criteria, Distortion, Error, ImageSize, Intrinsics, Real};
+}
+// The flat paths of earlier versions, hidden from the documentation: every item lives in
+// its layer's module now. They go in the next release.
+#[doc(hidden)]
+pub use domain::SCALE_INTO_DOMAIN_TOLERANCE;
+#[doc(hidden)]
+pub use inverse::{BatchReport, Undistortion};
 #[cfg(feature = "std")]
+#[doc(hidden)]
+pub use io::CameraRecord;
+#[cfg(feature = "image")]
+#[doc(hidden)]
+pub use io::{decode_image, distort_image, open_image, remap_buffer, undistort_image};
+#[doc(hidden)]
+pub use maps::{NewIntrinsics, OutputCamera, Roi, FIXED_BITS};
+#[cfg(feature = "std")]
+#[doc(hidden)]
 pub use mesh::remap_mesh_parallel;
 #[allow(deprecated)]
+#[doc(hidden)]
 pub use mesh::MeshError;
+#[doc(hidden)]
 pub use mesh::{
     remap_mesh, Mesh, MeshAccuracy, MeshFormat, MeshGrid, DW100_STEP_LOG2, MAX_STEP_LOG2,
 };
 #[cfg(feature = "std")]
+#[doc(hidden)]
 pub use metrics::MeanMap;
+#[doc(hidden)]
 pub use metrics::{
     accumulate, error_map, line_profiles, ErrorMapSummary, LineProfiles, RowRange,
     INVALID_PIXEL_ERROR,
 };
-pub use optimal::{NewIntrinsics, Roi};
+#[doc(hidden)]
 pub use parameters::{
     CameraParameters, Parameter, ParameterNormalization, MIN_PARAMETER_SCALE, PARAMETER_COUNT,
     PARAMETER_NAMES,
 };
+#[doc(hidden)]
 pub use ranges::{BisectionCriteria, Coefficient, Interval, ShiftBudget};
-pub use real::Real;
-#[cfg(feature = "std")]
-pub use record::CameraRecord;
+#[doc(hidden)]
 pub use remap::{
     image_samples, map_entries, remap, remap_fixed, remap_from, Border, ImageMut, ImageRef,
     Interpolation, Sample, SourceMap,
 };
 #[cfg(feature = "std")]
+#[doc(hidden)]
 pub use remap::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
+#[doc(hidden)]
 pub use sampler::{SplitMix64, MAX_SAMPLING_ATTEMPTS};
 #[cfg(feature = "synth")]
 #[allow(deprecated)]
-pub use transforms::{Degradation, DegradationKind, Transform, TransformKind};
-
-/// glam, re-exported so that callers use the same point types.
-pub use glam;
+#[doc(hidden)]
+pub use synth::{Degradation, DegradationKind, Transform, TransformKind};

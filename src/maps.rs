@@ -12,11 +12,18 @@
 //!   cannot be undistorted get NaN.
 //!
 //! The fixed-point forms of OpenCV (`CV_16SC2` + `CV_16UC1`) are in [`Camera::undistort_map_fixed`].
+//! The output camera of an undistorted image (OpenCV's `getOptimalNewCameraMatrix`) is
+//! [`Camera::optimal_new_intrinsics`], with its [`NewIntrinsics`] and [`Roi`].
+//!
+//! Layer: the tables. Uses the core; [`remap`](mod@crate::remap) consumes what it makes.
 
 use crate::batch::LANES;
 use crate::dispatch::simd_dispatched;
 use crate::error::{ensure_capacity, ensure_finite, ensure_positive};
-use crate::{BatchReport, Camera, Criteria, Error, ImageSize, Intrinsics, Real};
+use crate::inverse::BatchReport;
+use crate::{Camera, Criteria, Error, ImageSize, Intrinsics, Real};
+
+pub use crate::optimal::{NewIntrinsics, Roi};
 
 /// The pinhole camera of a map's undistorted side: intrinsics and a rectifying rotation
 /// (OpenCV's `newCameraMatrix` and `R`).
@@ -460,7 +467,7 @@ fn store_f32<T: Real>(dst: &mut [f32], src: &[T]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::SplitMix64;
+    use crate::sampler::SplitMix64;
 
     /// `fixed_point` as plainly written: round ties to even, NaN to `i32::MIN`, saturate.
     fn reference<T: Real>(u: T, v: T) -> (i32, i32, u16) {

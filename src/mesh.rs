@@ -16,12 +16,15 @@
 //!
 //! Elements are stored in the target's byte order (little-endian on every supported ISP).
 //! Values beyond an encoding's range saturate.
+//!
+//! Layer: the tables. Uses the core and [`remap`](mod@crate::remap)'s image views.
 
 use crate::error::{ensure_capacity, Error};
+use crate::maps::OutputCamera;
 use crate::remap::{
     remap_with, Border, Computed, ImageMut, ImageRef, Interpolation, Sample, SEGMENT,
 };
-use crate::{Camera, ImageSize, OutputCamera, Real};
+use crate::{Camera, ImageSize, Real};
 
 /// The vertex grid of a mesh: `cols × rows` vertices, `2^step_log2` pixels apart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,7 +48,7 @@ impl MeshGrid {
     /// that firmware can size static tables:
     ///
     /// ```
-    /// use brown_conrady::{MeshFormat, MeshGrid};
+    /// use brown_conrady::mesh::{MeshFormat, MeshGrid};
     /// const GRID: MeshGrid = MeshGrid::of(1920, 1080, 4);
     /// static mut TABLE: [u32; GRID.table_len(MeshFormat::Dw100)] = [0; GRID.table_len(MeshFormat::Dw100)];
     /// assert_eq!(GRID.vertices(), 121 * 69);
@@ -489,7 +492,7 @@ fn quantize<T: Real>(v: T, lo: f32, hi: f32) -> f32 {
 /// match `dst`'s size.
 ///
 /// # Errors
-/// As [`crate::remap`], and [`Error::InvalidArgument`] for a mesh that does not fit `dst`.
+/// As [`crate::remap::remap`], and [`Error::InvalidArgument`] for a mesh that does not fit `dst`.
 pub fn remap_mesh<S: Sample>(
     src: &ImageRef<'_, S>,
     mesh: &Mesh<'_>,

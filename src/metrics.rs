@@ -5,6 +5,8 @@
 //! estimate; the error is `|p' - p| / width`. A pixel the estimate cannot invert counts as
 //! 1.0. The paper's Table 2 reports the minimum and maximum of the top (row 0), middle (row
 //! `⌊h/2⌋`) and bottom (row `h - 1`) rows of the mean map over many pairs.
+//!
+//! Layer: the metrics. Uses the core ([`crate::camera`], [`crate::inverse`]).
 
 use crate::error::ensure_capacity;
 use crate::{Camera, Criteria, Error, ImageSize, Real};

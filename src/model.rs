@@ -8,6 +8,9 @@
 //! x_d = x·radial + 2·p1·x·y + p2·(r² + 2·x²)
 //! y_d = y·radial + p1·(r² + 2·y²) + 2·p2·x·y
 //! ```
+//!
+//! Layer: the core. Uses [`crate::camera`]; its functions are methods of [`crate::Distortion`]
+//! and [`crate::Camera`].
 
 use crate::batch::{map_chunks_in_place, map_chunks_into, ChunkKernel, FiniteProbe, Interleaved};
 use crate::dispatch::{simd_dispatched, vector_bytes};

@@ -1,5 +1,8 @@
 //! The camera as the paper's network sees it: eight numbers in a fixed order, and their
 //! normalization, with the normalized-parameter MSE of the paper's Table 1.
+//!
+//! Layer: the core. Uses [`crate::camera`]; the network (`estimator`, feature `onnx`)
+//! and the data generator read and write it.
 
 use crate::{Camera, Distortion, Error, ImageSize};
 

@@ -4,6 +4,8 @@
 //! top-left pixel by default) moves at most a budget of pixels, with the coefficients chosen
 //! so far held fixed. Each distorted coordinate is affine in any single coefficient, so the
 //! displacement is convex in it and the range is one interval, found here by bisection.
+//!
+//! Layer: the core. Uses [`crate::camera`], [`crate::model`] and [`crate::domain`].
 
 use crate::{Camera, Distortion, Error, ImageSize, Real};
 

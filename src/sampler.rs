@@ -1,8 +1,9 @@
 //! The paper's sampler of distortion coefficients, with a small seeded PRNG.
+//!
+//! Layer: the core. Uses [`crate::camera`] and [`crate::ranges`].
 
-use crate::{
-    BisectionCriteria, Camera, Coefficient, Distortion, Error, ImageSize, Real, ShiftBudget,
-};
+use crate::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use crate::{Camera, Distortion, Error, ImageSize, Real};
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a tiny, fast, seedable generator with no OS
 /// randomness, so sampling is deterministic for a seed on every platform and in no_std.

@@ -3,10 +3,8 @@
 mod support;
 
 use brown_conrady::glam::{DVec2, Vec2};
-use brown_conrady::{
-    BisectionCriteria, Camera, Coefficient, Criteria, Distortion, Error, ImageSize, Intrinsics,
-    ShiftBudget,
-};
+use brown_conrady::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use brown_conrady::{Camera, Criteria, Distortion, Error, ImageSize, Intrinsics};
 
 fn intrinsics() -> Intrinsics<f64> {
     Intrinsics {

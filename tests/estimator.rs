@@ -4,10 +4,11 @@
 #![cfg(feature = "onnx")]
 
 use brown_conrady::estimator::{preprocess, Estimator, SHIPPED_MODEL};
+use brown_conrady::metrics::{accumulate, error_map, line_profiles};
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::real_lenses::parse_profiles;
 use brown_conrady::synth::{DatasetConfig, Split};
-use brown_conrady::{accumulate, error_map, line_profiles, Camera, Distortion, Error, ImageSize};
+use brown_conrady::{Camera, Distortion, Error, ImageSize};
 
 fn models_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models")

@@ -3,7 +3,9 @@
 mod support;
 
 use brown_conrady::image::{DynamicImage, GrayAlphaImage, Rgb, RgbImage};
-use brown_conrady::{distort_image, undistort_image, Error, OutputCamera};
+use brown_conrady::io::{distort_image, undistort_image};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::Error;
 
 #[test]
 fn distort_then_undistort_restores_the_image() {

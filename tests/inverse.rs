@@ -3,7 +3,9 @@
 mod support;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{Camera, Criteria, Distortion, Error, ImageSize, ShiftBudget, SplitMix64};
+use brown_conrady::ranges::ShiftBudget;
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::{Camera, Criteria, Distortion, Error, ImageSize};
 
 for_both_precisions! {
     fn every_pixel_of_sampled_cameras_meets_the_default_tolerance<T>() {
@@ -177,7 +179,8 @@ fn a_second_preimage_beyond_a_tangential_fold_is_not_valid() {
 
 #[test]
 fn a_folding_camera_is_scaled_into_the_domain_as_little_as_needed() {
-    use brown_conrady::{Camera, Distortion, ImageSize, SCALE_INTO_DOMAIN_TOLERANCE};
+    use brown_conrady::domain::SCALE_INTO_DOMAIN_TOLERANCE;
+    use brown_conrady::{Camera, Distortion, ImageSize};
     let size = ImageSize::new(320, 240).unwrap();
     let pinhole = Camera::<f64>::from_hfov(100.0, size, 160.0, 120.0).unwrap();
     let folding = pinhole

@@ -3,9 +3,9 @@
 mod support;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{
-    BisectionCriteria, Camera, Coefficient, Criteria, ImageSize, Real, ShiftBudget, SplitMix64,
-};
+use brown_conrady::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::{Camera, Criteria, ImageSize, Real};
 use proptest::prelude::*;
 use support::{camera, coefficients, distance, intrinsics, point_within};
 

@@ -3,7 +3,8 @@
 mod support;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{Camera, Distortion, Error, ImageSize, Intrinsics, OutputCamera};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::{Camera, Distortion, Error, ImageSize, Intrinsics};
 
 const W: u32 = 1920;
 const H: u32 = 1080;

@@ -2,10 +2,10 @@
 
 mod support;
 
-use brown_conrady::{
-    remap, remap_fixed, remap_mesh, Border, Error, ImageMut, ImageRef, ImageSize, Interpolation,
-    Mesh, MeshFormat, MeshGrid, OutputCamera,
-};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::mesh::{remap_mesh, Mesh, MeshFormat, MeshGrid};
+use brown_conrady::remap::{remap, remap_fixed, Border, ImageMut, ImageRef, Interpolation};
+use brown_conrady::{Error, ImageSize};
 
 const W: u32 = 640;
 const H: u32 = 480;

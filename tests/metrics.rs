@@ -2,9 +2,10 @@
 
 mod support;
 
-use brown_conrady::{
-    accumulate, error_map, line_profiles, ImageSize, ShiftBudget, SplitMix64, INVALID_PIXEL_ERROR,
-};
+use brown_conrady::metrics::{accumulate, error_map, line_profiles, INVALID_PIXEL_ERROR};
+use brown_conrady::ranges::ShiftBudget;
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::ImageSize;
 
 #[test]
 fn a_camera_against_itself_has_no_error() {
@@ -125,9 +126,10 @@ fn pixels_the_estimate_cannot_invert_count_as_one() {
 
 #[test]
 fn camera_parameters_round_trip_and_the_mse_is_zero_only_for_equal_cameras() {
-    use brown_conrady::{
-        Camera, CameraParameters, Distortion, Parameter, ParameterNormalization, PARAMETER_COUNT,
+    use brown_conrady::parameters::{
+        CameraParameters, Parameter, ParameterNormalization, PARAMETER_COUNT,
     };
+    use brown_conrady::{Camera, Distortion};
     let size = ImageSize::new(640, 360).unwrap();
     let camera = Camera::<f64>::from_hfov(75.0, size, 330.0, 170.0)
         .unwrap()

@@ -4,7 +4,8 @@
 mod support;
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{Camera, Criteria, Error, ImageSize, Intrinsics, OutputCamera};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::{Camera, Criteria, Error, ImageSize, Intrinsics};
 
 fn golden_cameras() -> Vec<Camera<f64>> {
     include_str!("golden/maps_cameras.csv")
@@ -60,7 +61,7 @@ fn roi_samples_inside(
     cam: &Camera<f64>,
     size: ImageSize,
     new: &Intrinsics<f64>,
-    roi: brown_conrady::Roi,
+    roi: brown_conrady::maps::Roi,
 ) -> bool {
     let n = size.pixel_count();
     let (mut mx, mut my) = (vec![0f32; n], vec![0f32; n]);

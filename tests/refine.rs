@@ -2,11 +2,12 @@
 //! straight lines leave the first estimate as it was, and bad input is an error.
 
 use brown_conrady::image::{DynamicImage, RgbImage};
+use brown_conrady::io::distort_image;
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::metrics::error_map;
 use brown_conrady::refine::{refine_image, refine_u8, RefineOptions, RefineOutcome};
 use brown_conrady::synth::DatasetConfig;
-use brown_conrady::{
-    distort_image, error_map, Camera, Distortion, Error, ImageSize, Intrinsics, OutputCamera,
-};
+use brown_conrady::{Camera, Distortion, Error, ImageSize, Intrinsics};
 
 /// Mean of the paper's error map (fraction of the width) of `estimate` against `truth`.
 fn mean_error(truth: &Camera<f64>, estimate: &Camera<f64>, size: ImageSize) -> f64 {
@@ -328,13 +329,13 @@ fn worst_line_after(
         let start = first(truth);
         let r = refine_image(&start, photo, &RefineOptions::default()).unwrap();
         error_map(truth, &start, size, &mut errors).unwrap();
-        brown_conrady::accumulate(&mut before, &errors).unwrap();
+        brown_conrady::metrics::accumulate(&mut before, &errors).unwrap();
         error_map(truth, &r.camera, size, &mut errors).unwrap();
-        brown_conrady::accumulate(&mut after, &errors).unwrap();
+        brown_conrady::metrics::accumulate(&mut after, &errors).unwrap();
     }
     let worst = |sum: &[f64]| {
         let mean: Vec<f64> = sum.iter().map(|s| s / photos.len() as f64).collect();
-        let p = brown_conrady::line_profiles(&mean, size).unwrap();
+        let p = brown_conrady::metrics::line_profiles(&mean, size).unwrap();
         p.top.max.max(p.middle.max).max(p.bottom.max)
     };
     (worst(&before), worst(&after))

@@ -3,10 +3,10 @@
 
 mod support;
 
-use brown_conrady::{
-    remap, Border, Error, ImageMut, ImageRef, ImageSize, Interpolation, OutputCamera, Sample,
-    SplitMix64,
-};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::remap::{remap, Border, ImageMut, ImageRef, Interpolation, Sample};
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::{Error, ImageSize};
 
 /// A photo-like test image: smooth shading, fine texture and noise, `channels` interleaved.
 fn texture(width: u32, height: u32, channels: u32, seed: u64) -> Vec<u8> {
@@ -459,7 +459,7 @@ fn padded<T: Copy>(dense: &[T], width: usize, stride: usize, per_pixel: usize, f
 
 #[test]
 fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
-    use brown_conrady::{remap_fixed, remap_from, SourceMap};
+    use brown_conrady::remap::{remap_fixed, remap_from, SourceMap};
     let (w, h, stride) = (97u32, 61u32, 131usize);
     let size = ImageSize::new(w, h).unwrap();
     let cam = support::camera::<f64>(
@@ -535,7 +535,7 @@ fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
     assert_eq!(dense, strided);
     #[cfg(feature = "std")]
     for threads in [2, 3, 64] {
-        use brown_conrady::remap_from_parallel;
+        use brown_conrady::remap::remap_from_parallel;
         let parallel =
             remapped(&|d| remap_from_parallel(&src, &float, d, bi, border, threads).unwrap());
         assert_eq!(
@@ -596,7 +596,7 @@ fn strided_maps_hold_the_dense_maps_rows_and_remap_to_the_same_bytes() {
 
 #[test]
 fn fixed_maps_remap_as_the_float_positions_they_encode_for_every_sample_type() {
-    use brown_conrady::remap_fixed;
+    use brown_conrady::remap::remap_fixed;
     // Wider than two segments of 128 pixels, and a wide view of a strong lens: the middle
     // segments sample inside (the fixed-point fast path), those at the sides partly outside
     // (the border path).

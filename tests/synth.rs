@@ -3,12 +3,14 @@
 
 use brown_conrady::glam::{DVec2, Vec3};
 use brown_conrady::image::{DynamicImage, RgbImage};
+use brown_conrady::io::undistort_image;
+use brown_conrady::maps::OutputCamera;
 use brown_conrady::synth::real_lenses::{parse_profiles, LensProfile, LensfunModel};
 use brown_conrady::synth::{
     corner_displacement, CameraRanges, City, CityLayout, DatasetConfig, Look, Pose, RenderOptions,
     Scene, Split,
 };
-use brown_conrady::{undistort_image, Camera, Distortion, ImageSize, OutputCamera};
+use brown_conrady::{Camera, Distortion, ImageSize};
 
 /// A plain dark building against a bright sky, seen level from the road.
 fn known_scene() -> Scene {

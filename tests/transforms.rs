@@ -1,6 +1,8 @@
 //! The robustness transforms of the paper's Table 1.
 
-use brown_conrady::{Degradation, DegradationKind, ImageMut, SplitMix64};
+use brown_conrady::remap::ImageMut;
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::synth::{Degradation, DegradationKind};
 
 const W: u32 = 64;
 const H: u32 = 48;

@@ -164,7 +164,7 @@ pub(crate) unsafe fn photo<'a>(
     stride: usize,
     channels: u32,
 ) -> Result<&'a [u8], Failure> {
-    let len = brown_conrady::image_samples(width, height, stride, channels)?;
+    let len = brown_conrady::remap::image_samples(width, height, stride, channels)?;
     // SAFETY: the caller's contract: `len` readable bytes at `pixels`.
     unsafe { slice(pixels, len, "pixels") }
 }
@@ -181,7 +181,10 @@ pub(crate) fn map_extent(
     } else {
         map_stride
     };
-    Ok((stride, brown_conrady::map_entries(width, height, stride)?))
+    Ok((
+        stride,
+        brown_conrady::remap::map_entries(width, height, stride)?,
+    ))
 }
 
 /// The size in bytes of `len` elements, if it fits an `isize`.

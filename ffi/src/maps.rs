@@ -1,6 +1,7 @@
 //! Undistortion and distortion maps, and the 8-bit remap calls kept from the first ABI.
 
-use brown_conrady::{Camera, ImageSize, OutputCamera};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::{Camera, ImageSize};
 
 use crate::guard::{
     boundary, checked_bytes, ensure_disjoint, input, map_extent, output, slice, slice_mut, Failure,

@@ -1,6 +1,8 @@
 //! Mesh tables for ISP warp blocks, and the optimal new camera.
 
-use brown_conrady::{Camera, ImageSize, Mesh, MeshFormat, MeshGrid, OutputCamera};
+use brown_conrady::maps::OutputCamera;
+use brown_conrady::mesh::{Mesh, MeshFormat, MeshGrid};
+use brown_conrady::{Camera, ImageSize};
 
 use crate::guard::{boundary, check_pointer, decode, input, output, slice, slice_mut, Failure};
 use crate::maps::map_cameras;

@@ -1,6 +1,8 @@
 //! The paper's adaptive coefficient ranges and sampler.
 
-use brown_conrady::{BisectionCriteria, Coefficient, ImageSize, ShiftBudget, SplitMix64};
+use brown_conrady::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use brown_conrady::sampler::SplitMix64;
+use brown_conrady::ImageSize;
 
 use crate::guard::{boundary, decode, input, output, Failure};
 use crate::{bc_camera, bc_coefficient, bc_coefficient_value, bc_status};

@@ -3,9 +3,10 @@
 
 use core::ffi::c_void;
 
-use brown_conrady::{
-    image_samples, remap_from_parallel, Border, ImageMut, ImageRef, Interpolation, Mesh,
-    MeshFormat, MeshGrid, Sample, SourceMap,
+use brown_conrady::mesh::{Mesh, MeshFormat, MeshGrid};
+use brown_conrady::remap::{
+    image_samples, remap_from_parallel, Border, ImageMut, ImageRef, Interpolation, Sample,
+    SourceMap,
 };
 
 use crate::guard::{

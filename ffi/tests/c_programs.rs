@@ -506,7 +506,8 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
     let body = &written[header.len()..];
 
     // The same steps through the Rust library give the same bytes.
-    use brown_conrady::{Camera, Distortion, ImageSize, OutputCamera};
+    use brown_conrady::maps::OutputCamera;
+    use brown_conrady::{Camera, Distortion, ImageSize};
     let size = ImageSize::new(w, h).unwrap();
     let pinhole = Camera::<f64>::from_hfov(80.0, size, 79.5, 59.5).unwrap();
     let cam = pinhole
@@ -532,8 +533,8 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         )
         .unwrap();
     let mut expected = vec![0u8; pixels.len()];
-    brown_conrady::remap(
-        &brown_conrady::ImageRef {
+    brown_conrady::remap::remap(
+        &brown_conrady::remap::ImageRef {
             data: &pixels,
             width: w,
             height: h,
@@ -542,15 +543,15 @@ fn c_example_undistorts_a_ppm_file_like_the_rust_library() {
         },
         &map_x,
         &map_y,
-        &mut brown_conrady::ImageMut {
+        &mut brown_conrady::remap::ImageMut {
             data: &mut expected,
             width: w,
             height: h,
             stride: 3 * w as usize,
             channels: 3,
         },
-        brown_conrady::Interpolation::Bilinear,
-        brown_conrady::Border::Constant(0),
+        brown_conrady::remap::Interpolation::Bilinear,
+        brown_conrady::remap::Border::Constant(0),
     )
     .unwrap();
     assert!(

@@ -5,6 +5,8 @@
 //! Kornia 4285). Here every step is a Newton step with the analytic Jacobian, shortened
 //! (halved) until it stays inside the valid domain and lowers the residual, and each result
 //! says how the solve ended.
+//!
+//! Layer: the core. Uses [`crate::camera`], [`crate::model`] and [`crate::domain`].
 
 mod radial_start;
 

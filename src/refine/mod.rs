@@ -33,6 +33,9 @@
 //! otherwise.
 //! Without enough evidence the first estimate comes back unchanged, with the reason
 //! ([`RefineOutcome`]).
+//!
+//! Layer: std (feature `refine`). Uses the core, [`crate::parameters`] and the private gray
+//! conversion; the estimator (`estimator`, feature `onnx`) calls it.
 
 mod chains;
 mod edges;

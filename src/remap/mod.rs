@@ -1,5 +1,8 @@
 //! Remapping images through a map: `dst(u, v) = src(map_x(u, v), map_y(u, v))`, with bilinear
 //! or nearest-neighbour sampling, on plain slices with strides (no_std, no allocation).
+//!
+//! Layer: the tables. Uses the core's error type only; [`crate::maps`] and [`crate::mesh`] make
+//! what it reads.
 
 use crate::error::{ensure_capacity, Error};
 use crate::Real;
@@ -414,8 +417,8 @@ pub enum SourceMap<'a> {
         stride: usize,
     },
     /// A mesh table whose grid matches the destination's size, interpolated per pixel as
-    /// an LDC block does (see [`crate::remap_mesh`]).
-    Mesh(crate::Mesh<'a>),
+    /// an LDC block does (see [`crate::mesh::remap_mesh`]).
+    Mesh(crate::mesh::Mesh<'a>),
 }
 
 impl SourceMap<'_> {
@@ -484,7 +487,7 @@ pub fn remap_from<S: Sample>(
             let map = FixedMap { xy, frac, stride };
             remap_with(src, dst, interpolation, border, 1, map)
         }
-        SourceMap::Mesh(mesh) => crate::remap_mesh(src, &mesh, dst, interpolation, border),
+        SourceMap::Mesh(mesh) => crate::mesh::remap_mesh(src, &mesh, dst, interpolation, border),
     }
 }
 
@@ -596,7 +599,7 @@ impl SourcePositions for FixedMap<'_> {
         xs: &'a mut [f32],
         ys: &'a mut [f32],
     ) -> (&'a [f32], &'a [f32]) {
-        const SCALE: f32 = 1.0 / (1 << crate::FIXED_BITS) as f32;
+        const SCALE: f32 = 1.0 / (1 << crate::maps::FIXED_BITS) as f32;
         let entries = self.entries(v, u0, xs.len());
         for ((x, y), (ix, iy, f)) in xs.iter_mut().zip(ys.iter_mut()).zip(entries) {
             *x = ix as f32 + (f & 31) as f32 * SCALE;
@@ -617,7 +620,7 @@ impl SourcePositions for FixedMap<'_> {
         yf: &mut [u32],
         (last_x, last_y): (u32, u32),
     ) -> bool {
-        const SHIFT: u32 = WEIGHT_BITS - crate::FIXED_BITS;
+        const SHIFT: u32 = WEIGHT_BITS - crate::maps::FIXED_BITS;
         let entries = self.entries(v, u0, xf.len());
         let mut inside = true;
         for ((x, y), (ix, iy, f)) in xf.iter_mut().zip(yf.iter_mut()).zip(entries) {

@@ -92,7 +92,7 @@ pub fn remap_from_parallel<S: Sample + Send + Sync>(
     threads: usize,
 ) -> Result<(), Error> {
     if let SourceMap::Mesh(mesh) = map {
-        return crate::remap_mesh_parallel(src, mesh, dst, interpolation, border, threads);
+        return crate::mesh::remap_mesh_parallel(src, mesh, dst, interpolation, border, threads);
     }
     map.check(dst.width, dst.height)?;
     in_bands(dst, threads, 1, |first, band| {

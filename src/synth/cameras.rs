@@ -4,7 +4,8 @@
 
 use super::random::Rng;
 use super::real_lenses::LensProfile;
-use crate::{Camera, Distortion, Error, ImageSize, ShiftBudget};
+use crate::ranges::ShiftBudget;
+use crate::{Camera, Distortion, Error, ImageSize};
 
 /// The ranges cameras are drawn from.
 #[derive(Clone, Copy, Debug, PartialEq)]

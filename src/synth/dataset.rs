@@ -9,8 +9,9 @@ use super::cameras::CameraRanges;
 use super::random::Rng;
 use super::render::{RenderOptions, Scene};
 use super::views::{PhotoArtifacts, View};
+use super::Degradation;
 use crate::remap::ImageMut;
-use crate::{Camera, Degradation, Error, ImageSize};
+use crate::{Camera, Error, ImageSize};
 
 /// Which part of the dataset an image belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -27,10 +27,14 @@
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! Layer: std (feature `synth`). Uses the core ([`crate::ranges`], [`crate::sampler`]), the
+//! tables ([`mod@crate::remap`]) and the `image` crate.
 
 mod cameras;
 mod city;
 mod dataset;
+mod degradation;
 mod random;
 pub mod real_lenses;
 mod render;
@@ -40,6 +44,8 @@ mod views;
 pub use cameras::{CameraRanges, MAX_CAMERA_ATTEMPTS};
 pub use city::{City, CityLayout, Hit, Material, CITY_RADIUS_BLOCKS};
 pub use dataset::{shard_range, DatasetConfig, Sample, Split};
+#[allow(deprecated)]
+pub use degradation::{Degradation, DegradationKind, Transform, TransformKind};
 pub use render::{Pose, RenderOptions, Scene};
 pub use shading::Look;
 pub use views::{barrel_lens, corner_displacement, PhotoArtifacts, View, ViewScene};

@@ -1,7 +1,7 @@
 //! Seeded randomness for the generator: independent streams per image and purpose, and
 //! hash-based value noise for textures.
 
-use crate::SplitMix64;
+use crate::sampler::SplitMix64;
 
 /// A [`SplitMix64`] with the float helpers the generator needs.
 #[derive(Clone, Debug)]

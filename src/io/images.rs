@@ -3,8 +3,10 @@
 
 use image::{DynamicImage, ImageBuffer, Pixel};
 
+use crate::inverse::BatchReport;
+use crate::maps::OutputCamera;
 use crate::remap::{remap, Border, ImageMut, ImageRef, Interpolation, Sample};
-use crate::{BatchReport, Camera, Error, ImageSize, OutputCamera};
+use crate::{Camera, Error, ImageSize};
 
 /// Undistorts an image taken with `camera` into the view of `output` (same size), bilinear,
 /// black outside the source. Gray, RGB and RGBA images of 8, 16 or 32-bit float keep their

@@ -3,7 +3,8 @@
 //! random. They degrade an image's pixels; geometry is the camera's.
 
 use crate::remap::ImageMut;
-use crate::{Error, SplitMix64};
+use crate::sampler::SplitMix64;
+use crate::Error;
 
 /// One degradation of the paper's Table 1 with its parameters (what the paper calls a
 /// transform; the name says it changes pixels, not geometry).
