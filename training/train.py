@@ -26,6 +26,8 @@ import torch.nn as nn
 import torch.nn.functional as F
 from PIL import Image
 
+from labels import OUTPUT_ORDER, targets_of
+
 # Network input: grayscale, area-downscaled to this size (squashed, or with --letterbox
 # scaled to fit with the aspect kept and centred on mid-grey); the photo's own size reaches
 # the head as (width / SIZE_SCALE[0], height / SIZE_SCALE[1]).
@@ -33,7 +35,6 @@ INPUT_WIDTH, INPUT_HEIGHT = 192, 108
 LETTERBOX_PAD = 0.5
 SIZE_SCALE = (1920.0, 1080.0)
 PIXEL_MEAN, PIXEL_STD = 0.5, 0.25
-OUTPUT_ORDER = ["hfov_rad", "k1", "k2", "k3", "p1", "p2", "cx_over_width", "cy_over_height"]
 
 
 def letterbox_placement(width, height):
@@ -67,14 +68,6 @@ def pad(batch: torch.Tensor, width, height, letterbox: bool) -> torch.Tensor:
         inside[..., y:y + h, x:x + w] = True
         batch = torch.where(inside, batch, torch.full_like(batch, LETTERBOX_PAD))
     return batch
-
-
-def targets_of(label: dict) -> list:
-    return [
-        math.radians(label["hfov_deg"]),
-        label["k1"], label["k2"], label["k3"], label["p1"], label["p2"],
-        label["cx"] / label["width"], label["cy"] / label["height"],
-    ]
 
 
 def load(dirs, letterbox):
