@@ -8,9 +8,9 @@
 //!
 //! which `generate` writes as its label lines (with `index`, `file` and `split` beside),
 //! `calibrate` as its answer, `refine_starts --dump` beside each image, and `evaluate`,
-//! `error_map` and `training/labels.py` read (`tests/records.rs` holds the two readers to one format). Other keys are ignored; `hfov_deg` is written for
-//! people and recomputed from `fx`. A small reader of its own (the format is flat), whose
-//! errors name the key.
+//! `error_map` and `training/labels.py` read (`tests/records.rs` holds the two readers to
+//! one format). Other keys are ignored; `hfov_deg` is written for people and recomputed
+//! from `fx`. A small reader of its own (the format is flat), whose errors name the key.
 
 use json::Parser;
 
