@@ -1,6 +1,7 @@
 //! Plumb-line refinement of a 1920×1080 photo, single thread: a street rendered through a
-//! known lens, refined from the shipped network's estimate. Also the edge detector alone,
-//! which `benches/compare_refine.py` times beside OpenCV's Canny on the same image.
+//! known lens, refined from the shipped network's estimate. `benches/compare_refine.py`
+//! runs it, times the edge stage alone (the ignored test `edge_stage_timing`) and OpenCV's
+//! blur + Canny on the same image.
 //!
 //! `cargo bench --features onnx --bench refine`
 

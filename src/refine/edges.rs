@@ -116,37 +116,77 @@ impl EdgeMap {
 
 /// Finds the edge points of a luma plane (grey levels) whose smoothed gradient magnitude is
 /// at least `low` and a local maximum along the gradient.
+///
+/// The image streams through rings of rows, so that nothing but the point index is
+/// image-sized (its first touch and its cache misses were most of the time): rows smoothed
+/// along x ([`Smoothing`]), the few smoothed rows the gradients of a row need, and the four
+/// rows of magnitudes that the maximum test of a row samples.
 pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) -> EdgeMap {
     let (w, h) = (size.width() as usize, size.height() as usize);
-    let smooth = gaussian(gray, w, h, sigma);
-    // Central differences; only the magnitude is kept for the whole image (the direction is
-    // recomputed, the same way, at the few pixels that pass the threshold): fewer full-size
-    // buffers, whose first touch costs page faults.
-    let gradient = |i: usize| {
-        let dx = 0.5 * (smooth[i + 1] - smooth[i - 1]);
-        let dy = 0.5 * (smooth[i + w] - smooth[i - w]);
-        (dx, dy)
-    };
-    let mut magnitude = vec![0f32; w * h];
-    for y in 1..h.saturating_sub(1) {
-        for x in 1..w - 1 {
-            let i = y * w + x;
-            let (dx, dy) = gradient(i);
-            magnitude[i] = (dx * dx + dy * dy).sqrt();
-        }
-    }
-    let sample = |x: f32, y: f32| bilinear(&magnitude, w, h, x, y);
     let mut points = Vec::new();
     let mut index = vec![0u32; w * h];
+    if w < 5 || h < 5 {
+        // No pixel is two pixels from the border.
+        return EdgeMap {
+            points,
+            index,
+            size,
+        };
+    }
+    let mut smoothing = Smoothing::new(gray, w, h, sigma);
+    // Smoothed rows y - 1 ..= y + 3 while row y is tested, in a ring.
+    let mut smooth = vec![0f32; SMOOTH_RING * w];
+    let mut smoothed = 0; // rows smoothed so far
+                          // Magnitude rows y - 1 ..= y + 2, in a ring; the first and last rows stay zero.
+    let mut magnitude = vec![0f32; MAGNITUDE_RING * w];
+    let mut measured = 0; // magnitude rows made so far
+    let smooth_row = |r: usize| (r % SMOOTH_RING) * w..(r % SMOOTH_RING + 1) * w;
     // Two pixels from the border: the gradients there see the clamped border.
-    for y in 2..h.saturating_sub(2) {
-        for x in 2..w.saturating_sub(2) {
-            let i = y * w + x;
-            let m = magnitude[i];
+    for y in 2..h - 2 {
+        // The magnitudes of rows up to y + 2, from the smoothed rows up to y + 3.
+        while measured <= y + 2 {
+            let r = measured;
+            while smoothed <= (r + 1).min(h - 1) {
+                let range = smooth_row(smoothed);
+                smoothing.row(smoothed, &mut smooth[range]);
+                smoothed += 1;
+            }
+            let out = &mut magnitude[(r % MAGNITUDE_RING) * w..][..w];
+            if r == 0 || r == h - 1 {
+                out.fill(0.0);
+            } else {
+                let (up, row, down) = (
+                    &smooth[smooth_row(r - 1)],
+                    &smooth[smooth_row(r)],
+                    &smooth[smooth_row(r + 1)],
+                );
+                magnitude_row(up, row, down, out);
+            }
+            measured += 1;
+        }
+        let (up, row, down) = (
+            &smooth[smooth_row(y - 1)],
+            &smooth[smooth_row(y)],
+            &smooth[smooth_row(y + 1)],
+        );
+        let magnitude_at = |r: usize| &magnitude[(r % MAGNITUDE_RING) * w..][..w];
+        let sample = |x: f32, y: f32| {
+            // As a bilinear sample of the whole plane: rows y0 and y0 + 1, y0 ≤ h - 2.
+            let (x0, y0) = (x as usize, y as usize);
+            let (ax, ay) = (x - x0 as f32, y - y0 as f32);
+            let (x0, y0) = (x0.min(w - 2), y0.min(h - 2));
+            let (top, bottom) = (magnitude_at(y0), magnitude_at(y0 + 1));
+            let top = top[x0] * (1.0 - ax) + top[x0 + 1] * ax;
+            let bottom = bottom[x0] * (1.0 - ax) + bottom[x0 + 1] * ax;
+            top * (1.0 - ay) + bottom * ay
+        };
+        let current = magnitude_at(y);
+        for x in 2..w - 2 {
+            let m = current[x];
             if m < low {
                 continue;
             }
-            let (dx, dy) = gradient(i);
+            let (dx, dy) = (0.5 * (row[x + 1] - row[x - 1]), 0.5 * (down[x] - up[x]));
             let (nx, ny) = (dx / m, dy / m);
             let (fx, fy) = (x as f32, y as f32);
             let before = sample(fx - nx, fy - ny);
@@ -170,7 +210,7 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
                 ny,
                 magnitude: m,
             });
-            index[i] = points.len() as u32;
+            index[y * w + x] = points.len() as u32;
         }
     }
     EdgeMap {
@@ -180,78 +220,111 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
     }
 }
 
-/// Separable Gaussian smoothing with clamped borders: each row smoothed along x into a ring
-/// of the `2·radius + 1` rows the current output row needs, then those combined along y
-/// (one full-size buffer, the result).
-fn gaussian(gray: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
-    let radius = (KERNEL_RADIUS_SIGMAS * sigma).ceil().max(1.0) as usize;
-    let mut taps: Vec<f32> = (0..=2 * radius)
-        .map(|k| {
-            let d = k as f32 - radius as f32;
-            (-0.5 * d * d / (sigma * sigma)).exp()
-        })
-        .collect();
-    let total: f32 = taps.iter().sum();
-    taps.iter_mut().for_each(|t| *t /= total);
-    let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
-    let along_x = |src: &[f32], dst: &mut [f32]| {
+/// Rows in the ring of smoothed rows: the five of `y - 1 ..= y + 3`, rounded up.
+const SMOOTH_RING: usize = 8;
+/// Rows in the ring of magnitudes: the four of `y - 1 ..= y + 2`.
+const MAGNITUDE_RING: usize = 4;
+
+/// The gradient magnitude of the interior of a row from the smoothed rows above, at and
+/// below it (central differences); the first and last pixels are zero.
+fn magnitude_row(up: &[f32], row: &[f32], down: &[f32], out: &mut [f32]) {
+    let w = out.len();
+    out[0] = 0.0;
+    out[w - 1] = 0.0;
+    let inner = w - 2;
+    let columns = row[2..].iter().zip(&row[..inner]);
+    let rows = down[1..].iter().zip(&up[1..]);
+    for ((m, (right, left)), (below, above)) in out[1..][..inner].iter_mut().zip(columns).zip(rows)
+    {
+        let (dx, dy) = (0.5 * (right - left), 0.5 * (below - above));
+        *m = (dx * dx + dy * dy).sqrt();
+    }
+}
+
+/// Separable Gaussian smoothing with clamped borders, a row at a time in increasing order:
+/// each source row smoothed along x into a ring of the `2·radius + 1` rows the current
+/// output row needs, then those combined along y.
+struct Smoothing<'a> {
+    gray: &'a [f32],
+    w: usize,
+    h: usize,
+    taps: Vec<f32>,
+    radius: usize,
+    ring: Vec<f32>,
+    /// Source rows smoothed along x so far.
+    next: usize,
+}
+
+impl<'a> Smoothing<'a> {
+    fn new(gray: &'a [f32], w: usize, h: usize, sigma: f32) -> Self {
+        let radius = (KERNEL_RADIUS_SIGMAS * sigma).ceil().max(1.0) as usize;
+        let mut taps: Vec<f32> = (0..=2 * radius)
+            .map(|k| {
+                let d = k as f32 - radius as f32;
+                (-0.5 * d * d / (sigma * sigma)).exp()
+            })
+            .collect();
+        let total: f32 = taps.iter().sum();
+        taps.iter_mut().for_each(|t| *t /= total);
+        let ring = vec![0f32; taps.len() * w];
+        Smoothing {
+            gray,
+            w,
+            h,
+            taps,
+            radius,
+            ring,
+            next: 0,
+        }
+    }
+
+    /// The smoothed row `y` into `dst` (`w` values); rows come in increasing order.
+    fn row(&mut self, y: usize, dst: &mut [f32]) {
+        let (w, h, radius) = (self.w, self.h, self.radius);
+        let rows = self.taps.len();
+        let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
+        while self.next <= (y + radius).min(h - 1) {
+            let next = self.next;
+            let src = &self.gray[next * w..(next + 1) * w];
+            let out = &mut self.ring[(next % rows) * w..][..w];
+            along_x(&self.taps, radius, src, out);
+            self.next += 1;
+        }
         dst.fill(0.0);
-        if w > 2 * radius {
-            // Interior: one pass per tap over the whole row (vectorizes).
-            let inner = w - 2 * radius;
-            for (k, t) in taps.iter().enumerate() {
-                for (o, v) in dst[radius..radius + inner]
-                    .iter_mut()
-                    .zip(&src[k..k + inner])
-                {
-                    *o += t * v;
-                }
-            }
-        }
-        for x in (0..w).filter(|&x| x < radius || x + radius >= w) {
-            dst[x] = taps
-                .iter()
-                .enumerate()
-                .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize, w)])
-                .sum();
-        }
-    };
-    let rows = taps.len();
-    let mut ring = vec![0f32; rows * w];
-    let mut next = 0;
-    let mut out = vec![0f32; w * h];
-    for y in 0..h {
-        while next <= (y + radius).min(h - 1) {
-            along_x(
-                &gray[next * w..(next + 1) * w],
-                &mut ring[(next % rows) * w..][..w],
-            );
-            next += 1;
-        }
-        let dst = &mut out[y * w..(y + 1) * w];
-        for (k, t) in taps.iter().enumerate() {
+        for (k, t) in self.taps.iter().enumerate() {
             let sy = clamp(y as isize + k as isize - radius as isize, h);
-            let src = &ring[(sy % rows) * w..][..w];
+            let src = &self.ring[(sy % rows) * w..][..w];
             for (o, v) in dst.iter_mut().zip(src) {
                 *o += t * v;
             }
         }
     }
-    out
 }
 
-/// Bilinear sample of a plane at an interior position.
-fn bilinear(plane: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
-    let (x0, y0) = (x.floor(), y.floor());
-    let (ax, ay) = (x - x0, y - y0);
-    let (x0, y0) = (
-        (x0 as usize).min(w.saturating_sub(2)),
-        (y0 as usize).min(h.saturating_sub(2)),
-    );
-    let i = y0 * w + x0;
-    let top = plane[i] * (1.0 - ax) + plane[i + 1] * ax;
-    let bottom = plane[i + w] * (1.0 - ax) + plane[i + w + 1] * ax;
-    top * (1.0 - ay) + bottom * ay
+/// One row smoothed along x with clamped ends.
+fn along_x(taps: &[f32], radius: usize, src: &[f32], dst: &mut [f32]) {
+    let w = src.len();
+    let clamp = |i: isize| i.clamp(0, w as isize - 1) as usize;
+    dst.fill(0.0);
+    if w > 2 * radius {
+        // Interior: one pass per tap over the whole row (vectorizes).
+        let inner = w - 2 * radius;
+        for (k, t) in taps.iter().enumerate() {
+            for (o, v) in dst[radius..radius + inner]
+                .iter_mut()
+                .zip(&src[k..k + inner])
+            {
+                *o += t * v;
+            }
+        }
+    }
+    for x in (0..w).filter(|&x| x < radius || x + radius >= w) {
+        dst[x] = taps
+            .iter()
+            .enumerate()
+            .map(|(k, t)| t * src[clamp(x as isize + k as isize - radius as isize)])
+            .sum();
+    }
 }
 
 #[cfg(test)]
@@ -354,5 +427,44 @@ mod tests {
     fn a_flat_image_has_no_edges() {
         let size = ImageSize::new(16, 16).unwrap();
         assert!(detect_edges(&[77.0; 256], size, 1.0, 0.5).points.is_empty());
+    }
+}
+
+/// Times the edge stage alone on a rendered 1920×1080 street, one thread:
+/// `cargo test --release --all-features --lib edge_stage_timing -- --ignored --nocapture`
+/// (`benches/README.md` has the figures, beside OpenCV's blur + Canny on the same image).
+#[cfg(all(test, feature = "synth"))]
+mod timing {
+    use super::*;
+
+    #[test]
+    #[ignore = "a measurement, run by hand"]
+    fn edge_stage_timing() {
+        let size = ImageSize::new(1920, 1080).unwrap();
+        let sample = crate::synth::DatasetConfig::new(size, 11)
+            .sample(4, &[])
+            .unwrap();
+        let (gray, _) =
+            crate::gray::luma_from_u8(sample.image.as_raw(), 1920, 1080, 1920 * 3, 3).unwrap();
+        let mut best = f64::MAX;
+        let mut n = 0;
+        let mut sum = 0.0f64;
+        for _ in 0..15 {
+            let t = std::time::Instant::now();
+            // The default options' low threshold (half of `edge_threshold`).
+            let e = detect_edges(&gray, size, 1.0, 3.0);
+            best = best.min(t.elapsed().as_secs_f64());
+            n = e.points.len();
+            sum = e
+                .points
+                .iter()
+                .map(|p| f64::from(p.x) + f64::from(p.y) * 3.0 + f64::from(p.magnitude))
+                .sum();
+        }
+        assert!(n > 1000, "a street has edges");
+        println!(
+            "edges {:.2} ms (best of 15), {n} points, checksum {sum:.6}",
+            best * 1e3
+        );
     }
 }
