@@ -6,8 +6,12 @@ then times OpenCV on the same cameras: points (1M over a 1920x1080 image, the ve
 SplitMix64 stream as benches/points.rs, re-implemented here), map generation and remap of
 an RGB frame at 1920x1080. Prints the ratios (ours / OpenCV in throughput, > 1 is faster).
 
+With `--kornia` it also runs benches/kornia (kornia-rs, the Rust peer, on the same camera,
+frame and maps; its own crate, built into target/kornia) and adds its times as a column.
+
     pip install opencv-python-headless numpy
     python3 benches/compare_opencv.py            # add --skip-cargo to reuse the last run
+    python3 benches/compare_opencv.py --kornia   # with kornia-rs beside OpenCV
 """
 import json
 import os
@@ -121,10 +125,33 @@ def main():
     for lens, err in errors:
         print(f"OpenCV undistortPoints default error vs truth, {lens} lens: p50 {np.percentile(err, 50):.2e} px, "
               f"p99 {np.percentile(err, 99):.2e} px, max {err.max():.2e} px")
-    maps_and_remap(strong)
+    maps_and_remap(strong, kornia_times() if "--kornia" in sys.argv else None)
 
 
-def maps_and_remap(d):
+def kornia_times():
+    """benches/kornia's JSON line (milliseconds)."""
+    run = subprocess.run(["cargo", "run", "--quiet", "--release", "--manifest-path",
+                          str(ROOT / "benches" / "kornia" / "Cargo.toml"),
+                          "--target-dir", str(ROOT / "target" / "kornia")],
+                         cwd=ROOT, check=True, capture_output=True, text=True)
+    print(run.stdout)
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+def print_table(rows, kornia):
+    """Rows of (ours, ms, OpenCV's, ms, kornia-rs ms or None)."""
+    header = f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}"
+    if kornia is not None:
+        header += f"   {'kornia-rs ms':>12}  {'ratio':>7}"
+    print(header)
+    for ours_name, ours_ms, cv_name, cv_ms, k_ms in rows:
+        line = f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x"
+        if kornia is not None:
+            line += f"   {k_ms:12.2f}  {k_ms / ours_ms:6.2f}x" if k_ms else f"   {'-':>12}  {'-':>7}"
+        print(line)
+
+
+def maps_and_remap(d, kornia=None):
     """benches/maps.rs: the strong lens at 1920x1080, a textured RGB frame."""
     u, v = np.meshgrid(np.arange(W), np.arange(H))
     frame = np.stack([u % 251, v % 241, (u ^ v) % 256], axis=2).astype(np.uint8)
@@ -135,18 +162,17 @@ def maps_and_remap(d):
     t_remap = best_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
     t_remap16 = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
     ms = lambda group, name: criterion_seconds(group, name) * 1e3
+    k = kornia or {}
     rows = [
-        ("undistort_map f64 camera", ms("maps", "undistort_map-f64"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3),
-        ("undistort_map f32 camera", ms("maps", "undistort_map-f32"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3),
-        ("undistort_map_fixed", ms("maps", "undistort_map_fixed-f64"), "initUndistortRectifyMap CV_16SC2", t_map16 * 1e3),
-        ("remap RGB, float map", ms("remap-rgb8", "float-map"), "remap INTER_LINEAR, float maps", t_remap * 1e3),
-        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map"), "remap INTER_LINEAR, fixed maps", t_remap16 * 1e3),
-        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3"), "remap INTER_LINEAR, float maps", t_remap * 1e3),
+        ("undistort_map f64 camera", ms("maps", "undistort_map-f64"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3, k.get("kornia_map_ms")),
+        ("undistort_map f32 camera", ms("maps", "undistort_map-f32"), "initUndistortRectifyMap CV_32FC1", t_map * 1e3, k.get("kornia_map_ms")),
+        ("undistort_map_fixed", ms("maps", "undistort_map_fixed-f64"), "initUndistortRectifyMap CV_16SC2", t_map16 * 1e3, None),
+        ("remap RGB, float map", ms("remap-rgb8", "float-map"), "remap INTER_LINEAR, float maps", t_remap * 1e3, k.get("kornia_remap_ms")),
+        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map"), "remap INTER_LINEAR, fixed maps", t_remap16 * 1e3, None),
+        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3"), "remap INTER_LINEAR, float maps", t_remap * 1e3, k.get("kornia_remap_ms")),
     ]
-    print(f"\n{W}x{H}, one thread; milliseconds per frame (ratio: OpenCV time / ours, > 1 is faster)")
-    print(f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}")
-    for ours_name, ours_ms, cv_name, cv_ms in rows:
-        print(f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x")
+    print(f"\n{W}x{H}, one thread; milliseconds per frame (ratio: the peer's time / ours, > 1 is faster)")
+    print_table(rows, kornia)
     # Every core: ours in row bands (remap_parallel, threads 0), OpenCV at its default threads.
     cv2.setNumThreads(-1)
     threads = cv2.getNumThreads()
@@ -154,14 +180,12 @@ def maps_and_remap(d):
     t_remap16_all = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
     cv2.setNumThreads(1)
     rows = [
-        ("remap RGB, float map", ms("remap-rgb8", "float-map-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3),
-        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map-all-cores"), "remap INTER_LINEAR, fixed maps", t_remap16_all * 1e3),
-        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3),
+        ("remap RGB, float map", ms("remap-rgb8", "float-map-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3, k.get("kornia_remap_all_cores_ms")),
+        ("remap RGB, fixed map", ms("remap-rgb8", "fixed-map-all-cores"), "remap INTER_LINEAR, fixed maps", t_remap16_all * 1e3, None),
+        ("remap RGB, TI LDC mesh m=3", ms("remap-rgb8", "ti-ldc-mesh-m3-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3, k.get("kornia_remap_all_cores_ms")),
     ]
-    print(f"\n{W}x{H}, every core (ours: {os.cpu_count()} bands; OpenCV: {threads} threads); milliseconds per frame")
-    print(f"{'this crate':30} {'ms':>8}   {'OpenCV':38} {'ms':>8}  {'ratio':>7}")
-    for ours_name, ours_ms, cv_name, cv_ms in rows:
-        print(f"{ours_name:30} {ours_ms:8.2f}   {cv_name:38} {cv_ms:8.2f}  {cv_ms / ours_ms:6.2f}x")
+    print(f"\n{W}x{H}, every core (ours: {os.cpu_count()} bands; OpenCV: {threads} threads; kornia-rs: rayon's pool); milliseconds per frame")
+    print_table(rows, kornia)
 
 
 if __name__ == "__main__":
