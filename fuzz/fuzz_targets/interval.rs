@@ -3,8 +3,8 @@
 #![no_main]
 
 use brown_conrady::glam::DVec2;
-use brown_conrady::{Camera, Distortion, Intrinsics};
 use brown_conrady::ranges::{BisectionCriteria, Coefficient, ShiftBudget};
+use brown_conrady::{Camera, Distortion, Intrinsics};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

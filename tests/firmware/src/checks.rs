@@ -5,11 +5,11 @@
 use core::fmt::Write;
 
 use brown_conrady::glam::Vec2;
-#[cfg(feature = "meshes")]
-use brown_conrady::{ImageSize};
+use brown_conrady::maps::OutputCamera;
 use brown_conrady::mesh::{remap_mesh, Mesh, MeshFormat};
 use brown_conrady::remap::{Border, ImageMut, ImageRef, Interpolation};
-use brown_conrady::maps::{OutputCamera};
+#[cfg(feature = "meshes")]
+use brown_conrady::ImageSize;
 use brown_conrady::{Camera, Criteria, Distortion, Intrinsics};
 
 /// Points in the round trip.
