@@ -16,16 +16,17 @@ use super::segments::{fit_line, Segment};
 use crate::parameters::Parameter;
 use crate::{Camera, Criteria, Distortion, ImageSize, Intrinsics};
 
-/// The parameters the solve can free, in its order: all the network's but the H-FOV.
-pub(crate) const FREED: [Parameter; PARAMETERS] = [
-    Parameter::K1,
-    Parameter::K2,
-    Parameter::K3,
-    Parameter::P1,
-    Parameter::P2,
-    Parameter::Cx,
-    Parameter::Cy,
-];
+/// The parameters the solve can free, in its order: all the network's but the H-FOV (k1,
+/// k2, k3, p1, p2, cx, cy).
+pub(crate) const FREED: [Parameter; PARAMETERS] = {
+    let mut freed = [Parameter::K1; PARAMETERS];
+    let mut i = 0;
+    while i < PARAMETERS {
+        freed[i] = Parameter::ALL[i + 1];
+        i += 1;
+    }
+    freed
+};
 
 /// Number of parameters the solve can free.
 pub(crate) const PARAMETERS: usize = 7;
@@ -518,6 +519,16 @@ fn solve_symmetric(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_slots_name_the_freed_parameters() {
+        for (i, p) in FREED.iter().enumerate() {
+            assert_eq!(slot(*p), i);
+        }
+        assert!(!FREED.contains(&Parameter::Hfov));
+        let names = FREED.map(Parameter::name);
+        assert_eq!(names, ["k1", "k2", "k3", "p1", "p2", "cx", "cy"]);
+    }
     use crate::Distortion;
 
     /// Points of straight scene lines seen through `camera`, one segment per line.
