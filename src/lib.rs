@@ -79,7 +79,9 @@
 //! ```
 
 #![cfg_attr(not(feature = "std"), no_std)]
-#![forbid(unsafe_code)]
+// `unsafe` is denied everywhere but in `remap::avx2` (the AVX2 remap blend, chosen at run
+// time), the one module that allows it.
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 
 // The core: no std, no allocation, f32 and f64.

@@ -8,6 +8,9 @@ use crate::error::{ensure_capacity, Error};
 use crate::Real;
 
 #[cfg(feature = "std")]
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[allow(unsafe_code)]
+mod avx2;
 mod parallel;
 #[cfg(all(
     any(target_arch = "x86", target_arch = "x86_64"),
@@ -52,6 +55,22 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
         out: &mut [Self],
     ) {
         blend_channels::<Self, C>(top, bottom, w, exact, out);
+    }
+
+    /// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (see
+    /// [`to_fixed`]) whose four neighbours are inside `data` (rows `stride` samples apart)
+    /// into `out` (`C` samples each), where a type does better than one pixel at a time;
+    /// returns how many it blended (the rest take [`Sample::blend_pixel`]). Each comes out
+    /// exactly as [`Sample::blend_pixel`] would make it.
+    #[inline(always)]
+    fn blend_run<const C: usize>(
+        _data: &[Self],
+        _stride: usize,
+        _xf: &[u32],
+        _yf: &[u32],
+        _out: &mut [Self],
+    ) -> usize {
+        0
     }
 }
 
@@ -173,6 +192,36 @@ impl Sample for u8 {
             }
         }
         blend_channels::<Self, C>(top, bottom, w, exact, out);
+    }
+
+    /// Eight pixels of three or four channels at a time in AVX2 registers where the CPU
+    /// has them (`avx2::blend8`: the same bytes as the SSE2 blend), as long as their reads
+    /// stay inside the image.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[inline(always)]
+    fn blend_run<const C: usize>(
+        data: &[Self],
+        stride: usize,
+        xf: &[u32],
+        yf: &[u32],
+        out: &mut [Self],
+    ) -> usize {
+        const N: usize = avx2::LANES;
+        if !(C == 3 || C == 4) || !avx2::available() {
+            return 0;
+        }
+        let n = xf.len().min(yf.len()).min(out.len() / C);
+        let mut i = 0;
+        while i + N <= n {
+            let (Ok(x), Ok(y)) = (xf[i..i + N].try_into(), yf[i..i + N].try_into()) else {
+                break;
+            };
+            if !avx2::blend8::<C>(data, stride, x, y, &mut out[i * C..]) {
+                break;
+            }
+            i += N;
+        }
+        i
     }
 }
 
@@ -852,7 +901,8 @@ impl<'a, S: Sample> Sampler<'a, S> {
         for (f, &y) in yf.iter_mut().zip(ys) {
             *f = to_fixed(y);
         }
-        for (i, px) in out.chunks_exact_mut(C).take(len).enumerate() {
+        let done = S::blend_run::<C>(self.src.data, self.src.stride, &xf[..len], &yf[..len], out);
+        for (i, px) in out.chunks_exact_mut(C).take(len).enumerate().skip(done) {
             self.blend_fixed_at::<C>((xf[i], yf[i]), (xs[i], ys[i]), px);
         }
     }
@@ -863,7 +913,9 @@ impl<'a, S: Sample> Sampler<'a, S> {
     #[inline(always)]
     fn blend_fixed_segment<const C: usize>(&self, (xf, yf): (&[u32], &[u32]), out: &mut [S]) {
         const ONE: f32 = 1.0 / WEIGHT_ONE as f32;
-        for ((px, &x), &y) in out.chunks_exact_mut(C).zip(xf).zip(yf) {
+        let done = S::blend_run::<C>(self.src.data, self.src.stride, xf, yf, out);
+        let rest = out.chunks_exact_mut(C).zip(xf).zip(yf).skip(done);
+        for ((px, &x), &y) in rest {
             let exact = (
                 (x & (WEIGHT_ONE - 1)) as f32 * ONE,
                 (y & (WEIGHT_ONE - 1)) as f32 * ONE,

@@ -1,0 +1,369 @@
+//! The bilinear blend of eight 8-bit pixels of three or four channels at once, in AVX2
+//! registers: x86-64 with `std`, chosen at run time when the CPU has AVX2. The crate's one
+//! module with `unsafe`, for the intrinsics and the unaligned loads.
+//!
+//! Per pixel it is exactly the arithmetic of `sse2::blend4` (the 16-bit multiply-adds with
+//! 2¹¹ weights, the horizontal sums rounded to 2⁷ steps, then the vertical one), in 32-bit
+//! lanes of eight pixels at once, so the bytes are the same. Each pixel's two rows are read
+//! as eight bytes from its top-left and bottom-left neighbours (the right neighbours follow
+//! at `C`); the offsets are checked against the image before any is read.
+
+use std::arch::x86_64::{
+    __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_cvtsi256_si32, _mm256_loadu_si256,
+    _mm256_madd_epi16, _mm256_max_epu32, _mm256_mullo_epi32, _mm256_or_si256,
+    _mm256_permute2x128_si256, _mm256_set1_epi32, _mm256_setr_epi64x, _mm256_setr_epi8,
+    _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32,
+    _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
+};
+
+use super::{WEIGHT_BITS, WEIGHT_ONE};
+
+/// Pixels per call.
+pub(super) const LANES: usize = 8;
+
+/// Whether this CPU has AVX2 (detected once by `std`, then a load).
+#[inline]
+pub(super) fn available() -> bool {
+    std::is_x86_feature_detected!("avx2")
+}
+
+/// Blends the eight pixels at fixed-point positions `(xf, yf)` (see `to_fixed`) of an
+/// 8-bit image of `C` (3 or 4) channels, rows `stride` bytes apart, into `out` (`8·C`
+/// bytes); `false`, writing nothing, when a pixel's reads would leave `data` (then the
+/// caller blends them one at a time). Callers check [`available`] first.
+#[inline]
+pub(super) fn blend8<const C: usize>(
+    data: &[u8],
+    stride: usize,
+    xf: &[u32; LANES],
+    yf: &[u32; LANES],
+    out: &mut [u8],
+) -> bool {
+    if !(C == 3 || C == 4)
+        || out.len() < LANES * C
+        || !available()
+        || i32::try_from(data.len()).is_err()
+    {
+        return false;
+    }
+    let mut blended = [0u8; 32];
+    // SAFETY: AVX2 is available (checked above); `blend8_avx2` reads `data` only at
+    // offsets it has checked against `data.len()` itself, and writes only `blended`.
+    let inside = unsafe { blend8_avx2::<C>(data, stride, xf, yf, &mut blended) };
+    if inside {
+        // Pixel k's channels are bytes 4k..4k + C of `blended` for four channels; for
+        // three they are packed already, 12 per half.
+        if C == 4 {
+            out[..32].copy_from_slice(&blended);
+        } else {
+            out[..12].copy_from_slice(&blended[..12]);
+            out[12..24].copy_from_slice(&blended[16..28]);
+        }
+    }
+    inside
+}
+
+/// [`blend8`]'s work. For three channels the result holds pixels 0-3 packed in bytes
+/// 0..12 and pixels 4-7 in bytes 16..28; for four, pixel k in bytes 4k..4k + 4.
+///
+/// # Safety
+/// The CPU must have AVX2. `data.len()` must fit an `i32` (the offsets are computed in
+/// 32-bit lanes); any `xf`, `yf` and `stride` are allowed, since the reads are checked.
+#[target_feature(enable = "avx2")]
+unsafe fn blend8_avx2<const C: usize>(
+    data: &[u8],
+    stride: usize,
+    xf: &[u32; LANES],
+    yf: &[u32; LANES],
+    blended: &mut [u8; 32],
+) -> bool {
+    let Ok(stride32) = i32::try_from(stride) else {
+        return false;
+    };
+    // SAFETY (every intrinsic below): AVX2 is enabled for this function; the loads and
+    // stores go through `loadu`/`storeu` of arrays of 32 bytes.
+    let x = _mm256_loadu_si256(xf.as_ptr().cast::<__m256i>());
+    let y = _mm256_loadu_si256(yf.as_ptr().cast::<__m256i>());
+    let fraction = _mm256_set1_epi32((WEIGHT_ONE - 1) as i32);
+    let (xi, yi) = (
+        _mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(x),
+        _mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(y),
+    );
+    let (wx, wy) = (_mm256_and_si256(x, fraction), _mm256_and_si256(y, fraction));
+    let one = _mm256_set1_epi32(WEIGHT_ONE as i32);
+    // (2¹¹ − w, w) as the 16-bit pair of each 32-bit lane, for `pmaddwd`.
+    let pair = |w| _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(one, w));
+    let (wx, wy) = (pair(wx), pair(wy));
+    let column = if C == 4 {
+        _mm256_slli_epi32::<2>(xi)
+    } else {
+        _mm256_add_epi32(xi, _mm256_slli_epi32::<1>(xi))
+    };
+    let offsets = _mm256_add_epi32(_mm256_mullo_epi32(yi, _mm256_set1_epi32(stride32)), column);
+    // The largest offset (unsigned), then the bound of every read: eight bytes at it and
+    // at it plus the stride.
+    let m = _mm256_max_epu32(offsets, _mm256_permute2x128_si256::<1>(offsets, offsets));
+    let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b01_00_11_10>(m));
+    let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b10_11_00_01>(m));
+    let largest = _mm256_cvtsi256_si32(m) as u32 as usize;
+    if largest.saturating_add(stride).saturating_add(8) > data.len() {
+        return false;
+    }
+    let mut at = [0u32; LANES];
+    _mm256_storeu_si256(at.as_mut_ptr().cast::<__m256i>(), offsets);
+    let base = data.as_ptr();
+    // SAFETY: every offset is at most `largest`, and `largest + stride + 8 <= data.len()`,
+    // so both eight-byte reads of every pixel lie inside `data`.
+    let read = |offset: usize| unsafe { base.add(offset).cast::<i64>().read_unaligned() };
+    let top: [i64; LANES] = core::array::from_fn(|k| read(at[k] as usize));
+    let bottom: [i64; LANES] = core::array::from_fn(|k| read(at[k] as usize + stride));
+    // Pixels 0, 1 | 4, 5 and 2, 3 | 6, 7 in the two 128-bit halves of two registers, so
+    // that the byte shuffles below put pixel k in 32-bit lane k.
+    let halves = |r: &[i64; LANES]| {
+        (
+            _mm256_setr_epi64x(r[0], r[1], r[4], r[5]),
+            _mm256_setr_epi64x(r[2], r[3], r[6], r[7]),
+        )
+    };
+    // The four bytes at `first` of each eight-byte row into lanes 0-1 (`low`) or 2-3
+    // (`high`) of each half.
+    let z = -128i8; // a shuffle index that gives zero
+    let pick = |first: i8, high: bool| {
+        let (a, b, c, d) = (first, first + 1, first + 2, first + 3);
+        let (e, f, g, h) = (first + 8, first + 9, first + 10, first + 11);
+        if high {
+            _mm256_setr_epi8(
+                z, z, z, z, z, z, z, z, a, b, c, d, e, f, g, h, z, z, z, z, z, z, z, z, a, b, c, d,
+                e, f, g, h,
+            )
+        } else {
+            _mm256_setr_epi8(
+                a, b, c, d, e, f, g, h, z, z, z, z, z, z, z, z, a, b, c, d, e, f, g, h, z, z, z, z,
+                z, z, z, z,
+            )
+        }
+    };
+    let neighbours = |rows: (__m256i, __m256i), first: i8| {
+        _mm256_or_si256(
+            _mm256_shuffle_epi8(rows.0, pick(first, false)),
+            _mm256_shuffle_epi8(rows.1, pick(first, true)),
+        )
+    };
+    let (top, bottom) = (halves(&top), halves(&bottom));
+    let right = C as i8;
+    let (p00, p01) = (neighbours(top, 0), neighbours(top, right));
+    let (p10, p11) = (neighbours(bottom, 0), neighbours(bottom, right));
+    // Channel c of two neighbours as the 16-bit pair (left, right) of each lane.
+    let pairs = |left: __m256i, right: __m256i, c: i8| {
+        let to_low = _mm256_setr_epi8(
+            c,
+            z,
+            z,
+            z,
+            4 + c,
+            z,
+            z,
+            z,
+            8 + c,
+            z,
+            z,
+            z,
+            12 + c,
+            z,
+            z,
+            z,
+            c,
+            z,
+            z,
+            z,
+            4 + c,
+            z,
+            z,
+            z,
+            8 + c,
+            z,
+            z,
+            z,
+            12 + c,
+            z,
+            z,
+            z,
+        );
+        let to_high = _mm256_setr_epi8(
+            z,
+            z,
+            c,
+            z,
+            z,
+            z,
+            4 + c,
+            z,
+            z,
+            z,
+            8 + c,
+            z,
+            z,
+            z,
+            12 + c,
+            z,
+            z,
+            z,
+            c,
+            z,
+            z,
+            z,
+            4 + c,
+            z,
+            z,
+            z,
+            8 + c,
+            z,
+            z,
+            z,
+            12 + c,
+            z,
+        );
+        _mm256_or_si256(
+            _mm256_shuffle_epi8(left, to_low),
+            _mm256_shuffle_epi8(right, to_high),
+        )
+    };
+    const NARROW_BITS: i32 = 4;
+    const SHIFT: i32 = 2 * WEIGHT_BITS as i32 - NARROW_BITS;
+    let (narrow_half, half) = (
+        _mm256_set1_epi32(1 << (NARROW_BITS - 1)),
+        _mm256_set1_epi32(1 << (SHIFT - 1)),
+    );
+    let lerp = |pair, w| {
+        _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(_mm256_madd_epi16(pair, w), narrow_half))
+    };
+    let mut result = _mm256_setzero_si256();
+    for c in 0..C as i8 {
+        let upper = lerp(pairs(p00, p01, c), wx);
+        let lower = lerp(pairs(p10, p11, c), wx);
+        let rows = _mm256_or_si256(upper, _mm256_slli_epi32::<16>(lower));
+        let value = _mm256_srli_epi32::<SHIFT>(_mm256_add_epi32(_mm256_madd_epi16(rows, wy), half));
+        // In [0, 255]: the rounded bilinear value of bytes.
+        let shifted = match c {
+            0 => value,
+            1 => _mm256_slli_epi32::<8>(value),
+            2 => _mm256_slli_epi32::<16>(value),
+            _ => _mm256_slli_epi32::<24>(value),
+        };
+        result = _mm256_or_si256(result, shifted);
+    }
+    if C == 3 {
+        // Four bytes a pixel to three, within each half.
+        let pack = _mm256_setr_epi8(
+            0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, z, z, z, z, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13,
+            14, z, z, z, z,
+        );
+        result = _mm256_shuffle_epi8(result, pack);
+    }
+    _mm256_storeu_si256(blended.as_mut_ptr().cast::<__m256i>(), result);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::remap::sse2::blend4;
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+    }
+
+    /// Eight at a time are the SSE2 blend's bytes, one at a time, wherever `blend8` takes
+    /// them; it declines the groups whose reads would pass the end of the image.
+    fn matches_one_at_a_time<const C: usize>() {
+        let mut rng = Rng(0x1234_5678_9abc_def1 ^ C as u64);
+        let (w, h) = (37usize, 23usize);
+        let stride = w * C + (rng.next() % 3) as usize;
+        let data: Vec<u8> = (0..stride * (h - 1) + w * C)
+            .map(|_| rng.next() as u8)
+            .collect();
+        let (mut taken, mut declined) = (0, 0);
+        for _ in 0..4000 {
+            let mut xf = [0u32; LANES];
+            let mut yf = [0u32; LANES];
+            for k in 0..LANES {
+                xf[k] = (rng.next() % ((w as u64 - 1) << WEIGHT_BITS)) as u32;
+                yf[k] = (rng.next() % ((h as u64 - 1) << WEIGHT_BITS)) as u32;
+            }
+            let mut out = [0u8; 32];
+            if !blend8::<C>(&data, stride, &xf, &yf, &mut out) {
+                declined += 1;
+                let largest = (0..LANES)
+                    .map(|k| {
+                        (yf[k] >> WEIGHT_BITS) as usize * stride
+                            + (xf[k] >> WEIGHT_BITS) as usize * C
+                    })
+                    .max()
+                    .unwrap_or(0);
+                assert!(largest + stride + 8 > data.len(), "declined a group inside");
+                continue;
+            }
+            taken += 1;
+            for k in 0..LANES {
+                let at =
+                    (yf[k] >> WEIGHT_BITS) as usize * stride + (xf[k] >> WEIGHT_BITS) as usize * C;
+                let word = |i: usize| u32::from_le_bytes(data[i..i + 4].try_into().unwrap());
+                let weights = (xf[k] & (WEIGHT_ONE - 1), yf[k] & (WEIGHT_ONE - 1));
+                let one = blend4(
+                    word(at),
+                    word(at + C),
+                    word(at + stride),
+                    word(at + stride + C),
+                    weights,
+                );
+                assert_eq!(
+                    &out[k * C..k * C + C],
+                    &one.to_le_bytes()[..C],
+                    "{C} channels, pixel {k}"
+                );
+            }
+        }
+        assert!(taken > 3000, "{taken} groups blended, {declined} declined");
+    }
+
+    #[test]
+    fn eight_at_a_time_are_the_sse2_blends_bytes() {
+        if !available() {
+            eprintln!("no AVX2 on this CPU: skipped");
+            return;
+        }
+        matches_one_at_a_time::<3>();
+        matches_one_at_a_time::<4>();
+    }
+
+    #[test]
+    fn reads_past_the_image_are_declined() {
+        if !available() {
+            return;
+        }
+        // The bottom-right pixel of a tightly packed image: eight bytes from it do not fit.
+        let (w, h) = (16usize, 4usize);
+        let data = vec![7u8; w * 3 * h];
+        let last = (
+            ((w - 2) as u32) << WEIGHT_BITS,
+            ((h - 2) as u32) << WEIGHT_BITS,
+        );
+        let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
+        let mut out = [0u8; 32];
+        assert!(!blend8::<3>(&data, w * 3, &xf, &yf, &mut out));
+        assert_eq!(out, [0u8; 32]);
+        // One pixel further up, they do.
+        let yf = [last.1 - WEIGHT_ONE; LANES];
+        assert!(blend8::<3>(&data, w * 3, &xf, &yf, &mut out));
+        assert!(out[..24].iter().all(|&v| v == 7));
+        // Too short an output, or two channels: declined.
+        assert!(!blend8::<3>(&data, w * 3, &xf, &yf, &mut out[..23]));
+        assert!(!blend8::<2>(&data, w * 3, &xf, &yf, &mut out));
+    }
+}
