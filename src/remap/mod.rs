@@ -7,10 +7,10 @@
 use crate::error::{ensure_capacity, Error};
 use crate::Real;
 
-#[cfg(feature = "std")]
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[allow(unsafe_code)]
 mod avx2;
+#[cfg(feature = "std")]
 mod parallel;
 #[cfg(all(
     any(target_arch = "x86", target_arch = "x86_64"),
