@@ -11,9 +11,9 @@
 use std::arch::x86_64::{
     __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_cvtsi256_si32, _mm256_loadu_si256,
     _mm256_madd_epi16, _mm256_max_epu32, _mm256_mullo_epi32, _mm256_or_si256,
-    _mm256_permute2x128_si256, _mm256_set1_epi32, _mm256_setr_epi64x, _mm256_setr_epi8,
-    _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32,
-    _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
+    _mm256_permute2x128_si256, _mm256_set1_epi32, _mm256_setr_epi64x, _mm256_setzero_si256,
+    _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32,
+    _mm256_storeu_si256, _mm256_sub_epi32,
 };
 
 use super::{WEIGHT_BITS, WEIGHT_ONE};
@@ -62,6 +62,79 @@ pub(super) fn blend8<const C: usize>(
     }
     inside
 }
+
+/// A shuffle index that gives a zero byte.
+const ZERO: i8 = -128;
+
+/// `pshufb` indices, the same for both 128-bit halves: byte `j` of a half takes byte
+/// `index(j)` of it ([`ZERO`] for zero), written out at compile time.
+type Shuffle = [i8; 32];
+
+/// The four bytes at `first` of each eight-byte row (two rows a half) into 32-bit lanes 0-1
+/// (`high` false) or 2-3 (true) of the half.
+const fn pick(first: i8, high: bool) -> Shuffle {
+    let mut out = [ZERO; 32];
+    let mut j = 0;
+    while j < 32 {
+        let (half, k) = ((j % 16) / 8, (j % 8) as i8);
+        if (half == 1) == high {
+            out[j] = first + (k / 4) * 8 + k % 4;
+        }
+        j += 1;
+    }
+    out
+}
+
+/// Byte `c` of each 32-bit lane to its byte 0 (`high` false: the left of a 16-bit pair) or
+/// byte 2 (true: the right).
+const fn channel(c: i8, high: bool) -> Shuffle {
+    let mut out = [ZERO; 32];
+    let mut j = 0;
+    while j < 32 {
+        let k = (j % 16) as i8;
+        if k % 4 == if high { 2 } else { 0 } {
+            out[j] = k - k % 4 + c;
+        }
+        j += 1;
+    }
+    out
+}
+
+/// Four bytes a pixel to three, within each half.
+const fn pack3() -> Shuffle {
+    let mut out = [ZERO; 32];
+    let mut j = 0;
+    while j < 32 {
+        let k = (j % 16) as i8;
+        if k < 12 {
+            out[j] = (k / 3) * 4 + k % 3;
+        }
+        j += 1;
+    }
+    out
+}
+
+/// [`pick`] for the left neighbour (at 0) and the right one (at 3 or 4), low and high.
+const PICKS: [[Shuffle; 2]; 5] = {
+    let mut out = [[[0; 32]; 2]; 5];
+    let mut first = 0;
+    while first < 5 {
+        out[first] = [pick(first as i8, false), pick(first as i8, true)];
+        first += 1;
+    }
+    out
+};
+/// [`channel`] for channels 0-3, low and high.
+const CHANNELS: [[Shuffle; 2]; 4] = {
+    let mut out = [[[0; 32]; 2]; 4];
+    let mut c = 0;
+    while c < 4 {
+        out[c] = [channel(c as i8, false), channel(c as i8, true)];
+        c += 1;
+    }
+    out
+};
+const PACK3: Shuffle = pack3();
 
 /// [`blend8`]'s work. For three channels the result holds pixels 0-3 packed in bytes
 /// 0..12 and pixels 4-7 in bytes 16..28; for four, pixel k in bytes 4k..4k + 4.
@@ -125,107 +198,26 @@ unsafe fn blend8_avx2<const C: usize>(
             _mm256_setr_epi64x(r[2], r[3], r[6], r[7]),
         )
     };
-    // The four bytes at `first` of each eight-byte row into lanes 0-1 (`low`) or 2-3
-    // (`high`) of each half.
-    let z = -128i8; // a shuffle index that gives zero
-    let pick = |first: i8, high: bool| {
-        let (a, b, c, d) = (first, first + 1, first + 2, first + 3);
-        let (e, f, g, h) = (first + 8, first + 9, first + 10, first + 11);
-        if high {
-            _mm256_setr_epi8(
-                z, z, z, z, z, z, z, z, a, b, c, d, e, f, g, h, z, z, z, z, z, z, z, z, a, b, c, d,
-                e, f, g, h,
-            )
-        } else {
-            _mm256_setr_epi8(
-                a, b, c, d, e, f, g, h, z, z, z, z, z, z, z, z, a, b, c, d, e, f, g, h, z, z, z, z,
-                z, z, z, z,
-            )
-        }
-    };
-    let neighbours = |rows: (__m256i, __m256i), first: i8| {
+    // The four bytes at `first` of each eight-byte row into lanes 0-1 (`high` false) or 2-3
+    // (true) of each half.
+    let load = |indices: &Shuffle| _mm256_loadu_si256(indices.as_ptr().cast::<__m256i>());
+    let neighbours = |rows: (__m256i, __m256i), first: usize| {
+        let [low, high] = &PICKS[first];
         _mm256_or_si256(
-            _mm256_shuffle_epi8(rows.0, pick(first, false)),
-            _mm256_shuffle_epi8(rows.1, pick(first, true)),
+            _mm256_shuffle_epi8(rows.0, load(low)),
+            _mm256_shuffle_epi8(rows.1, load(high)),
         )
     };
     let (top, bottom) = (halves(&top), halves(&bottom));
-    let right = C as i8;
+    let right = C;
     let (p00, p01) = (neighbours(top, 0), neighbours(top, right));
     let (p10, p11) = (neighbours(bottom, 0), neighbours(bottom, right));
     // Channel c of two neighbours as the 16-bit pair (left, right) of each lane.
-    let pairs = |left: __m256i, right: __m256i, c: i8| {
-        let to_low = _mm256_setr_epi8(
-            c,
-            z,
-            z,
-            z,
-            4 + c,
-            z,
-            z,
-            z,
-            8 + c,
-            z,
-            z,
-            z,
-            12 + c,
-            z,
-            z,
-            z,
-            c,
-            z,
-            z,
-            z,
-            4 + c,
-            z,
-            z,
-            z,
-            8 + c,
-            z,
-            z,
-            z,
-            12 + c,
-            z,
-            z,
-            z,
-        );
-        let to_high = _mm256_setr_epi8(
-            z,
-            z,
-            c,
-            z,
-            z,
-            z,
-            4 + c,
-            z,
-            z,
-            z,
-            8 + c,
-            z,
-            z,
-            z,
-            12 + c,
-            z,
-            z,
-            z,
-            c,
-            z,
-            z,
-            z,
-            4 + c,
-            z,
-            z,
-            z,
-            8 + c,
-            z,
-            z,
-            z,
-            12 + c,
-            z,
-        );
+    let pairs = |left: __m256i, right: __m256i, c: usize| {
+        let [low, high] = &CHANNELS[c];
         _mm256_or_si256(
-            _mm256_shuffle_epi8(left, to_low),
-            _mm256_shuffle_epi8(right, to_high),
+            _mm256_shuffle_epi8(left, load(low)),
+            _mm256_shuffle_epi8(right, load(high)),
         )
     };
     const NARROW_BITS: i32 = 4;
@@ -238,7 +230,7 @@ unsafe fn blend8_avx2<const C: usize>(
         _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(_mm256_madd_epi16(pair, w), narrow_half))
     };
     let mut result = _mm256_setzero_si256();
-    for c in 0..C as i8 {
+    for c in 0..C {
         let upper = lerp(pairs(p00, p01, c), wx);
         let lower = lerp(pairs(p10, p11, c), wx);
         let rows = _mm256_or_si256(upper, _mm256_slli_epi32::<16>(lower));
@@ -254,11 +246,7 @@ unsafe fn blend8_avx2<const C: usize>(
     }
     if C == 3 {
         // Four bytes a pixel to three, within each half.
-        let pack = _mm256_setr_epi8(
-            0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, z, z, z, z, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13,
-            14, z, z, z, z,
-        );
-        result = _mm256_shuffle_epi8(result, pack);
+        result = _mm256_shuffle_epi8(result, load(&PACK3));
     }
     _mm256_storeu_si256(blended.as_mut_ptr().cast::<__m256i>(), result);
     true

@@ -57,8 +57,9 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
         blend_channels::<Self, C>(top, bottom, w, exact, out);
     }
 
-    /// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (see
-    /// [`to_fixed`]) whose four neighbours are inside `data` (rows `stride` samples apart)
+    /// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (1/2048 px,
+    /// rounded as the fast path rounds) whose four neighbours are inside `data` (rows
+    /// `stride` samples apart)
     /// into `out` (`C` samples each), where a type does better than one pixel at a time;
     /// returns how many it blended (the rest take [`Sample::blend_pixel`]). Each comes out
     /// exactly as [`Sample::blend_pixel`] would make it.
