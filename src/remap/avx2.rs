@@ -140,8 +140,10 @@ const PACK3: Shuffle = pack3();
 /// 0..12 and pixels 4-7 in bytes 16..28; for four, pixel k in bytes 4k..4k + 4.
 ///
 /// # Safety
-/// The CPU must have AVX2. `data.len()` must fit an `i32` (the offsets are computed in
-/// 32-bit lanes); any `xf`, `yf` and `stride` are allowed, since the reads are checked.
+/// The CPU must have AVX2. Any `data`, `stride`, `xf` and `yf` are safe: the reads are
+/// checked against `data.len()`. The blends are right when the positions have their four
+/// neighbours inside the image and `data.len()` fits an `i32`, so that the offsets, computed
+/// in 32-bit lanes, do not wrap ([`blend8`] checks the length; its callers, the positions).
 #[target_feature(enable = "avx2")]
 unsafe fn blend8_avx2<const C: usize>(
     data: &[u8],
@@ -198,9 +200,8 @@ unsafe fn blend8_avx2<const C: usize>(
             _mm256_setr_epi64x(r[2], r[3], r[6], r[7]),
         )
     };
-    // The four bytes at `first` of each eight-byte row into lanes 0-1 (`high` false) or 2-3
-    // (true) of each half.
     let load = |indices: &Shuffle| _mm256_loadu_si256(indices.as_ptr().cast::<__m256i>());
+    // The neighbour at byte `first` of each pixel's row ([`pick`]), pixel k in lane k.
     let neighbours = |rows: (__m256i, __m256i), first: usize| {
         let [low, high] = &PICKS[first];
         _mm256_or_si256(
