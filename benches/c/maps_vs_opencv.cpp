@@ -49,6 +49,14 @@ int main() {
     cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
     bc_image src = {image.data, uint32_t(W), uint32_t(H), image.step[0], 3, BC_PIXEL_U8};
     bc_image dst = {out.data, uint32_t(W), uint32_t(H), out.step[0], 3, BC_PIXEL_U8};
+    // The same remap of a gray and of an RGBA frame.
+    cv::Mat gray(H, W, CV_8UC1), gray_out(H, W, CV_8UC1), rgba(H, W, CV_8UC4), rgba_out(H, W, CV_8UC4);
+    cv::randu(gray, cv::Scalar::all(0), cv::Scalar::all(256));
+    cv::randu(rgba, cv::Scalar::all(0), cv::Scalar::all(256));
+    bc_image gray_src = {gray.data, uint32_t(W), uint32_t(H), gray.step[0], 1, BC_PIXEL_U8};
+    bc_image gray_dst = {gray_out.data, uint32_t(W), uint32_t(H), gray_out.step[0], 1, BC_PIXEL_U8};
+    bc_image rgba_src = {rgba.data, uint32_t(W), uint32_t(H), rgba.step[0], 4, BC_PIXEL_U8};
+    bc_image rgba_dst = {rgba_out.data, uint32_t(W), uint32_t(H), rgba_out.step[0], 4, BC_PIXEL_U8};
 
     struct row {
         const char *ours, *theirs;
@@ -66,8 +74,15 @@ int main() {
         {"bc_remap_fixed", "remap INTER_LINEAR, fixed maps",
          best_ms([&] { bc_remap_fixed(&src, xy.data(), frac.data(), 0, &dst, nullptr); }),
          best_ms([&] { cv::remap(image, out, cv_xy, cv_frac, cv::INTER_LINEAR); })},
+        {"bc_remap, float, gray", "remap INTER_LINEAR, float, gray",
+         best_ms([&] { bc_remap(&gray_src, mx.data(), my.data(), 0, &gray_dst, nullptr); }),
+         best_ms([&] { cv::remap(gray, gray_out, cv_x, cv_y, cv::INTER_LINEAR); })},
+        {"bc_remap, float, RGBA", "remap INTER_LINEAR, float, RGBA",
+         best_ms([&] { bc_remap(&rgba_src, mx.data(), my.data(), 0, &rgba_dst, nullptr); }),
+         best_ms([&] { cv::remap(rgba, rgba_out, cv_x, cv_y, cv::INTER_LINEAR); })},
     };
-    std::printf("1920x1080 RGB, one thread, best of 15; OpenCV %s (C++)\n", CV_VERSION);
+    std::printf("1920x1080 RGB (and gray, RGBA where named), one thread, best of 15; OpenCV %s (C++)\n",
+                CV_VERSION);
     std::printf("%-28s %8s   %-36s %8s   %s\n", "C ABI", "ms", "OpenCV", "ms", "ours / OpenCV time");
     for (const row& r : rows) {
         std::printf("%-28s %8.2f   %-36s %8.2f   %.2f\n", r.ours, r.a, r.theirs, r.b, r.a / r.b);

@@ -1,10 +1,11 @@
-//! The bilinear blend of eight 8-bit pixels of three or four channels at once, in AVX2
+//! The bilinear blend of eight 8-bit pixels of one, three or four channels at once, in AVX2
 //! registers: x86-64 with `std`, chosen at run time when the CPU has AVX2. The crate's one
 //! module with `unsafe`, for the intrinsics and the unaligned loads.
 //!
-//! Per pixel it is exactly the arithmetic of `sse2::blend4` (the 16-bit multiply-adds with
-//! 2¹¹ weights, the horizontal sums rounded to 2⁷ steps, then the vertical one), in 32-bit
-//! lanes of eight pixels at once, so the bytes are the same. Each pixel's two rows are read
+//! Per pixel it is exactly the arithmetic of one pixel at a time, in 32-bit lanes of eight
+//! pixels at once, so the bytes are the same: for three or four channels `sse2::blend4`'s
+//! (the 16-bit multiply-adds with 2¹¹ weights, the horizontal sums rounded to 2⁷ steps,
+//! then the vertical one), for one channel `u8::blend`'s (exact, rounded once). Each pixel's two rows are read
 //! as eight bytes from its top-left and bottom-left neighbours (the right neighbours follow
 //! at `C`); the offsets are checked against the image before any is read.
 
@@ -28,7 +29,7 @@ pub(super) fn available() -> bool {
 }
 
 /// Blends the eight pixels at fixed-point positions `(xf, yf)` (see `to_fixed`) of an
-/// 8-bit image of `C` (3 or 4) channels, rows `stride` bytes apart, into `out` (`8·C`
+/// 8-bit image of `C` (1, 3 or 4) channels, rows `stride` bytes apart, into `out` (`8·C`
 /// bytes); `false`, writing nothing, when a pixel's reads would leave `data` (then the
 /// caller blends them one at a time). Callers check [`available`] first.
 #[inline]
@@ -39,7 +40,7 @@ pub(super) fn blend8<const C: usize>(
     yf: &[u32; LANES],
     out: &mut [u8],
 ) -> bool {
-    if !(C == 3 || C == 4)
+    if !(C == 1 || C == 3 || C == 4)
         || out.len() < LANES * C
         || !available()
         || i32::try_from(data.len()).is_err()
@@ -51,13 +52,14 @@ pub(super) fn blend8<const C: usize>(
     // offsets it has checked against `data.len()` itself, and writes only `blended`.
     let inside = unsafe { blend8_avx2::<C>(data, stride, xf, yf, &mut blended) };
     if inside {
-        // Pixel k's channels are bytes 4k..4k + C of `blended` for four channels; for
-        // three they are packed already, 12 per half.
+        // Pixel k's channels are bytes 4k..4k + C of `blended` for four channels; for one
+        // or three they are packed already, 4·C per half.
         if C == 4 {
             out[..32].copy_from_slice(&blended);
         } else {
-            out[..12].copy_from_slice(&blended[..12]);
-            out[12..24].copy_from_slice(&blended[16..28]);
+            let half = 4 * C;
+            out[..half].copy_from_slice(&blended[..half]);
+            out[half..2 * half].copy_from_slice(&blended[16..16 + half]);
         }
     }
     inside
@@ -100,14 +102,14 @@ const fn channel(c: i8, high: bool) -> Shuffle {
     out
 }
 
-/// Four bytes a pixel to three, within each half.
-const fn pack3() -> Shuffle {
+/// Four bytes a pixel to `c` (1 or 3), within each half.
+const fn pack(c: i8) -> Shuffle {
     let mut out = [ZERO; 32];
     let mut j = 0;
     while j < 32 {
         let k = (j % 16) as i8;
-        if k < 12 {
-            out[j] = (k / 3) * 4 + k % 3;
+        if k < 4 * c {
+            out[j] = (k / c) * 4 + k % c;
         }
         j += 1;
     }
@@ -134,10 +136,14 @@ const CHANNELS: [[Shuffle; 2]; 4] = {
     }
     out
 };
-const PACK3: Shuffle = pack3();
+/// [`pack`] for one and three channels.
+const PACK1: Shuffle = pack(1);
+const PACK3: Shuffle = pack(3);
 
-/// [`blend8`]'s work. For three channels the result holds pixels 0-3 packed in bytes
-/// 0..12 and pixels 4-7 in bytes 16..28; for four, pixel k in bytes 4k..4k + 4.
+/// [`blend8`]'s work. For one or three channels the result holds pixels 0-3 packed in bytes
+/// 0..4·C and pixels 4-7 in bytes 16..16 + 4·C; for four, pixel k in bytes 4k..4k + 4.
+/// One channel takes the arithmetic of `u8::blend` (exact, rounded once, in 32-bit
+/// products), three and four that of `sse2::blend4`, as one pixel at a time does.
 ///
 /// # Safety
 /// The CPU must have AVX2. Any `data`, `stride`, `xf` and `yf` are safe: the reads are
@@ -168,11 +174,12 @@ unsafe fn blend8_avx2<const C: usize>(
     let one = _mm256_set1_epi32(WEIGHT_ONE as i32);
     // (2¹¹ − w, w) as the 16-bit pair of each 32-bit lane, for `pmaddwd`.
     let pair = |w| _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(one, w));
+    let (wy_left, wy_right) = (_mm256_sub_epi32(one, wy), wy);
     let (wx, wy) = (pair(wx), pair(wy));
-    let column = if C == 4 {
-        _mm256_slli_epi32::<2>(xi)
-    } else {
-        _mm256_add_epi32(xi, _mm256_slli_epi32::<1>(xi))
+    let column = match C {
+        1 => xi,
+        4 => _mm256_slli_epi32::<2>(xi),
+        _ => _mm256_add_epi32(xi, _mm256_slli_epi32::<1>(xi)),
     };
     let offsets = _mm256_add_epi32(_mm256_mullo_epi32(yi, _mm256_set1_epi32(stride32)), column);
     // The largest offset (unsigned), then the bound of every read: eight bytes at it and
@@ -230,6 +237,21 @@ unsafe fn blend8_avx2<const C: usize>(
     let lerp = |pair, w| {
         _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(_mm256_madd_epi16(pair, w), narrow_half))
     };
+    if C == 1 {
+        // u8::blend: the horizontal lerps exact (below 2¹⁹), the vertical one in 32-bit
+        // products (below 2³⁰), rounded once.
+        let upper = _mm256_madd_epi16(pairs(p00, p01, 0), wx);
+        let lower = _mm256_madd_epi16(pairs(p10, p11, 0), wx);
+        let sum = _mm256_add_epi32(
+            _mm256_mullo_epi32(upper, wy_left),
+            _mm256_mullo_epi32(lower, wy_right),
+        );
+        let round = _mm256_set1_epi32(1 << (2 * WEIGHT_BITS - 1));
+        let value = _mm256_srli_epi32::<{ 2 * WEIGHT_BITS as i32 }>(_mm256_add_epi32(sum, round));
+        let result = _mm256_shuffle_epi8(value, load(&PACK1));
+        _mm256_storeu_si256(blended.as_mut_ptr().cast::<__m256i>(), result);
+        return true;
+    }
     let mut result = _mm256_setzero_si256();
     for c in 0..C {
         let upper = lerp(pairs(p00, p01, c), wx);
@@ -257,6 +279,7 @@ unsafe fn blend8_avx2<const C: usize>(
 mod tests {
     use super::*;
     use crate::remap::sse2::blend4;
+    use crate::remap::Sample;
 
     struct Rng(u64);
     impl Rng {
@@ -304,13 +327,18 @@ mod tests {
                     (yf[k] >> WEIGHT_BITS) as usize * stride + (xf[k] >> WEIGHT_BITS) as usize * C;
                 let word = |i: usize| u32::from_le_bytes(data[i..i + 4].try_into().unwrap());
                 let weights = (xf[k] & (WEIGHT_ONE - 1), yf[k] & (WEIGHT_ONE - 1));
-                let one = blend4(
-                    word(at),
-                    word(at + C),
-                    word(at + stride),
-                    word(at + stride + C),
-                    weights,
-                );
+                let one = if C == 1 {
+                    let [a, b, c, d] = [at, at + 1, at + stride, at + stride + 1].map(|i| data[i]);
+                    u32::from(<u8 as Sample>::blend(a, b, c, d, weights, (0.0, 0.0)))
+                } else {
+                    blend4(
+                        word(at),
+                        word(at + C),
+                        word(at + stride),
+                        word(at + stride + C),
+                        weights,
+                    )
+                };
                 assert_eq!(
                     &out[k * C..k * C + C],
                     &one.to_le_bytes()[..C],
@@ -327,6 +355,7 @@ mod tests {
             eprintln!("no AVX2 on this CPU: skipped");
             return;
         }
+        matches_one_at_a_time::<1>();
         matches_one_at_a_time::<3>();
         matches_one_at_a_time::<4>();
     }
@@ -354,5 +383,12 @@ mod tests {
         // Too short an output, or two channels: declined.
         assert!(!blend8::<3>(&data, w * 3, &xf, &yf, &mut out[..23]));
         assert!(!blend8::<2>(&data, w * 3, &xf, &yf, &mut out));
+        // One channel needs eight bytes too: its last pixels go one at a time.
+        let gray = vec![9u8; w * h];
+        let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
+        assert!(!blend8::<1>(&gray, w, &xf, &yf, &mut out));
+        let yf = [last.1 - WEIGHT_ONE; LANES];
+        assert!(blend8::<1>(&gray, w, &xf, &yf, &mut out));
+        assert!(out[..8].iter().all(|&v| v == 9));
     }
 }

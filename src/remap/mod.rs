@@ -195,9 +195,9 @@ impl Sample for u8 {
         blend_channels::<Self, C>(top, bottom, w, exact, out);
     }
 
-    /// Eight pixels of three or four channels at a time in AVX2 registers where the CPU
-    /// has them (`avx2::blend8`: the same bytes as the SSE2 blend), as long as their reads
-    /// stay inside the image.
+    /// Eight pixels of one, three or four channels at a time in AVX2 registers where the
+    /// CPU has them (`avx2::blend8`: the same bytes as one pixel at a time), as long as
+    /// their reads stay inside the image.
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     #[inline(always)]
     fn blend_run<const C: usize>(
@@ -208,7 +208,7 @@ impl Sample for u8 {
         out: &mut [Self],
     ) -> usize {
         const N: usize = avx2::LANES;
-        if !(C == 3 || C == 4) || !avx2::available() {
+        if !(C == 1 || C == 3 || C == 4) || !avx2::available() {
             return 0;
         }
         let n = xf.len().min(yf.len()).min(out.len() / C);
