@@ -11,10 +11,11 @@
 
 use std::arch::x86_64::{
     __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_cvtsi256_si32, _mm256_loadu_si256,
-    _mm256_madd_epi16, _mm256_max_epu32, _mm256_mullo_epi32, _mm256_or_si256,
-    _mm256_permute2x128_si256, _mm256_set1_epi32, _mm256_setr_epi64x, _mm256_setzero_si256,
-    _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32,
-    _mm256_storeu_si256, _mm256_sub_epi32,
+    _mm256_madd_epi16, _mm256_maskstore_epi32, _mm256_max_epu32, _mm256_mullo_epi32,
+    _mm256_or_si256, _mm256_permute2x128_si256, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
+    _mm256_setr_epi32, _mm256_setr_epi64x, _mm256_setzero_si256, _mm256_shuffle_epi32,
+    _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32, _mm256_storeu_si256,
+    _mm256_sub_epi32,
 };
 
 use super::{WEIGHT_BITS, WEIGHT_ONE};
@@ -28,41 +29,71 @@ pub(super) fn available() -> bool {
     std::is_x86_feature_detected!("avx2")
 }
 
-/// Blends the eight pixels at fixed-point positions `(xf, yf)` (see `to_fixed`) of an
-/// 8-bit image of `C` (1, 3 or 4) channels, rows `stride` bytes apart, into `out` (`8·C`
-/// bytes); `false`, writing nothing, when a pixel's reads would leave `data` (then the
-/// caller blends them one at a time). Callers check [`available`] first.
+/// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (see `to_fixed`)
+/// of an 8-bit image of `C` (1, 3 or 4) channels, rows `stride` bytes apart, into `out` (`C`
+/// bytes each), eight at a time, as long as their reads stay inside `data`; returns how
+/// many it blended (a multiple of eight: the caller blends the rest one at a time). None
+/// where the CPU lacks AVX2 ([`available`]).
 #[inline]
-pub(super) fn blend8<const C: usize>(
+pub(super) fn blend_run<const C: usize>(
     data: &[u8],
     stride: usize,
-    xf: &[u32; LANES],
-    yf: &[u32; LANES],
+    xf: &[u32],
+    yf: &[u32],
     out: &mut [u8],
-) -> bool {
-    if !(C == 1 || C == 3 || C == 4)
-        || out.len() < LANES * C
-        || !available()
-        || i32::try_from(data.len()).is_err()
-    {
-        return false;
+) -> usize {
+    if !(C == 1 || C == 3 || C == 4) || !available() || i32::try_from(data.len()).is_err() {
+        return 0;
     }
-    let mut blended = [0u8; 32];
-    // SAFETY: AVX2 is available (checked above); `blend8_avx2` reads `data` only at
-    // offsets it has checked against `data.len()` itself, and writes only `blended`.
-    let inside = unsafe { blend8_avx2::<C>(data, stride, xf, yf, &mut blended) };
-    if inside {
-        // Pixel k's channels are bytes 4k..4k + C of `blended` for four channels; for one
-        // or three they are packed already, 4·C per half.
-        if C == 4 {
-            out[..32].copy_from_slice(&blended);
-        } else {
-            let half = 4 * C;
-            out[..half].copy_from_slice(&blended[..half]);
-            out[half..2 * half].copy_from_slice(&blended[16..16 + half]);
-        }
+    // SAFETY: AVX2 is available (checked above); `run` reads `data` only at offsets it
+    // has checked against `data.len()`, and writes `out` only within its length.
+    unsafe { run::<C>(data, stride, xf, yf, out) }
+}
+
+/// [`blend_run`]'s loop.
+///
+/// # Safety
+/// The CPU must have AVX2; any arguments are safe otherwise (see [`blend8`]).
+#[target_feature(enable = "avx2")]
+unsafe fn run<const C: usize>(
+    data: &[u8],
+    stride: usize,
+    xf: &[u32],
+    yf: &[u32],
+    out: &mut [u8],
+) -> usize {
+    let n = xf.len().min(yf.len()).min(out.len() / C);
+    // Where the packed pixels of a result go ([`blend8`]'s halves), and which 32-bit
+    // lanes of it are written.
+    let (order, lanes) = match C {
+        1 => (
+            _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
+            _mm256_setr_epi32(-1, -1, 0, 0, 0, 0, 0, 0),
+        ),
+        3 => (
+            _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
+            _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, 0, 0),
+        ),
+        _ => (
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+            _mm256_set1_epi32(-1),
+        ),
+    };
+    let mut i = 0;
+    while i + LANES <= n {
+        let (Ok(x), Ok(y)) = (xf[i..i + LANES].try_into(), yf[i..i + LANES].try_into()) else {
+            break;
+        };
+        let Some(result) = blend8::<C>(data, stride, x, y) else {
+            break;
+        };
+        // SAFETY: `out` holds `C · n` bytes, and the store writes the `8 · C` bytes of
+        // pixels i..i + 8 < n (the masked lanes are not written).
+        let at = out.as_mut_ptr().add(i * C).cast::<i32>();
+        _mm256_maskstore_epi32(at, lanes, _mm256_permutevar8x32_epi32(result, order));
+        i += LANES;
     }
-    inside
+    i
 }
 
 /// A shuffle index that gives a zero byte.
@@ -140,8 +171,9 @@ const CHANNELS: [[Shuffle; 2]; 4] = {
 const PACK1: Shuffle = pack(1);
 const PACK3: Shuffle = pack(3);
 
-/// [`blend8`]'s work. For one or three channels the result holds pixels 0-3 packed in bytes
-/// 0..4·C and pixels 4-7 in bytes 16..16 + 4·C; for four, pixel k in bytes 4k..4k + 4.
+/// Blends eight pixels (see [`blend_run`]); `None` when a read would leave `data`. For one
+/// or three channels the result holds pixels 0-3 packed in bytes 0..4·C and pixels 4-7 in
+/// bytes 16..16 + 4·C; for four, pixel k in bytes 4k..4k + 4.
 /// One channel takes the arithmetic of `u8::blend` (exact, rounded once, in 32-bit
 /// products), three and four that of `sse2::blend4`, as one pixel at a time does.
 ///
@@ -149,17 +181,18 @@ const PACK3: Shuffle = pack(3);
 /// The CPU must have AVX2. Any `data`, `stride`, `xf` and `yf` are safe: the reads are
 /// checked against `data.len()`. The blends are right when the positions have their four
 /// neighbours inside the image and `data.len()` fits an `i32`, so that the offsets, computed
-/// in 32-bit lanes, do not wrap ([`blend8`] checks the length; its callers, the positions).
+/// in 32-bit lanes, do not wrap ([`blend_run`] checks the length; its callers, the
+/// positions).
+#[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend8_avx2<const C: usize>(
+unsafe fn blend8<const C: usize>(
     data: &[u8],
     stride: usize,
     xf: &[u32; LANES],
     yf: &[u32; LANES],
-    blended: &mut [u8; 32],
-) -> bool {
+) -> Option<__m256i> {
     let Ok(stride32) = i32::try_from(stride) else {
-        return false;
+        return None;
     };
     // SAFETY (every intrinsic below): AVX2 is enabled for this function; the loads and
     // stores go through `loadu`/`storeu` of arrays of 32 bytes.
@@ -189,7 +222,7 @@ unsafe fn blend8_avx2<const C: usize>(
     let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b10_11_00_01>(m));
     let largest = _mm256_cvtsi256_si32(m) as u32 as usize;
     if largest.saturating_add(stride).saturating_add(8) > data.len() {
-        return false;
+        return None;
     }
     let mut at = [0u32; LANES];
     _mm256_storeu_si256(at.as_mut_ptr().cast::<__m256i>(), offsets);
@@ -248,9 +281,7 @@ unsafe fn blend8_avx2<const C: usize>(
         );
         let round = _mm256_set1_epi32(1 << (2 * WEIGHT_BITS - 1));
         let value = _mm256_srli_epi32::<{ 2 * WEIGHT_BITS as i32 }>(_mm256_add_epi32(sum, round));
-        let result = _mm256_shuffle_epi8(value, load(&PACK1));
-        _mm256_storeu_si256(blended.as_mut_ptr().cast::<__m256i>(), result);
-        return true;
+        return Some(_mm256_shuffle_epi8(value, load(&PACK1)));
     }
     let mut result = _mm256_setzero_si256();
     for c in 0..C {
@@ -271,8 +302,7 @@ unsafe fn blend8_avx2<const C: usize>(
         // Four bytes a pixel to three, within each half.
         result = _mm256_shuffle_epi8(result, load(&PACK3));
     }
-    _mm256_storeu_si256(blended.as_mut_ptr().cast::<__m256i>(), result);
-    true
+    Some(result)
 }
 
 #[cfg(test)]
@@ -309,7 +339,7 @@ mod tests {
                 yf[k] = (rng.next() % ((h as u64 - 1) << WEIGHT_BITS)) as u32;
             }
             let mut out = [0u8; 32];
-            if !blend8::<C>(&data, stride, &xf, &yf, &mut out) {
+            if blend_run::<C>(&data, stride, &xf, &yf, &mut out) == 0 {
                 declined += 1;
                 let largest = (0..LANES)
                     .map(|k| {
@@ -374,21 +404,21 @@ mod tests {
         );
         let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
         let mut out = [0u8; 32];
-        assert!(!blend8::<3>(&data, w * 3, &xf, &yf, &mut out));
+        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out), 0);
         assert_eq!(out, [0u8; 32]);
         // One pixel further up, they do.
         let yf = [last.1 - WEIGHT_ONE; LANES];
-        assert!(blend8::<3>(&data, w * 3, &xf, &yf, &mut out));
+        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out), LANES);
         assert!(out[..24].iter().all(|&v| v == 7));
         // Too short an output, or two channels: declined.
-        assert!(!blend8::<3>(&data, w * 3, &xf, &yf, &mut out[..23]));
-        assert!(!blend8::<2>(&data, w * 3, &xf, &yf, &mut out));
+        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out[..23]), 0);
+        assert_eq!(blend_run::<2>(&data, w * 3, &xf, &yf, &mut out), 0);
         // One channel needs eight bytes too: its last pixels go one at a time.
         let gray = vec![9u8; w * h];
         let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
-        assert!(!blend8::<1>(&gray, w, &xf, &yf, &mut out));
+        assert_eq!(blend_run::<1>(&gray, w, &xf, &yf, &mut out), 0);
         let yf = [last.1 - WEIGHT_ONE; LANES];
-        assert!(blend8::<1>(&gray, w, &xf, &yf, &mut out));
+        assert_eq!(blend_run::<1>(&gray, w, &xf, &yf, &mut out), LANES);
         assert!(out[..8].iter().all(|&v| v == 9));
     }
 }

@@ -207,22 +207,7 @@ impl Sample for u8 {
         yf: &[u32],
         out: &mut [Self],
     ) -> usize {
-        const N: usize = avx2::LANES;
-        if !(C == 1 || C == 3 || C == 4) || !avx2::available() {
-            return 0;
-        }
-        let n = xf.len().min(yf.len()).min(out.len() / C);
-        let mut i = 0;
-        while i + N <= n {
-            let (Ok(x), Ok(y)) = (xf[i..i + N].try_into(), yf[i..i + N].try_into()) else {
-                break;
-            };
-            if !avx2::blend8::<C>(data, stride, x, y, &mut out[i * C..]) {
-                break;
-            }
-            i += N;
-        }
-        i
+        avx2::blend_run::<C>(data, stride, xf, yf, out)
     }
 }
 
