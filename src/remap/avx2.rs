@@ -32,7 +32,7 @@ pub(super) fn available() -> bool {
 /// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (see `to_fixed`)
 /// of an 8-bit image of `C` (1, 3 or 4) channels, rows `stride` bytes apart, into `out` (`C`
 /// bytes each), eight at a time, as long as their reads stay inside `data`; returns how
-/// many it blended (a multiple of eight: the caller blends the rest one at a time). None
+/// many it blended (a multiple of eight: the caller blends the rest one at a time). 0
 /// where the CPU lacks AVX2 ([`available`]).
 #[inline]
 pub(super) fn blend_run<const C: usize>(
@@ -87,8 +87,8 @@ unsafe fn run<const C: usize>(
         let Some(result) = blend8::<C>(data, stride, x, y) else {
             break;
         };
-        // SAFETY: `out` holds `C · n` bytes, and the store writes the `8 · C` bytes of
-        // pixels i..i + 8 < n (the masked lanes are not written).
+        // SAFETY: `out` holds at least `C · n` bytes, and the store writes the `8 · C`
+        // bytes of pixels i..i + 8, with i + 8 <= n (the masked lanes are not written).
         let at = out.as_mut_ptr().add(i * C).cast::<i32>();
         _mm256_maskstore_epi32(at, lanes, _mm256_permutevar8x32_epi32(result, order));
         i += LANES;
