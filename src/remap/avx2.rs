@@ -147,7 +147,7 @@ const fn pack(c: i8) -> Shuffle {
     out
 }
 
-/// [`pick`] for the left neighbour (at 0) and the right one (at 3 or 4), low and high.
+/// [`pick`] for the left neighbour (at 0) and the right one (at C: 1, 3 or 4), low and high.
 const PICKS: [[Shuffle; 2]; 5] = {
     let mut out = [[[0; 32]; 2]; 5];
     let mut first = 0;
