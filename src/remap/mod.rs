@@ -4,6 +4,7 @@
 //! Layer: the tables. Uses the core's error type only; [`crate::maps`] and [`crate::mesh`] make
 //! what it reads.
 
+use crate::dispatch::simd_dispatched;
 use crate::error::{ensure_capacity, Error};
 use crate::Real;
 
@@ -127,6 +128,26 @@ fn to_fixed_f32(v: f32) -> u32 {
     let t = v * WEIGHT_ONE as f32;
     let k = t as u32;
     k - (u32::from(t == k as f32) & k & 1)
+}
+
+simd_dispatched! {
+    /// [`to_fixed`] of each position, into `fixed` (a vectorized loop, compiled for AVX2
+    /// too: the same IEEE operations, so the same values).
+    fn fixed_positions(positions: &[f32], fixed: &mut [u32]) {
+        for (f, &v) in fixed.iter_mut().zip(positions) {
+            *f = to_fixed(v);
+        }
+    }
+
+    /// Whether every position has its four neighbours inside `[0, last.0) × [0, last.1)`
+    /// (false for NaN). Branch-free, so that it vectorizes.
+    fn positions_inside(xs: &[f32], ys: &[f32], last: (f32, f32)) -> bool {
+        let mut inside = true;
+        for (&x, &y) in xs.iter().zip(ys) {
+            inside &= (x >= 0.0) & (y >= 0.0) & (x < last.0) & (y < last.1);
+        }
+        inside
+    }
 }
 
 /// Fixed-point bilinear blend, rounded to nearest.
@@ -864,11 +885,7 @@ impl<'a, S: Sample> Sampler<'a, S> {
     /// whole segment takes [`Sampler::bilinear_inside`]. Branch-free, so that it vectorizes.
     #[inline(always)]
     fn all_inside(&self, xs: &[f32], ys: &[f32]) -> bool {
-        let mut inside = true;
-        for (&x, &y) in xs.iter().zip(ys) {
-            inside &= (x >= 0.0) & (y >= 0.0) & (x < self.last_x) & (y < self.last_y);
-        }
-        inside
+        positions_inside(xs, ys, (self.last_x, self.last_y))
     }
 
     /// Bilinear samples of positions that all have their four neighbours inside: the
@@ -881,12 +898,8 @@ impl<'a, S: Sample> Sampler<'a, S> {
         out: &mut [S],
     ) {
         let len = xs.len().min(ys.len()).min(SEGMENT);
-        for (f, &x) in xf.iter_mut().zip(xs) {
-            *f = to_fixed(x);
-        }
-        for (f, &y) in yf.iter_mut().zip(ys) {
-            *f = to_fixed(y);
-        }
+        fixed_positions(xs, &mut xf[..]);
+        fixed_positions(ys, &mut yf[..]);
         let done = S::blend_run::<C>(self.src.data, self.src.stride, &xf[..len], &yf[..len], out);
         for (i, px) in out.chunks_exact_mut(C).take(len).enumerate().skip(done) {
             self.blend_fixed_at::<C>((xf[i], yf[i]), (xs[i], ys[i]), px);
@@ -1067,8 +1080,32 @@ mod tests {
             state ^= state << 17;
             values.push((state >> 40) as f32 / (1u64 << 24) as f32 * limit);
         }
-        for v in values {
-            assert_eq!(to_fixed_f64(v), to_fixed_f32(v), "{v}");
+        for v in &values {
+            assert_eq!(to_fixed_f64(*v), to_fixed_f32(*v), "{v}");
         }
+        // The segment loop (its AVX2 copy on CPUs that have AVX2) gives the same values,
+        // and tells inside from outside as the comparisons do.
+        for chunk in values.chunks(SEGMENT) {
+            let mut fixed = [0u32; SEGMENT];
+            fixed_positions(chunk, &mut fixed);
+            for (v, f) in chunk.iter().zip(fixed) {
+                assert_eq!(f, to_fixed(*v), "{v}");
+            }
+            let inside = chunk.iter().all(|&v| v >= 0.0 && v < limit);
+            assert_eq!(positions_inside(chunk, chunk, (limit, limit)), inside);
+        }
+        let mut outside = values[..SEGMENT].to_vec();
+        outside[7] = f32::NAN;
+        assert!(!positions_inside(
+            &outside,
+            &values[..SEGMENT],
+            (limit, limit)
+        ));
+        outside[7] = -0.5;
+        assert!(!positions_inside(
+            &values[..SEGMENT],
+            &outside,
+            (limit, limit)
+        ));
     }
 }
