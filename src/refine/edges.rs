@@ -136,10 +136,12 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
     let mut smoothing = Smoothing::new(gray, w, h, sigma);
     // Smoothed rows y - 1 ..= y + 3 while row y is tested, in a ring.
     let mut smooth = vec![0f32; SMOOTH_RING * w];
-    let mut smoothed = 0; // rows smoothed so far
-                          // Magnitude rows y - 1 ..= y + 2, in a ring; the first and last rows stay zero.
+    // Rows smoothed so far.
+    let mut smoothed = 0;
+    // Magnitude rows y - 1 ..= y + 2, in a ring (the image's first and last rows are zero),
+    // and how many are made so far.
     let mut magnitude = vec![0f32; MAGNITUDE_RING * w];
-    let mut measured = 0; // magnitude rows made so far
+    let mut measured = 0;
     let smooth_row = |r: usize| (r % SMOOTH_RING) * w..(r % SMOOTH_RING + 1) * w;
     // Two pixels from the border: the gradients there see the clamped border.
     for y in 2..h - 2 {
