@@ -406,3 +406,56 @@ fn a_first_estimate_that_bends_the_other_way_does_not_hold_the_lines_back() {
         "worst line error of the mean map {before:.4} -> {after:.4}"
     );
 }
+
+/// The paper's figure for one image: the worst of the top, middle and bottom line maxima
+/// of the error map of `estimate` against `truth`, a fraction of the width.
+fn worst_line_of(truth: &Camera<f64>, estimate: &Camera<f64>, size: ImageSize) -> f64 {
+    let mut errors = vec![0.0; size.pixel_count()];
+    error_map(truth, estimate, size, &mut errors).unwrap();
+    let p = brown_conrady::metrics::line_profiles(&errors, size).unwrap();
+    p.top.max.max(p.middle.max).max(p.bottom.max)
+}
+
+#[test]
+fn bent_joints_of_a_real_wall_do_not_make_a_confident_camera() {
+    // A real photograph of a brick wall, re-imaged through barrel lenses: its mortar
+    // joints wander and bow by a pixel or two in the scene, so the lines cannot tell the
+    // lens as well as a chessboard's would. Refined from the true camera, whatever moves
+    // is error, and it must stay within twice the error the refinement expects (the
+    // measure of models/README.md; before the lines' own bending was weighed, one of these
+    // views came out at four times).
+    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
+    let size = ImageSize::new(1280, 720).unwrap();
+    let wall = brown_conrady::image::open(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/brick.png"),
+    )
+    .unwrap()
+    .to_rgb8();
+    let mut worst: f64 = 0.0;
+    for seed in 0..12u64 {
+        let i = (seed % 3) as f64;
+        let pinhole = Camera::from_hfov(50.0 + 15.0 * i, size, 645.0, 355.5).unwrap();
+        let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * i, seed).unwrap();
+        let view = View::photo(truth, size, wall.clone(), 9000 + seed)
+            .unwrap()
+            .render()
+            .unwrap();
+        let photo = PhotoArtifacts::random(seed).apply(&view, seed).unwrap();
+        let refined = refine_image(
+            &truth,
+            &DynamicImage::ImageRgb8(photo),
+            &RefineOptions::default(),
+        )
+        .unwrap();
+        let error = worst_line_of(&truth, &refined.camera, size);
+        eprintln!(
+            "view {seed}: {:?} conf {:.2} expected {:.4} actual {error:.4} lines {}",
+            refined.outcome, refined.confidence, refined.expected_error, refined.evidence.lines
+        );
+        worst = worst.max(error / refined.expected_error);
+    }
+    assert!(
+        worst <= 2.0,
+        "an error of {worst:.2} times the expected one"
+    );
+}

@@ -18,7 +18,11 @@
 //!    lines straight, with a Gaussian prior around the first estimate so that weak
 //!    evidence cannot run away (a parameter the lines do not determine stays near its first
 //!    value), never leaving the valid domain of the whole image. As in Devernay and
-//!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance. When the
+//!    Faugeras (2001), cutting and solving alternate with a shrinking tolerance. Lines
+//!    that stay bent after the solve (curved in the scene: brick joints, hand-made edges)
+//!    weigh less: the solve is repeated with the edge noise scaled by how much more their
+//!    sagittas spread than straight lines' do, which also widens the reported uncertainty.
+//!    When the
 //!    lines voted against the first estimate, this runs twice, with the prior centred on
 //!    the vote's camera and on the first estimate, and the solution with the lower cost
 //!    under the first estimate's prior wins (for a real lens, under the nearer of that
@@ -95,6 +99,15 @@ const EDGE_NOISE_PX: f64 = 0.5;
 /// Independent edge points a straight piece counts as, at most (see
 /// `solve::Problem::points_per_segment`).
 const POINTS_PER_SEGMENT: f64 = 16.0;
+/// The spread of sagittas (their median absolute value × 1.4826, pixels) that straight
+/// scene lines keep through the right camera: rendered chessboards and streets at their
+/// true cameras show about 0.03-0.1 px, the re-imaged photographs of `refine_starts`
+/// 0.1-0.35 px. Lines that stay more bent than this after the solve are curved in the
+/// scene as well as by the lens (brick joints, hand-made or natural edges), and the solve
+/// is repeated with the edge noise scaled up by the excess, so that they move the camera
+/// less and its reported uncertainty grows. Chosen on the tuning seeds 1 and 2 of
+/// `refine_starts` (0.05, 0.07 and 0.1 tried; `models/README.md`).
+const STRAIGHT_SAGITTA_PX: f64 = 0.07;
 /// Cauchy loss scale, in multiples of the edge noise.
 const CAUCHY_SCALE: f64 = 2.0;
 /// Tangential terms displace the corners less than radial ones in practice: their prior
@@ -574,7 +587,36 @@ fn cut_and_solve(
         }
         attempt.segments = cut;
     }
+    if let Some(solution) = attempt.solution {
+        let lines = problem(&attempt.segments, size, margin, prior, sigma);
+        let scale = noise_scale(&lines, &solution.camera);
+        if scale > 1.0 {
+            let scaled = Problem {
+                edge_noise_px: EDGE_NOISE_PX * scale,
+                ..lines
+            };
+            if let Some(rescaled) = scaled.solve(&solution.u, &ALL, options.max_iterations) {
+                attempt.iterations += rescaled.iterations;
+                attempt.solution = Some(rescaled);
+            }
+        }
+    }
     attempt
+}
+
+/// How much more bent than straight scene lines `lines` stay through `camera`: their
+/// sagittas' robust spread over [`STRAIGHT_SAGITTA_PX`], at least 1.
+fn noise_scale(lines: &Problem<'_>, camera: &Camera<f64>) -> f64 {
+    let Some(mut sagittas) = lines.sagittas(camera) else {
+        return 1.0;
+    };
+    if sagittas.is_empty() {
+        return 1.0;
+    }
+    sagittas.iter_mut().for_each(|s| *s = s.abs());
+    sagittas.sort_by(f64::total_cmp);
+    let spread = 1.4826 * sagittas[sagittas.len() / 2];
+    (spread / STRAIGHT_SAGITTA_PX).max(1.0)
 }
 
 /// The camera to start the solve from and to centre its prior on, whichever straightens

@@ -154,6 +154,47 @@ impl Line {
     }
 }
 
+/// The sagitta of `points` (pixels): how far the middle of the best parabola through them
+/// stands off the chord between its ends, signed along the fitted line's normal. Points on
+/// a straight line give about zero, whatever their spacing; fewer than three give zero.
+pub(crate) fn sagitta(points: &[DVec2]) -> f64 {
+    if points.len() < 3 {
+        return 0.0;
+    }
+    let line = fit_line(points);
+    let along: Vec<f64> = points
+        .iter()
+        .map(|&p| line.normal.perp().dot(p - line.centroid))
+        .collect();
+    let n = points.len() as f64;
+    // The residuals regressed on s², made orthogonal to the constant and to s (the fitted
+    // line has already taken out both).
+    let mean_square = along.iter().map(|s| s * s).sum::<f64>() / n;
+    let s_mean = along.iter().sum::<f64>() / n;
+    let ss: f64 = along.iter().map(|s| (s - s_mean).powi(2)).sum();
+    let qs: f64 = along
+        .iter()
+        .map(|s| (s * s - mean_square) * (s - s_mean))
+        .sum();
+    let slope = if ss > 0.0 { qs / ss } else { 0.0 };
+    let (mut qq, mut qr) = (0.0, 0.0);
+    for (&s, &p) in along.iter().zip(points) {
+        let q = s * s - mean_square - slope * (s - s_mean);
+        qq += q * q;
+        qr += q * line.distance(p);
+    }
+    if qq <= 0.0 {
+        return 0.0;
+    }
+    let (lo, hi) = along
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &s| {
+            (lo.min(s), hi.max(s))
+        });
+    let half = 0.5 * (hi - lo);
+    qr / qq * half * half
+}
+
 /// The total-least-squares line through `points` (the normal is the scatter matrix's
 /// eigenvector of the smaller eigenvalue).
 pub(crate) fn fit_line(points: &[DVec2]) -> Line {
@@ -226,6 +267,30 @@ impl Moments {
 mod tests {
     use super::*;
     use crate::{Distortion, ImageSize};
+
+    #[test]
+    fn the_sagitta_of_an_arc_is_its_height_over_the_chord() {
+        // An arc of radius 500 px over a 200 px chord stands 500 - √(500² - 100²) off it.
+        let (radius, half) = (500.0f64, 100.0f64);
+        let arc: Vec<DVec2> = (0..=40)
+            .map(|i| {
+                let x = -half + 2.0 * half * f64::from(i) / 40.0;
+                DVec2::new(x + 7.0, (radius * radius - x * x).sqrt() - radius + 3.0)
+            })
+            .collect();
+        let expected = radius - (radius * radius - half * half).sqrt();
+        let measured = sagitta(&arc).abs();
+        assert!(
+            (measured - expected).abs() < 0.02 * expected,
+            "{measured} vs {expected}"
+        );
+        // Turned and on a straight line, it is zero.
+        let straight: Vec<DVec2> = (0..30)
+            .map(|i| DVec2::new(2.0 + 0.6 * f64::from(i), 5.0 + 0.8 * f64::from(i)))
+            .collect();
+        assert!(sagitta(&straight).abs() < 1e-9);
+        assert_eq!(sagitta(&straight[..2]), 0.0);
+    }
 
     #[test]
     fn the_fitted_line_holds_its_points() {

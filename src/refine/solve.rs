@@ -12,7 +12,7 @@
 
 use glam::{DMat2, DVec2};
 
-use super::segments::{fit_line, Segment};
+use super::segments::{fit_line, sagitta, Segment};
 use crate::parameters::Parameter;
 use crate::{Camera, Criteria, Distortion, ImageSize, Intrinsics};
 
@@ -340,6 +340,30 @@ impl Problem<'_> {
         let n = lin.residuals.len().max(1) as f64;
         let cost: f64 = lin.residuals.iter().map(|&r| self.robust(r).0).sum();
         Some((cost / n).sqrt() * self.edge_noise_px)
+    }
+
+    /// The sagitta of each segment through `camera` ([`super::segments::sagitta`] of its
+    /// ideal points), pixels; `None` when a point cannot be undistorted.
+    pub fn sagittas(&self, camera: &Camera<f64>) -> Option<Vec<f64>> {
+        let solved = self.undistorted(camera)?;
+        let k = camera.intrinsics();
+        let mut start = 0;
+        let mut ideal = Vec::new();
+        Some(
+            self.segments
+                .iter()
+                .map(|segment| {
+                    let n = segment.points.len();
+                    ideal.clear();
+                    ideal.extend(solved[start..start + n].iter().map(|&p| {
+                        let x = camera.to_normalized(p);
+                        DVec2::new(k.fx * x.x, k.fy * x.y)
+                    }));
+                    start += n;
+                    sagitta(&ideal)
+                })
+                .collect(),
+        )
     }
 
     /// Number of line residuals.
