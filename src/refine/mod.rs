@@ -262,7 +262,8 @@ pub struct Refinement {
     pub confidence: f64,
     /// The error to expect of [`Refinement::camera`] at the image corners, as a fraction of
     /// the width (the unit of the paper's error maps): the root-mean-square standard
-    /// deviation of the corners' ideal positions after the solve when refined, or under the
+    /// deviation of the corners' ideal positions after the solve when refined (with the
+    /// edge noise scaled up when the lines stay more bent than straight lines do), or under the
     /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands. How well
     /// it predicts the actual error is measured in `models/README.md`.
     pub expected_error: f64,
