@@ -22,12 +22,12 @@
 //!    that stay bent after the solve (curved in the scene: brick joints, hand-made edges)
 //!    weigh less: the solve is repeated with the edge noise scaled by how much more their
 //!    sagittas spread than straight lines' do, which also widens the reported uncertainty.
-//!    When the
-//!    lines voted against the first estimate, this runs twice, with the prior centred on
-//!    the vote's camera and on the first estimate, and the solution with the lower cost
-//!    under the first estimate's prior wins (for a real lens, under the nearer of that
-//!    prior and the one without tangential terms): a first estimate that bends the lines
-//!    the wrong way cannot hold them back, nor can a coarse vote discard what it knows.
+//!    When the lines voted against the first estimate, this runs twice, with the prior
+//!    centred on the vote's camera and on the first estimate, and the solution with the
+//!    lower cost under the first estimate's prior wins (for a real lens, under the nearer
+//!    of that prior and the one without tangential terms): a first estimate that bends the
+//!    lines the wrong way cannot hold them back, nor can a coarse vote discard what it
+//!    knows.
 //! 5. The refined camera is kept only when it lowers the residual of lines judged the same
 //!    for both cameras (those straight through either).
 //!
