@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
-//!     [--set boards|photos|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
+//!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
 //! ```
 //!
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
@@ -22,6 +22,9 @@
 //!   in front of a textured wall;
 //! - `photos`: 1280×720 re-imaged photographs with straight structure
 //!   (`tests/data/brick.png`, `tests/data/rocket.jpg`), randomly cropped, scaled and turned;
+//! - `photos-hd`: the same from five photographs of 1920 px across with long straight edges
+//!   (`tests/data/bridge.jpg`, `siding.jpg`, `room.jpg`, `pier.jpg`, `deck.jpg`: a bridge's
+//!   cables, wooden siding, a room, a pier, a deck), so that the views shrink them;
 //! - `streets`: 1280×720 renders of the procedural city.
 //!
 //! Every image gets vignetting, sensor noise, a 1-3 px dark frame and JPEG compression
@@ -74,8 +77,10 @@ fn parse() -> Result<Options, String> {
             "--seed" => o.seed = number(args.next(), "--seed")?,
             "--set" => {
                 let set = args.next().ok_or("--set needs a name")?;
-                if !["boards", "photos", "streets"].contains(&set.as_str()) {
-                    return Err(format!("unknown set {set}: boards, photos or streets"));
+                if !["boards", "photos", "photos-hd", "streets"].contains(&set.as_str()) {
+                    return Err(format!(
+                        "unknown set {set}: boards, photos, photos-hd or streets"
+                    ));
                 }
                 o.sets.push(set);
             }
@@ -86,7 +91,9 @@ fn parse() -> Result<Options, String> {
         }
     }
     if o.sets.is_empty() {
-        o.sets = vec!["boards".into(), "photos".into(), "streets".into()];
+        o.sets = ["boards", "photos", "photos-hd", "streets"]
+            .map(String::from)
+            .to_vec();
     }
     Ok(o)
 }
@@ -134,6 +141,10 @@ fn case(
             .and_then(|v| v.render()),
         "photos" => {
             let photo = &photos[(pick * 2.0) as usize % 2];
+            View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
+        }
+        "photos-hd" => {
+            let photo = &photos[3 + (pick * 5.0) as usize % 5];
             View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
         }
         _ => Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
@@ -209,6 +220,11 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         data("brick.png")?,
         data("rocket.jpg")?,
         data("chelsea.png")?,
+        data("bridge.jpg")?,
+        data("siding.jpg")?,
+        data("room.jpg")?,
+        data("pier.jpg")?,
+        data("deck.jpg")?,
     ];
     let mut report = serde_json::Map::new();
     for set in &o.sets {
