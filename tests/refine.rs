@@ -459,3 +459,67 @@ fn bent_joints_of_a_real_wall_do_not_make_a_confident_camera() {
         "an error of {worst:.2} times the expected one"
     );
 }
+
+#[test]
+fn strong_barrel_lenses_are_reached_from_no_distortion() {
+    // A real photograph of a bridge's cables, re-imaged through strong barrel lenses
+    // (the corners moved by 4-5 % of the width) whose valid domain ends not far beyond the
+    // image. Refined from no distortion (the true focal length, a centred principal
+    // point), the lines must take a good part of the way to the lens. Once the refined
+    // camera had to keep the first estimate's whole margin of valid domain (a quarter of
+    // the width for a camera without distortion), which no such lens has: the median error
+    // went from 0.038 to 0.036 then, to 0.024 now (two of the six views stay).
+    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
+    let size = ImageSize::new(1280, 720).unwrap();
+    let bridge = brown_conrady::image::open(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bridge.jpg"),
+    )
+    .unwrap()
+    .to_rgb8();
+    let (mut before, mut after) = (Vec::new(), Vec::new());
+    for seed in 0..6u64 {
+        let hfov = 55.0 + 6.0 * seed as f64;
+        let pinhole = Camera::from_hfov(hfov, size, 649.5, 357.5).unwrap();
+        let truth = barrel_lens(&pinhole, size, 0.04 + 0.002 * seed as f64, seed).unwrap();
+        let view = View::photo(truth, size, bridge.clone(), 7000 + seed)
+            .unwrap()
+            .render()
+            .unwrap();
+        let photo = PhotoArtifacts::random(seed).apply(&view, seed).unwrap();
+        let k = truth.intrinsics();
+        let zero = Camera::new(
+            Intrinsics {
+                cx: 639.5,
+                cy: 359.5,
+                ..*k
+            },
+            Distortion::NONE,
+        )
+        .unwrap();
+        let refined = refine_image(
+            &zero,
+            &DynamicImage::ImageRgb8(photo),
+            &RefineOptions::default(),
+        )
+        .unwrap();
+        let (start, end) = (
+            worst_line_of(&truth, &zero, size),
+            worst_line_of(&truth, &refined.camera, size),
+        );
+        eprintln!(
+            "view {seed}: {:?} conf {:.2} expected {:.4} {start:.4} -> {end:.4}",
+            refined.outcome, refined.confidence, refined.expected_error
+        );
+        before.push(start);
+        after.push(end);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+    };
+    let (before, after) = (median(&mut before), median(&mut after));
+    assert!(
+        after <= 0.8 * before,
+        "median worst line error {before:.4} -> {after:.4}"
+    );
+}

@@ -83,8 +83,11 @@ const SOLVE_CRITERIA: Criteria = Criteria {
     tolerance_px: 1e-6,
 };
 /// The margins of valid domain around the image (fractions of its width) that a refined
-/// camera keeps: the widest the first estimate has.
-const DOMAIN_MARGIN_FRACTIONS: [f64; 4] = [0.25, 0.12, 0.05, 0.0];
+/// camera keeps: the widest of them the first estimate has. No wider than 5 %: strong
+/// barrel lenses, real ones among them, fold not far beyond the image corners, and a
+/// first estimate without distortion (valid everywhere) once demanded 25 %, which kept
+/// the search's start and the solve from ever reaching them (`models/README.md`).
+const DOMAIN_MARGIN_FRACTIONS: [f64; 2] = [0.05, 0.0];
 /// Most straight pieces in the solve (the longest are kept).
 const MAX_SEGMENTS: usize = 100;
 /// The first cutting tolerance, as a fraction of the image diagonal; it halves at each
