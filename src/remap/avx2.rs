@@ -10,12 +10,12 @@
 //! at `C`); the offsets are checked against the image before any is read.
 
 use std::arch::x86_64::{
-    __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_cvtsi256_si32, _mm256_loadu_si256,
-    _mm256_madd_epi16, _mm256_maskstore_epi32, _mm256_max_epu32, _mm256_mullo_epi32,
-    _mm256_or_si256, _mm256_permute2x128_si256, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
-    _mm256_setr_epi32, _mm256_setr_epi64x, _mm256_setzero_si256, _mm256_shuffle_epi32,
-    _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32, _mm256_storeu_si256,
-    _mm256_sub_epi32,
+    __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi256_si128,
+    _mm256_cvtsi256_si32, _mm256_extracti128_si256, _mm256_loadu_si256, _mm256_madd_epi16,
+    _mm256_max_epu32, _mm256_mullo_epi32, _mm256_or_si256, _mm256_permute2x128_si256,
+    _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32, _mm256_setr_epi64x,
+    _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32,
+    _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32, _mm_storel_epi64, _mm_storeu_si128,
 };
 
 use super::{WEIGHT_BITS, WEIGHT_ONE};
@@ -63,21 +63,11 @@ unsafe fn run<const C: usize>(
     out: &mut [u8],
 ) -> usize {
     let n = xf.len().min(yf.len()).min(out.len() / C);
-    // Where the packed pixels of a result go ([`blend8`]'s halves), and which 32-bit
-    // lanes of it are written.
-    let (order, lanes) = match C {
-        1 => (
-            _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
-            _mm256_setr_epi32(-1, -1, 0, 0, 0, 0, 0, 0),
-        ),
-        3 => (
-            _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
-            _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, 0, 0),
-        ),
-        _ => (
-            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-            _mm256_set1_epi32(-1),
-        ),
+    // Where the packed pixels of a result go ([`blend8`]'s halves): for one and three
+    // channels, the two halves' pixels brought together in the low 8 · C bytes.
+    let order = match C {
+        1 => _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
+        _ => _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
     };
     let mut i = 0;
     while i + LANES <= n {
@@ -87,10 +77,27 @@ unsafe fn run<const C: usize>(
         let Some(result) = blend8::<C>(data, stride, x, y) else {
             break;
         };
-        // SAFETY: `out` holds at least `C · n` bytes, and the store writes the `8 · C`
-        // bytes of pixels i..i + 8, with i + 8 <= n (the masked lanes are not written).
-        let at = out.as_mut_ptr().add(i * C).cast::<i32>();
-        _mm256_maskstore_epi32(at, lanes, _mm256_permutevar8x32_epi32(result, order));
+        // Plain stores of exactly the `8 · C` bytes of pixels i..i + 8 (AMD's masked
+        // stores are microcoded and slow).
+        let pixels = &mut out[i * C..(i + LANES) * C];
+        let at = pixels.as_mut_ptr();
+        // SAFETY: `pixels` holds `8 · C` bytes, and each store below writes within them:
+        // 8 bytes for one channel, 16 + 8 for three, 32 for four.
+        match C {
+            4 => _mm256_storeu_si256(at.cast::<__m256i>(), result),
+            1 => _mm_storel_epi64(
+                at.cast::<__m128i>(),
+                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(result, order)),
+            ),
+            _ => {
+                let packed = _mm256_permutevar8x32_epi32(result, order);
+                _mm_storeu_si128(at.cast::<__m128i>(), _mm256_castsi256_si128(packed));
+                _mm_storel_epi64(
+                    at.add(16).cast::<__m128i>(),
+                    _mm256_extracti128_si256::<1>(packed),
+                );
+            }
+        }
         i += LANES;
     }
     i
