@@ -5,8 +5,11 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
+//!     [--network-sigma]
 //! ```
 //!
+//! `--network-sigma` refines the network's estimate with the network's own standard
+//! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
 //! `error_map` example); `--json` reports each image's outcome, confidence, expected and
@@ -55,6 +58,7 @@ struct Options {
     dump: Option<String>,
     model: Option<String>,
     json: bool,
+    network_sigma: bool,
 }
 
 fn parse() -> Result<Options, String> {
@@ -65,6 +69,7 @@ fn parse() -> Result<Options, String> {
         dump: None,
         model: None,
         json: false,
+        network_sigma: false,
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -86,6 +91,7 @@ fn parse() -> Result<Options, String> {
             }
             "--dump" => o.dump = Some(args.next().ok_or("--dump needs a directory")?),
             "--json" => o.json = true,
+            "--network-sigma" => o.network_sigma = true,
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             other => return Err(format!("unknown argument {other}")),
         }
@@ -269,10 +275,22 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 brown_conrady::Distortion::NONE,
             )
             .map_err(|e| e.to_string())?;
-            let network = estimator
+            let estimate = estimator
                 .estimate_u8(image.as_raw(), w, h, w as usize * 3, 3)
-                .map_err(|e| e.to_string())?
-                .camera;
+                .map_err(|e| e.to_string())?;
+            let network = estimate.camera;
+            // The network's own uncertainty as the prior of the refinement from it.
+            let network_sigma = estimate.sigma.filter(|_| o.network_sigma).map(|v| {
+                [
+                    v[1],
+                    v[2],
+                    v[3],
+                    v[4],
+                    v[5],
+                    v[6] * f64::from(w),
+                    v[7] * f64::from(h),
+                ]
+            });
             let mut errors = vec![0.0; s.pixel_count()];
             if guesses.is_empty() {
                 guesses = fixed_guesses(s)?;
@@ -291,7 +309,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                         h,
                         w as usize * 3,
                         3,
-                        &RefineOptions::default(),
+                        &RefineOptions {
+                            parameter_sigma: network_sigma.filter(|_| *start == "network"),
+                            ..RefineOptions::default()
+                        },
                     )
                     .map_err(|e| format!("refining {set} image {i} from {start}: {e}"))?
                 } else {

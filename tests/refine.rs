@@ -47,7 +47,7 @@ fn lines_pull_a_rough_guess_to_the_true_camera() {
         }
         let refined = refine_image(
             &guess,
-            &DynamicImage::ImageRgb8(sample.image),
+            &DynamicImage::ImageRgb8(sample.image.clone()),
             &RefineOptions::default(),
         )
         .unwrap();
@@ -63,6 +63,17 @@ fn lines_pull_a_rough_guess_to_the_true_camera() {
         after += a;
         tried += 1;
         if refined.refined() {
+            // A prior far tighter than any line can argue with keeps the guess.
+            let held = refine_image(
+                &guess,
+                &DynamicImage::ImageRgb8(sample.image.clone()),
+                &RefineOptions {
+                    parameter_sigma: Some([1e-7, 1e-7, 1e-7, 1e-9, 1e-9, 1e-4, 1e-4]),
+                    ..RefineOptions::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(held.camera, guess, "image {index}: {:?}", held.outcome);
             refined_count += 1;
             assert!(refined.evidence.rms_after_px < refined.evidence.rms_before_px);
             assert!(refined.confidence > 0.3 && refined.confidence <= 1.0);
@@ -255,6 +266,14 @@ fn bad_input_is_an_error() {
         },
         RefineOptions {
             max_iterations: 0,
+            ..options
+        },
+        RefineOptions {
+            parameter_sigma: Some([0.1, 0.1, 0.1, 1e-3, f64::NAN, 10.0, 10.0]),
+            ..options
+        },
+        RefineOptions {
+            parameter_sigma: Some([0.1, 0.1, 0.0, 1e-3, 1e-3, 10.0, 10.0]),
             ..options
         },
     ] {

@@ -154,6 +154,11 @@ pub struct RefineOptions {
     /// that), and a camera without them is as likely a priori. Turn it off for cameras
     /// drawn as the paper's sampler draws them, with tangential terms up to 0.02 and more.
     pub real_lens_prior: bool,
+    /// The prior's standard deviation of each of k1, k2, k3, p1, p2 and the principal
+    /// point's cx, cy (pixels), as a network that predicts its uncertainty gives them
+    /// ([`crate::estimator::Estimate::sigma`]); `None` (the default) derives them all from
+    /// [`RefineOptions::prior_sigma`].
+    pub parameter_sigma: Option<[f64; 7]>,
 }
 
 impl Default for RefineOptions {
@@ -167,6 +172,7 @@ impl Default for RefineOptions {
             min_confidence: 0.3,
             max_iterations: 30,
             real_lens_prior: true,
+            parameter_sigma: None,
         }
     }
 }
@@ -188,6 +194,12 @@ impl RefineOptions {
         }
         if !positive(self.prior_sigma) {
             return Err(Error::invalid("prior_sigma", "must be finite and > 0"));
+        }
+        if self
+            .parameter_sigma
+            .is_some_and(|sigma| !sigma.iter().all(|&s| positive(s)))
+        {
+            return Err(Error::invalid("parameter_sigma", "must be finite and > 0"));
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return Err(Error::invalid("min_confidence", "must be in [0, 1]"));
@@ -366,7 +378,9 @@ pub(crate) fn refine_gray(
     };
     let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let diagonal = w.hypot(h);
-    let sigma = prior_sigmas(initial, size, options.prior_sigma * w);
+    let sigma = options
+        .parameter_sigma
+        .unwrap_or_else(|| prior_sigmas(initial, size, options.prior_sigma * w));
     let prior_error = problem(&[], size, 0, initial, sigma)
         .corner_spread(&IDENTITY, &ALL, initial)
         .1
