@@ -435,6 +435,39 @@ fn worst_line_of(truth: &Camera<f64>, estimate: &Camera<f64>, size: ImageSize) -
     p.top.max.max(p.middle.max).max(p.bottom.max)
 }
 
+/// A photograph of `tests/data` re-imaged through a barrel lens on a 1280×720 pinhole of
+/// `hfov` degrees centred at `(cx, cy)` that moves the corners by `corner` of the width,
+/// with camera artifacts: the image and its true camera.
+fn reimaged(
+    photo: &RgbImage,
+    (hfov, cx, cy): (f64, f64, f64),
+    corner: f64,
+    view_seed: u64,
+    seed: u64,
+) -> (DynamicImage, Camera<f64>) {
+    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
+    let size = ImageSize::new(1280, 720).unwrap();
+    let pinhole = Camera::from_hfov(hfov, size, cx, cy).unwrap();
+    let truth = barrel_lens(&pinhole, size, corner, seed).unwrap();
+    let view = View::photo(truth, size, photo.clone(), view_seed)
+        .unwrap()
+        .render()
+        .unwrap();
+    let image = PhotoArtifacts::random(seed).apply(&view, seed).unwrap();
+    (DynamicImage::ImageRgb8(image), truth)
+}
+
+/// A photograph of `tests/data`.
+fn test_photo(name: &str) -> RgbImage {
+    brown_conrady::image::open(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(name),
+    )
+    .unwrap()
+    .to_rgb8()
+}
+
 #[test]
 fn bent_joints_of_a_real_wall_do_not_make_a_confident_camera() {
     // A real photograph of a brick wall, re-imaged through barrel lenses: its mortar
@@ -442,30 +475,16 @@ fn bent_joints_of_a_real_wall_do_not_make_a_confident_camera() {
     // lens as well as a chessboard's would. Refined from the true camera, whatever moves
     // is error, and it must stay within twice the error the refinement expects (the
     // measure of models/README.md; before the lines' own bending was weighed, one of these
-    // views came out at four times).
-    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
+    // views came out at four times; with it and the 5 % domain margin all twelve keep the
+    // truth as weak evidence, and without the weighing three still come out at 3.5 times).
     let size = ImageSize::new(1280, 720).unwrap();
-    let wall = brown_conrady::image::open(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/brick.png"),
-    )
-    .unwrap()
-    .to_rgb8();
+    let wall = test_photo("brick.png");
     let mut worst: f64 = 0.0;
     for seed in 0..12u64 {
         let i = (seed % 3) as f64;
-        let pinhole = Camera::from_hfov(50.0 + 15.0 * i, size, 645.0, 355.5).unwrap();
-        let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * i, seed).unwrap();
-        let view = View::photo(truth, size, wall.clone(), 9000 + seed)
-            .unwrap()
-            .render()
-            .unwrap();
-        let photo = PhotoArtifacts::random(seed).apply(&view, seed).unwrap();
-        let refined = refine_image(
-            &truth,
-            &DynamicImage::ImageRgb8(photo),
-            &RefineOptions::default(),
-        )
-        .unwrap();
+        let pinhole = (50.0 + 15.0 * i, 645.0, 355.5);
+        let (photo, truth) = reimaged(&wall, pinhole, 0.015 + 0.01 * i, 9000 + seed, seed);
+        let refined = refine_image(&truth, &photo, &RefineOptions::default()).unwrap();
         let error = worst_line_of(&truth, &refined.camera, size);
         eprintln!(
             "view {seed}: {:?} conf {:.2} expected {:.4} actual {error:.4} lines {}",
@@ -488,23 +507,13 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
     // camera had to keep the first estimate's whole margin of valid domain (a quarter of
     // the width for a camera without distortion), which no such lens has: the median error
     // went from 0.038 to 0.036 then, to 0.024 now (two of the six views stay).
-    use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(1280, 720).unwrap();
-    let bridge = brown_conrady::image::open(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bridge.jpg"),
-    )
-    .unwrap()
-    .to_rgb8();
+    let bridge = test_photo("bridge.jpg");
     let (mut before, mut after) = (Vec::new(), Vec::new());
     for seed in 0..6u64 {
-        let hfov = 55.0 + 6.0 * seed as f64;
-        let pinhole = Camera::from_hfov(hfov, size, 649.5, 357.5).unwrap();
-        let truth = barrel_lens(&pinhole, size, 0.04 + 0.002 * seed as f64, seed).unwrap();
-        let view = View::photo(truth, size, bridge.clone(), 7000 + seed)
-            .unwrap()
-            .render()
-            .unwrap();
-        let photo = PhotoArtifacts::random(seed).apply(&view, seed).unwrap();
+        let pinhole = (55.0 + 6.0 * seed as f64, 649.5, 357.5);
+        let corner = 0.04 + 0.002 * seed as f64;
+        let (photo, truth) = reimaged(&bridge, pinhole, corner, 7000 + seed, seed);
         let k = truth.intrinsics();
         let zero = Camera::new(
             Intrinsics {
@@ -515,12 +524,7 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
             Distortion::NONE,
         )
         .unwrap();
-        let refined = refine_image(
-            &zero,
-            &DynamicImage::ImageRgb8(photo),
-            &RefineOptions::default(),
-        )
-        .unwrap();
+        let refined = refine_image(&zero, &photo, &RefineOptions::default()).unwrap();
         let (start, end) = (
             worst_line_of(&truth, &zero, size),
             worst_line_of(&truth, &refined.camera, size),
