@@ -506,7 +506,8 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
     // point), the lines must take a good part of the way to the lens. Once the refined
     // camera had to keep the first estimate's whole margin of valid domain (a quarter of
     // the width for a camera without distortion), which no such lens has: the median error
-    // went from 0.038 to 0.036 then, to 0.024 now (two of the six views stay).
+    // went from 0.038 to 0.036 then; to 0.024 with the 5 % margin, 0.021 with pieces joined
+    // at 1.5 times the cutting tolerance (one of the six views stays).
     let size = ImageSize::new(1280, 720).unwrap();
     let bridge = test_photo("bridge.jpg");
     let (mut before, mut after) = (Vec::new(), Vec::new());

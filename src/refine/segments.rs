@@ -17,11 +17,18 @@ pub(crate) struct Segment {
     pub length_px: f64,
 }
 
+/// Pieces join a line when the line holds them within this multiple of the cutting
+/// tolerance: long edges of real scenes wander by more over their length than their pieces
+/// do over theirs (a chessboard row, a kerb, a plank), and joined they carry the curvature.
+/// 1.5 was chosen on the tuning seeds 1 and 2 of `refine_starts` (1 and 2 tried;
+/// `models/README.md`).
+const JOIN_TOLERANCE_FACTOR: f64 = 1.5;
+
 /// How curves are cut into straight pieces and the pieces joined into lines.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SegmentRule {
-    /// Largest distance of an undistorted point from the piece's (and the line's) fitted
-    /// line, pixels.
+    /// Largest distance of an undistorted point from the piece's fitted line, pixels (from
+    /// the joined line's, [`JOIN_TOLERANCE_FACTOR`] times it).
     pub tolerance_px: f64,
     /// Fewest edge points in a piece.
     pub min_points: usize,
@@ -69,7 +76,8 @@ pub(crate) fn lines_of(curves: &[Vec<DVec2>], ideal: &[DVec2], rule: &SegmentRul
         split_run(&run, rule, &mut pieces);
         start += curve.len();
     }
-    let mut segments: Vec<Segment> = join_collinear(pieces, rule.tolerance_px, rule.max_gap_px)
+    let join_tolerance = JOIN_TOLERANCE_FACTOR * rule.tolerance_px;
+    let mut segments: Vec<Segment> = join_collinear(pieces, join_tolerance, rule.max_gap_px)
         .into_iter()
         .filter(|line| line.length_px >= rule.min_length_px)
         .map(|line| {
