@@ -475,8 +475,9 @@ fn bent_joints_of_a_real_wall_do_not_make_a_confident_camera() {
     // lens as well as a chessboard's would. Refined from the true camera, whatever moves
     // is error, and it must stay within twice the error the refinement expects (the
     // measure of models/README.md; before the lines' own bending was weighed, one of these
-    // views came out at four times; with it and the 5 % domain margin all twelve keep the
-    // truth as weak evidence, and without the weighing three still come out at 3.5 times).
+    // views came out at four times; with it, the 5 % domain margin and the wider joining,
+    // eleven keep the truth and one is refined to 1.7 times, and without the weighing six
+    // are refined, to 4.5 times at worst).
     let size = ImageSize::new(1280, 720).unwrap();
     let wall = test_photo("brick.png");
     let mut worst: f64 = 0.0;
