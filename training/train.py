@@ -283,6 +283,9 @@ def main():
     ap.add_argument("--letterbox", action="store_true",
                     help="keep the photo's aspect: scale it to fit the input, centred on "
                          "mid-grey (metadata resize=letterbox); default: squash")
+    ap.add_argument("--input", default="192x108",
+                    help="WxH of the network input (default 192x108); the pool needs the final "
+                         "map, a 32nd of it rounded up, to divide into 2x3")
     ap.add_argument("--targets", choices=["paper", "corner"], default="corner",
                     help="regress the paper's coefficients, or their effect at the image corner "
                          "(converted back inside the exported graph)")
@@ -290,6 +293,15 @@ def main():
                     help="clip normalized targets to +-this many standard deviations in the "
                          "loss (0: off); the adaptive ranges give k2 and k3 heavy tails")
     args = ap.parse_args()
+    global INPUT_WIDTH, INPUT_HEIGHT
+    try:
+        INPUT_WIDTH, INPUT_HEIGHT = (int(v) for v in args.input.split("x"))
+    except ValueError:
+        ap.error(f"--input {args.input!r}: expected WxH, such as 384x192")
+    final = (math.ceil(INPUT_HEIGHT / 32), math.ceil(INPUT_WIDTH / 32))
+    if min(INPUT_WIDTH, INPUT_HEIGHT) < 32 or final[0] % 2 or final[1] % 3:
+        ap.error(f"--input {args.input}: the final {final[1]}x{final[0]} map does not divide "
+                 "into the 2x3 pool (384x192 and 288x162 do)")
 
     distributed = "WORLD_SIZE" in os.environ
     rank, world = 0, 1
