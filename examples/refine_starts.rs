@@ -17,7 +17,10 @@
 //! distortion. Each set also reports the
 //! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
 //! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width),
-//! the one whose mean error map scores best, as the baseline a network must beat.
+//! the one whose mean error map scores best, as the baseline a network must beat, and how
+//! far the network reads each image: the range and spread of its corner displacements and
+//! H-FOVs over the set, and their correlation with the truth (a network that gives every
+//! image the same camera has a spread near zero and no correlation).
 //!
 //! Each set draws barrel lenses as real ones are (corner displacement 1-5 % of the width,
 //! H-FOV 45-100°, k2 and k3 in calibrated proportions, tangential terms below 2e-3):
@@ -45,7 +48,9 @@ use brown_conrady::io::CameraRecord;
 use brown_conrady::metrics::{error_map, line_profiles, MeanMap};
 use brown_conrady::refine::{refine_u8, RefineOptions, Refinement};
 use brown_conrady::sampler::SplitMix64;
-use brown_conrady::synth::{barrel_lens, PhotoArtifacts, RenderOptions, Scene, View};
+use brown_conrady::synth::{
+    barrel_lens, corner_displacement, PhotoArtifacts, RenderOptions, Scene, View,
+};
 use brown_conrady::{Camera, ImageSize};
 use serde_json::json;
 
@@ -202,6 +207,59 @@ fn mean_worst_line(mean: Option<&MeanMap>) -> Result<f64, String> {
     }
 }
 
+/// What the network says of one quantity over a set, against the truth.
+struct Reading {
+    /// The network's smallest and largest value, and their standard deviation.
+    min: f64,
+    max: f64,
+    sd: f64,
+    /// The truth's smallest and largest value.
+    true_min: f64,
+    true_max: f64,
+    /// Pearson's correlation of the network's values with the truth's.
+    correlation: f64,
+}
+
+impl Reading {
+    /// From `(truth, network)` per image.
+    fn of(pairs: &[(f64, f64)]) -> Reading {
+        let n = pairs.len() as f64;
+        let (mt, mn) = (
+            pairs.iter().map(|p| p.0).sum::<f64>() / n,
+            pairs.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let (mut stt, mut snn, mut stn) = (0.0, 0.0, 0.0);
+        for (t, e) in pairs {
+            stt += (t - mt).powi(2);
+            snn += (e - mn).powi(2);
+            stn += (t - mt) * (e - mn);
+        }
+        let range = |f: fn(&(f64, f64)) -> f64| {
+            pairs
+                .iter()
+                .map(f)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        };
+        let ((min, max), (true_min, true_max)) = (range(|p| p.1), range(|p| p.0));
+        Reading {
+            min,
+            max,
+            sd: (snn / n).sqrt(),
+            true_min,
+            true_max,
+            correlation: stn / (stt * snn).sqrt(),
+        }
+    }
+
+    fn to_json(&self) -> serde_json::Value {
+        json!({"min": self.min, "max": self.max, "sd": self.sd,
+               "true_min": self.true_min, "true_max": self.true_max,
+               "correlation": self.correlation})
+    }
+}
+
 #[derive(Default)]
 struct Tally {
     /// The mean maps of the first estimates and of the returned cameras.
@@ -238,6 +296,9 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let mut size = None;
         let (mut n, mut skipped) = (0, 0);
         let mut guesses: Vec<Guess> = Vec::new();
+        // Per image, (truth, network) of the corner displacement (fraction of the width)
+        // and of the H-FOV (degrees).
+        let (mut corners, mut fovs) = (Vec::new(), Vec::new());
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
             let Some((image, truth)) = case(set, seed, &photos)? else {
@@ -279,6 +340,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 .estimate_u8(image.as_raw(), w, h, w as usize * 3, 3)
                 .map_err(|e| e.to_string())?;
             let network = estimate.camera;
+            let corner =
+                |c: &Camera<f64>| corner_displacement(c, s).map_or(f64::NAN, |d| d / f64::from(w));
+            corners.push((corner(&truth), corner(&network)));
+            fovs.push((truth.hfov_deg(w), network.hfov_deg(w)));
             // The network's own uncertainty as the prior of the refinement from it.
             let network_sigma = estimate.sigma.filter(|_| o.network_sigma).map(|v| {
                 [
@@ -376,6 +441,21 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 corner * 100.0
             );
         }
+        let (reads_corner, reads_fov) = (Reading::of(&corners), Reading::of(&fovs));
+        if !o.json {
+            let pc = |v: f64| 100.0 * v;
+            println!(
+                "{set:8} the network reads: corner {:.2}-{:.2} % of the width (sd {:.2}; truth {:.2}-{:.2}), correlation with the truth {:.2}; H-FOV {:.0}-{:.0}° (truth {:.0}-{:.0}°), correlation {:.2}",
+                pc(reads_corner.min), pc(reads_corner.max), pc(reads_corner.sd),
+                pc(reads_corner.true_min), pc(reads_corner.true_max), reads_corner.correlation,
+                reads_fov.min, reads_fov.max, reads_fov.true_min, reads_fov.true_max,
+                reads_fov.correlation,
+            );
+        }
+        set_report.insert(
+            "network_reading".into(),
+            json!({"corner_fraction": reads_corner.to_json(), "hfov_deg": reads_fov.to_json()}),
+        );
         set_report.insert(
             "best_fixed_guess".into(),
             json!({"hfov_deg": hfov, "corner_fraction": corner, "worst_line_error": best}),

@@ -317,3 +317,34 @@ fn evaluate_reports_both_tables_with_and_without_refinement() {
     assert_eq!(outcomes, images);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[cfg(feature = "onnx")]
+#[test]
+fn refine_starts_reports_the_three_starts_and_what_the_network_reads() {
+    let out = succeeds(
+        Command::new(example("refine_starts"))
+            .args(["--count", "4", "--seed", "5", "--set", "boards", "--json"]),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let boards = &v["boards"];
+    for start in ["zero", "truth", "network"] {
+        assert!(boards[start]["after"].is_number(), "{start} in {v}");
+    }
+    assert!(boards["best_fixed_guess"]["worst_line_error"].is_number());
+    let fov = &boards["network_reading"]["hfov_deg"];
+    let number = |v: &serde_json::Value, key: &str| v[key].as_f64().expect(key);
+    assert!(number(fov, "min") <= number(fov, "max") && number(fov, "sd") >= 0.0);
+    assert!(number(fov, "correlation").abs() <= 1.0 + 1e-9, "{fov}");
+    // The truth's range is that of the images' true cameras.
+    let true_fovs: Vec<f64> = boards["truth"]["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|image| number(image, "true_hfov_deg"))
+        .collect();
+    let lowest = true_fovs.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(true_fovs.len(), 4);
+    assert!((number(fov, "true_min") - lowest).abs() < 1e-9, "{fov}");
+    let corner = &boards["network_reading"]["corner_fraction"];
+    assert!(number(corner, "true_min") >= 0.01 && number(corner, "true_max") <= 0.05);
+}
