@@ -17,6 +17,7 @@ import json
 import math
 import os
 import random
+import sys
 import time
 
 import numpy as np
@@ -363,6 +364,10 @@ def main():
     start, first_epoch, spent = time.time(), 0, 0.0
     if args.checkpoint and os.path.exists(args.checkpoint):
         state = torch.load(args.checkpoint, weights_only=False)
+        # The weights fit any input size (the pool adapts): refuse to go on at another.
+        saved = state.get("args", {}).get("input", "192x108")
+        if saved != args.input:
+            sys.exit(f"{args.checkpoint} was trained with --input {saved}, not {args.input}")
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
         sched.load_state_dict(state["schedule"])
