@@ -457,6 +457,12 @@ fn reimaged(
     (DynamicImage::ImageRgb8(image), truth)
 }
 
+/// The median of an even number of values.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+}
+
 /// A photograph of `tests/data`.
 fn test_photo(name: &str) -> RgbImage {
     brown_conrady::image::open(
@@ -538,13 +544,62 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
         before.push(start);
         after.push(end);
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
-    };
     let (before, after) = (median(&mut before), median(&mut after));
     assert!(
         after <= 0.8 * before,
         "median worst line error {before:.4} -> {after:.4}"
+    );
+}
+
+#[test]
+fn the_gaps_between_planks_are_lines() {
+    // A real photograph of a wooden pier (its own lens taken out, `tests/data/README.md`),
+    // re-imaged through barrel lenses. Its longest straight lines are the dark gaps between
+    // the planks, 2-4 px wide: thin ridges, which used to be dropped whole with the hair and
+    // whiskers they look like. Kept when long and nearly straight, they take a view from no
+    // distortion most of the way to the lens, and the refined views say how far they are
+    // (2026-12-17: the median went from 0.0246 to 0.0133, five of six views refined, each
+    // within 1.3 times its expected error; with the thin ridges dropped, to 0.0224, one
+    // view refined).
+    let size = ImageSize::new(1280, 720).unwrap();
+    let pier = test_photo("pier.jpg");
+    let (mut before, mut after) = (Vec::new(), Vec::new());
+    let mut worst_ratio: f64 = 0.0;
+    for seed in 0..6u64 {
+        let pinhole = (50.0 + 6.0 * seed as f64, 642.5, 356.5);
+        let corner = 0.02 + 0.003 * seed as f64;
+        let (photo, truth) = reimaged(&pier, pinhole, corner, 6000 + seed, seed);
+        let zero = Camera::new(
+            Intrinsics {
+                cx: 639.5,
+                cy: 359.5,
+                ..*truth.intrinsics()
+            },
+            Distortion::NONE,
+        )
+        .unwrap();
+        let refined = refine_image(&zero, &photo, &RefineOptions::default()).unwrap();
+        let (start, end) = (
+            worst_line_of(&truth, &zero, size),
+            worst_line_of(&truth, &refined.camera, size),
+        );
+        eprintln!(
+            "view {seed}: {:?} conf {:.2} lines {} expected {:.4} {start:.4} -> {end:.4}",
+            refined.outcome, refined.confidence, refined.evidence.lines, refined.expected_error
+        );
+        if refined.refined() {
+            worst_ratio = worst_ratio.max(end / refined.expected_error);
+        }
+        before.push(start);
+        after.push(end);
+    }
+    let (before, after) = (median(&mut before), median(&mut after));
+    assert!(
+        after <= 0.7 * before,
+        "median worst line error {before:.4} -> {after:.4}"
+    );
+    assert!(
+        worst_ratio <= 2.0,
+        "a refined view at {worst_ratio:.2} times its expected error"
     );
 }

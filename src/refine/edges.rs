@@ -74,13 +74,35 @@ impl EdgeMap {
         self.points = points;
     }
 
-    /// Drops the points on either side of ridges at most `max_width` pixels wide
-    /// ([`EdgeMap::on_thin_ridge`]).
-    pub fn drop_thin_ridges(&mut self, max_width: f32) {
+    /// Takes out the points on either side of ridges at most `max_width` pixels wide
+    /// ([`EdgeMap::on_thin_ridge`]) and returns them as a map of their own, in one pass
+    /// over the index.
+    pub fn split_thin_ridges(&mut self, max_width: f32) -> EdgeMap {
         let thin: Vec<bool> = (0..self.points.len())
             .map(|i| self.on_thin_ridge(i, max_width))
             .collect();
-        self.retain_indexed(|i, _| !thin[i]);
+        // Zeroed by the allocator: only the ridges' pixels are written.
+        let mut ridges = EdgeMap {
+            points: Vec::new(),
+            index: vec![0; self.index.len()],
+            size: self.size,
+        };
+        let mut kept = Vec::with_capacity(self.points.len());
+        for (slot, ridge_slot) in self.index.iter_mut().zip(&mut ridges.index) {
+            if *slot > 0 {
+                let i = *slot as usize - 1;
+                if thin[i] {
+                    ridges.points.push(self.points[i]);
+                    *ridge_slot = ridges.points.len() as u32;
+                    *slot = 0;
+                } else {
+                    kept.push(self.points[i]);
+                    *slot = kept.len() as u32;
+                }
+            }
+        }
+        self.points = kept;
+        ridges
     }
 
     /// Whether point `i` is one side of a thin ridge: an edge point of opposite gradient
@@ -401,13 +423,19 @@ mod tests {
     }
 
     #[test]
-    fn thin_ridges_are_dropped_and_wider_bars_and_steps_kept() {
+    fn thin_ridges_are_split_off_and_wider_bars_and_steps_kept() {
         let (w, h) = (64, 24);
         let size = ImageSize::new(w as u32, h as u32).unwrap();
         let edges_left = |img: &[f32]| {
             let mut map = detect_edges(img, size, 1.0, 2.0);
             let before = map.points.len();
-            map.drop_thin_ridges(5.0);
+            let ridges = map.split_thin_ridges(5.0);
+            // Every point is in one of the two maps, and each map indexes just its own.
+            assert_eq!(map.points.len() + ridges.points.len(), before);
+            for part in [&map, &ridges] {
+                let indexed = part.index.iter().filter(|&&slot| slot > 0).count();
+                assert_eq!(indexed, part.points.len());
+            }
             (before, map.points.len())
         };
         for level in [230.0, 10.0] {

@@ -3,9 +3,10 @@
 //!
 //! 1. Edge points with sub-pixel positions along the exact gradient direction; those on or
 //!    near the image's own frame (the border, uniform strips along it, dark regions that
-//!    reach it) are dropped, and so are the two sides of thin ridges (hair, whiskers,
-//!    wires). The rest are chained into curves by edge
-//!    orientation, so that a flip of contrast does not break them.
+//!    reach it) are dropped. The rest are chained into curves by edge orientation, so that
+//!    a flip of contrast does not break them; the two sides of thin ridges are chained
+//!    apart, and their curves kept only when long and nearly straight (the gaps between
+//!    planks, mortar joints, window bars; not hair, whiskers or wires).
 //! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
 //!    of corner displacements, and the one whose undistorted curves form the longest
 //!    straight lines wins (unless the first estimate straightens more, or, for a real lens,
@@ -60,12 +61,22 @@ use crate::{Camera, Criteria, Distortion, Error, ImageSize};
 use segments::{straight_segments, SegmentRule};
 use solve::{slot, Problem, ALL, FREED, PARAMETERS, RADIAL_PAIR};
 
-/// Edge points on either side of a ridge at most this wide (pixels) are not evidence:
-/// thin lines in photos are mostly hair, whiskers, wires, twigs and grass, which are
-/// rarely straight in the world (on chessboards in front of a furry texture they doubled
-/// the error of the refined camera). The cost is thin straight lines (window frames, far
-/// lane markings), which the edges of wider structures usually make up for.
+/// Edge points on either side of a ridge at most this wide (pixels) are chained apart
+/// from the others: thin lines in photos are mostly hair, whiskers, wires, twigs and
+/// grass, which are rarely straight in the world (on chessboards in front of a furry
+/// texture they doubled the error of the refined camera), but they are also the gaps
+/// between planks and boards, mortar joints and window bars, often the longest straight
+/// lines a photo has. Their curves are evidence only when long and nearly straight
+/// ([`RIDGE_MIN_EXTENT_FRACTION`], [`RIDGE_MAX_BEND`]).
 const THIN_RIDGE_PX: f32 = 4.0;
+/// Shortest curve along a thin ridge that is evidence, end to end, as a fraction of the
+/// image diagonal: a whisker or a hair is rarely this long, a plank's gap often is. Chosen
+/// on the tuning seeds 1 and 2 of `refine_starts` (0.1 and 0.2 tried; `models/README.md`).
+const RIDGE_MIN_EXTENT_FRACTION: f64 = 0.2;
+/// Farthest a curve along a thin ridge may stray from the chord between its ends, as a
+/// fraction of the chord, to be evidence: a straight line at the border of an image whose
+/// corner moves by 5 % of the width bends by about 3 % of its length.
+const RIDGE_MAX_BEND: f64 = 0.04;
 /// Fewest points in an edge curve and in a straight piece of one.
 const MIN_CURVE_POINTS: usize = 8;
 /// Shortest straight piece that may join a line, as a fraction of the image diagonal (a
@@ -351,19 +362,13 @@ pub(crate) fn refine_gray(
     let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
     let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);
     edges.retain(|p| !frame.near(p.x, p.y));
-    edges.drop_thin_ridges(THIN_RIDGE_PX);
-    let curves: Vec<Vec<DVec2>> = chains::chain_edges(&edges, threshold, MIN_CURVE_POINTS)
-        .iter()
-        .map(|chain| {
-            chain
-                .iter()
-                .map(|&i| {
-                    let p = edges.points[i];
-                    DVec2::new(f64::from(p.x), f64::from(p.y))
-                })
-                .collect()
-        })
-        .collect();
+    let ridges = edges.split_thin_ridges(THIN_RIDGE_PX);
+    let mut curves = curves_of(&edges, threshold);
+    curves.extend(
+        curves_of(&ridges, threshold)
+            .into_iter()
+            .filter(|curve| long_and_nearly_straight(curve, size)),
+    );
     let mut result = Refinement {
         camera: *initial,
         outcome: RefineOutcome::TooFewLines,
@@ -496,6 +501,42 @@ pub(crate) fn refine_gray(
         }
     }
     Ok(result)
+}
+
+/// The curves of `edges` (chained by [`chains::chain_edges`], strong enough somewhere to
+/// pass `threshold`), as points.
+fn curves_of(edges: &edges::EdgeMap, threshold: f32) -> Vec<Vec<DVec2>> {
+    chains::chain_edges(edges, threshold, MIN_CURVE_POINTS)
+        .iter()
+        .map(|chain| {
+            chain
+                .iter()
+                .map(|&i| {
+                    let p = edges.points[i];
+                    DVec2::new(f64::from(p.x), f64::from(p.y))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Whether a curve along a thin ridge is evidence: its ends at least
+/// [`RIDGE_MIN_EXTENT_FRACTION`] of the image diagonal apart, and no point farther from the
+/// chord between them than [`RIDGE_MAX_BEND`] of its length.
+fn long_and_nearly_straight(curve: &[DVec2], size: ImageSize) -> bool {
+    let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
+    let (Some(&first), Some(&last)) = (curve.first(), curve.last()) else {
+        return false;
+    };
+    let chord = last - first;
+    let length = chord.length();
+    if length < RIDGE_MIN_EXTENT_FRACTION * diagonal {
+        return false;
+    }
+    let normal = chord.perp() / length;
+    curve
+        .iter()
+        .all(|&p| (p - first).dot(normal).abs() <= RIDGE_MAX_BEND * length)
 }
 
 /// `camera` with the focal length the vanishing points of `lines` give (the aspect ratio
@@ -734,4 +775,38 @@ fn prior_sigmas(camera: &Camera<f64>, size: ImageSize, corner_px: f64) -> [f64; 
         corner_px,
         corner_px,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_long_and_nearly_straight_ridges_are_evidence() {
+        let size = ImageSize::new(1280, 720).unwrap();
+        // The diagonal is 1469 px: at least 294 px end to end.
+        let arc = |length: f64, bend: f64| -> Vec<DVec2> {
+            (0..=100)
+                .map(|i| {
+                    let t = f64::from(i) / 100.0;
+                    // A parabola of height `bend · length` in the middle.
+                    DVec2::new(
+                        100.0 + length * t,
+                        300.0 + 4.0 * bend * length * t * (1.0 - t),
+                    )
+                })
+                .collect()
+        };
+        assert!(long_and_nearly_straight(&arc(400.0, 0.0), size));
+        assert!(long_and_nearly_straight(&arc(400.0, 0.03), size));
+        assert!(
+            !long_and_nearly_straight(&arc(400.0, 0.06), size),
+            "a whisker"
+        );
+        assert!(
+            !long_and_nearly_straight(&arc(250.0, 0.0), size),
+            "a short bar"
+        );
+        assert!(!long_and_nearly_straight(&[], size));
+    }
 }
