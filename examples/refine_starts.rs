@@ -30,8 +30,9 @@
 //!   (`tests/data/brick.png`, `tests/data/rocket.jpg`), randomly cropped, scaled and turned;
 //! - `photos-hd`: the same from five photographs of 1920 px across with long straight edges
 //!   (`tests/data/bridge.jpg`, `siding.jpg`, `room.jpg`, `pier.jpg`, `deck.jpg`: a bridge's
-//!   cables, wooden siding, a room, a pier, a deck; the pier straightened first, its own
-//!   lens taken out: `tests/data/README.md`), so that the views shrink them;
+//!   cables, wooden siding, a room, a pier, a deck; the pier and the siding straightened
+//!   first, their own lenses taken out: `tests/data/README.md`), so that the views shrink
+//!   them;
 //! - `streets`: 1280×720 renders of the procedural city.
 //!
 //! Every image gets vignetting, sensor noise, a 1-3 px dark frame and JPEG compression
