@@ -457,6 +457,43 @@ fn reimaged(
     (DynamicImage::ImageRgb8(image), truth)
 }
 
+/// Six 1280×720 views of `photo` (view `i` through the pinhole and corner displacement
+/// `lens(i)` gives, rendered with seed `view_seed + i`), each refined from no distortion
+/// (its true camera's focal length, the principal point at the centre): the refinement,
+/// and the paper's figure for the view before and after it.
+fn six_views_from_no_distortion(
+    photo: &RgbImage,
+    view_seed: u64,
+    lens: impl Fn(f64) -> ((f64, f64, f64), f64),
+) -> Vec<(brown_conrady::refine::Refinement, f64, f64)> {
+    let size = ImageSize::new(1280, 720).unwrap();
+    (0..6u64)
+        .map(|seed| {
+            let (pinhole, corner) = lens(seed as f64);
+            let (view, truth) = reimaged(photo, pinhole, corner, view_seed + seed, seed);
+            let zero = Camera::new(
+                Intrinsics {
+                    cx: 639.5,
+                    cy: 359.5,
+                    ..*truth.intrinsics()
+                },
+                Distortion::NONE,
+            )
+            .unwrap();
+            let refined = refine_image(&zero, &view, &RefineOptions::default()).unwrap();
+            let (start, end) = (
+                worst_line_of(&truth, &zero, size),
+                worst_line_of(&truth, &refined.camera, size),
+            );
+            eprintln!(
+                "view {seed}: {:?} conf {:.2} lines {} expected {:.4} {start:.4} -> {end:.4}",
+                refined.outcome, refined.confidence, refined.evidence.lines, refined.expected_error
+            );
+            (refined, start, end)
+        })
+        .collect()
+}
+
 /// The median of an even number of values.
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -515,35 +552,11 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
     // the width for a camera without distortion), which no such lens has: the median error
     // went from 0.038 to 0.036 then; to 0.024 with the 5 % margin, 0.021 with pieces joined
     // at 1.5 times the cutting tolerance (one of the six views stays).
-    let size = ImageSize::new(1280, 720).unwrap();
-    let bridge = test_photo("bridge.jpg");
-    let (mut before, mut after) = (Vec::new(), Vec::new());
-    for seed in 0..6u64 {
-        let pinhole = (55.0 + 6.0 * seed as f64, 649.5, 357.5);
-        let corner = 0.04 + 0.002 * seed as f64;
-        let (photo, truth) = reimaged(&bridge, pinhole, corner, 7000 + seed, seed);
-        let k = truth.intrinsics();
-        let zero = Camera::new(
-            Intrinsics {
-                cx: 639.5,
-                cy: 359.5,
-                ..*k
-            },
-            Distortion::NONE,
-        )
-        .unwrap();
-        let refined = refine_image(&zero, &photo, &RefineOptions::default()).unwrap();
-        let (start, end) = (
-            worst_line_of(&truth, &zero, size),
-            worst_line_of(&truth, &refined.camera, size),
-        );
-        eprintln!(
-            "view {seed}: {:?} conf {:.2} expected {:.4} {start:.4} -> {end:.4}",
-            refined.outcome, refined.confidence, refined.expected_error
-        );
-        before.push(start);
-        after.push(end);
-    }
+    let views = six_views_from_no_distortion(&test_photo("bridge.jpg"), 7000, |seed| {
+        ((55.0 + 6.0 * seed, 649.5, 357.5), 0.04 + 0.002 * seed)
+    });
+    let mut before: Vec<f64> = views.iter().map(|v| v.1).collect();
+    let mut after: Vec<f64> = views.iter().map(|v| v.2).collect();
     let (before, after) = (median(&mut before), median(&mut after));
     assert!(
         after <= 0.8 * before,
@@ -561,38 +574,16 @@ fn the_gaps_between_planks_are_lines() {
     // (2026-12-17: the median went from 0.0246 to 0.0133, five of six views refined, each
     // within 1.3 times its expected error; with the thin ridges dropped, to 0.0224, one
     // view refined).
-    let size = ImageSize::new(1280, 720).unwrap();
-    let pier = test_photo("pier.jpg");
-    let (mut before, mut after) = (Vec::new(), Vec::new());
-    let mut worst_ratio: f64 = 0.0;
-    for seed in 0..6u64 {
-        let pinhole = (50.0 + 6.0 * seed as f64, 642.5, 356.5);
-        let corner = 0.02 + 0.003 * seed as f64;
-        let (photo, truth) = reimaged(&pier, pinhole, corner, 6000 + seed, seed);
-        let zero = Camera::new(
-            Intrinsics {
-                cx: 639.5,
-                cy: 359.5,
-                ..*truth.intrinsics()
-            },
-            Distortion::NONE,
-        )
-        .unwrap();
-        let refined = refine_image(&zero, &photo, &RefineOptions::default()).unwrap();
-        let (start, end) = (
-            worst_line_of(&truth, &zero, size),
-            worst_line_of(&truth, &refined.camera, size),
-        );
-        eprintln!(
-            "view {seed}: {:?} conf {:.2} lines {} expected {:.4} {start:.4} -> {end:.4}",
-            refined.outcome, refined.confidence, refined.evidence.lines, refined.expected_error
-        );
-        if refined.refined() {
-            worst_ratio = worst_ratio.max(end / refined.expected_error);
-        }
-        before.push(start);
-        after.push(end);
-    }
+    let views = six_views_from_no_distortion(&test_photo("pier.jpg"), 6000, |seed| {
+        ((50.0 + 6.0 * seed, 642.5, 356.5), 0.02 + 0.003 * seed)
+    });
+    let worst_ratio = views
+        .iter()
+        .filter(|(refined, _, _)| refined.refined())
+        .map(|(refined, _, end)| end / refined.expected_error)
+        .fold(0.0, f64::max);
+    let mut before: Vec<f64> = views.iter().map(|v| v.1).collect();
+    let mut after: Vec<f64> = views.iter().map(|v| v.2).collect();
     let (before, after) = (median(&mut before), median(&mut after));
     assert!(
         after <= 0.7 * before,
