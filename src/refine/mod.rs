@@ -74,8 +74,9 @@ const THIN_RIDGE_PX: f32 = 4.0;
 /// on the tuning seeds 1 and 2 of `refine_starts` (0.1 and 0.2 tried; `models/README.md`).
 const RIDGE_MIN_EXTENT_FRACTION: f64 = 0.2;
 /// Farthest a curve along a thin ridge may stray from the chord between its ends, as a
-/// fraction of the chord, to be evidence: a straight line at the border of an image whose
-/// corner moves by 5 % of the width bends by about 3 % of its length.
+/// fraction of the chord, to be evidence: a straight line through the corners of a
+/// 1280×720 image whose corners move by 5 % of the width (k1 alone, H-FOV 70°) bends by
+/// 1.9 % of its chord, along either side.
 const RIDGE_MAX_BEND: f64 = 0.04;
 /// Fewest points in an edge curve and in a straight piece of one.
 const MIN_CURVE_POINTS: usize = 8;
