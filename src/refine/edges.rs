@@ -111,11 +111,20 @@ impl EdgeMap {
     fn on_thin_ridge(&self, i: usize, max_width: f32) -> bool {
         let p = self.points[i];
         let steps = (2.0 * max_width).ceil() as i32;
-        (1..=steps).any(|step| {
-            let t = 0.5 * step as f32;
-            [1.0f32, -1.0].iter().any(|&side| {
-                let (qx, qy) = (p.x + side * t * p.nx, p.y + side * t * p.ny);
-                self.at(pixel_of(qx), pixel_of(qy)).is_some_and(|j| {
+        [1.0f32, -1.0].iter().any(|&side| {
+            // Half-pixel steps meet most pixels twice in a row: each is looked at once (what
+            // a pixel says does not depend on the step that reached it).
+            let mut last = None;
+            (1..=steps).any(|step| {
+                let t = 0.5 * step as f32;
+                let pixel = (
+                    pixel_of(p.x + side * t * p.nx),
+                    pixel_of(p.y + side * t * p.ny),
+                );
+                if last.replace(pixel) == Some(pixel) {
+                    return false;
+                }
+                self.at(pixel.0, pixel.1).is_some_and(|j| {
                     let q = self.points[j];
                     let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
                     let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
