@@ -494,10 +494,16 @@ fn six_views_from_no_distortion(
         .collect()
 }
 
-/// The median of an even number of values.
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+/// The median figures of views (an even number of them) before and after refinement.
+fn median_errors(views: &[(brown_conrady::refine::Refinement, f64, f64)]) -> (f64, f64) {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+    };
+    (
+        median(views.iter().map(|v| v.1).collect()),
+        median(views.iter().map(|v| v.2).collect()),
+    )
 }
 
 /// A photograph of `tests/data`.
@@ -555,9 +561,7 @@ fn strong_barrel_lenses_are_reached_from_no_distortion() {
     let views = six_views_from_no_distortion(&test_photo("bridge.jpg"), 7000, |seed| {
         ((55.0 + 6.0 * seed, 649.5, 357.5), 0.04 + 0.002 * seed)
     });
-    let mut before: Vec<f64> = views.iter().map(|v| v.1).collect();
-    let mut after: Vec<f64> = views.iter().map(|v| v.2).collect();
-    let (before, after) = (median(&mut before), median(&mut after));
+    let (before, after) = median_errors(&views);
     assert!(
         after <= 0.8 * before,
         "median worst line error {before:.4} -> {after:.4}"
@@ -582,9 +586,7 @@ fn the_gaps_between_planks_are_lines() {
         .filter(|(refined, _, _)| refined.refined())
         .map(|(refined, _, end)| end / refined.expected_error)
         .fold(0.0, f64::max);
-    let mut before: Vec<f64> = views.iter().map(|v| v.1).collect();
-    let mut after: Vec<f64> = views.iter().map(|v| v.2).collect();
-    let (before, after) = (median(&mut before), median(&mut after));
+    let (before, after) = median_errors(&views);
     assert!(
         after <= 0.7 * before,
         "median worst line error {before:.4} -> {after:.4}"
