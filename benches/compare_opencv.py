@@ -60,12 +60,25 @@ def bench_pixels():
 
 
 def best_of(fn, repeats=5):
+    """The fastest of `repeats` calls (benches/compare_estimator.py and compare_refine.py)."""
     best = math.inf
     for _ in range(repeats):
         t = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t)
     return best
+
+
+def median_of(fn, repeats=11):
+    """The median time of `repeats` calls: the statistic read from criterion too
+    (`criterion_seconds`), so that both sides of a ratio are measured alike on a machine
+    whose speed drifts."""
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
 
 
 def distort(ideal, d):
@@ -78,7 +91,7 @@ def distort(ideal, d):
 
 def criterion_seconds(group, name):
     path = ROOT / "target" / "criterion" / group / name / "new" / "estimates.json"
-    return json.loads(path.read_text())["mean"]["point_estimate"] * 1e-9
+    return json.loads(path.read_text())["median"]["point_estimate"] * 1e-9
 
 
 def main():
@@ -91,8 +104,8 @@ def main():
     obj_y = (ideal[:, 1] - CY) / F
     obj = np.stack([obj_x, obj_y, np.ones_like(obj_x)], axis=1).reshape(-1, 1, 3)
     strong = opencv_coefficients("strong")
-    t_project = best_of(lambda: cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, strong), 3)
-    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, strong, None, K, (W, H), cv2.CV_32FC1))
+    t_project = median_of(lambda: cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, strong), 3)
+    t_map = median_of(lambda: cv2.initUndistortRectifyMap(K, strong, None, K, (W, H), cv2.CV_32FC1))
 
     rate = lambda seconds, n=POINTS: n / seconds / 1e6
     map_rate = rate(t_map, W * H)
@@ -106,8 +119,8 @@ def main():
     for lens in LENSES:
         d = opencv_coefficients(lens)
         distorted = distort(ideal, d).reshape(-1, 1, 2)
-        t_exact = best_of(lambda: cv2.undistortPoints(distorted, K, d, None, None, K, exact), 3)
-        t_default = best_of(lambda: cv2.undistortPoints(distorted, K, d, None, K), 3)
+        t_exact = median_of(lambda: cv2.undistortPoints(distorted, K, d, None, None, K, exact), 3)
+        t_default = median_of(lambda: cv2.undistortPoints(distorted, K, d, None, K), 3)
         ours64 = rate(criterion_seconds("inverse", f"f64-{lens}"))
         ours32 = rate(criterion_seconds("inverse", f"f32-{lens}"))
         rows += [
@@ -151,16 +164,22 @@ def print_table(rows, kornia):
         print(line)
 
 
-def maps_and_remap(d, kornia=None):
-    """benches/maps.rs: the strong lens at 1920x1080, a textured RGB frame."""
+def textured_frame(channels):
+    """benches/maps.rs's frame: RGB texture, its first channel for gray, alpha (u + v) % 256."""
     u, v = np.meshgrid(np.arange(W), np.arange(H))
-    frame = np.stack([u % 251, v % 241, (u ^ v) % 256], axis=2).astype(np.uint8)
+    planes = [u % 251, v % 241, (u ^ v) % 256, (u + v) % 256][:channels]
+    return np.stack(planes, axis=2).astype(np.uint8) if channels > 1 else planes[0].astype(np.uint8)
+
+
+def maps_and_remap(d, kornia=None):
+    """benches/maps.rs: the strong lens at 1920x1080, a textured RGB frame (and gray, RGBA)."""
+    frame = textured_frame(3)
     mx, my = cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_32FC1)
     m1, m2 = cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_16SC2)
-    t_map = best_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_32FC1))
-    t_map16 = best_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_16SC2))
-    t_remap = best_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
-    t_remap16 = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
+    t_map = median_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_32FC1))
+    t_map16 = median_of(lambda: cv2.initUndistortRectifyMap(K, d, None, K, (W, H), cv2.CV_16SC2))
+    t_remap = median_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
+    t_remap16 = median_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
     ms = lambda group, name: criterion_seconds(group, name) * 1e3
     k = kornia or {}
     rows = [
@@ -173,11 +192,24 @@ def maps_and_remap(d, kornia=None):
     ]
     print(f"\n{W}x{H}, one thread; milliseconds per frame (ratio: the peer's time / ours, > 1 is faster)")
     print_table(rows, kornia)
+    # Each pixel format against OpenCV's fastest remap of it (float or fixed maps), one thread.
+    print(f"\n{W}x{H}, one thread, against OpenCV's fastest remap of the same frame; milliseconds per frame")
+    print(f"{'frame':6} {'OpenCV float':>12} {'fixed':>8} {'fastest':>8}   "
+          f"{'ours float':>10} {'ratio':>7}   {'fixed':>8} {'ratio':>7}   {'mesh':>8} {'ratio':>7}")
+    for channels, group in ((1, "remap-gray8"), (3, "remap-rgb8"), (4, "remap-rgba8")):
+        image = textured_frame(channels)
+        cv_float = median_of(lambda: cv2.remap(image, mx, my, cv2.INTER_LINEAR)) * 1e3
+        cv_fixed = median_of(lambda: cv2.remap(image, m1, m2, cv2.INTER_LINEAR)) * 1e3
+        fastest = min(cv_float, cv_fixed)
+        ours = [ms(group, name) for name in ("float-map", "fixed-map", "ti-ldc-mesh-m3")]
+        cells = "   ".join(f"{t:8.2f} {fastest / t:6.2f}x" for t in ours)
+        name = {1: "gray", 3: "RGB", 4: "RGBA"}[channels]
+        print(f"{name:6} {cv_float:12.2f} {cv_fixed:8.2f} {fastest:8.2f}     {cells}")
     # Every core: ours in row bands (remap_parallel, threads 0), OpenCV at its default threads.
     cv2.setNumThreads(-1)
     threads = cv2.getNumThreads()
-    t_remap_all = best_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
-    t_remap16_all = best_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
+    t_remap_all = median_of(lambda: cv2.remap(frame, mx, my, cv2.INTER_LINEAR))
+    t_remap16_all = median_of(lambda: cv2.remap(frame, m1, m2, cv2.INTER_LINEAR))
     cv2.setNumThreads(1)
     rows = [
         ("remap RGB, float map", ms("remap-rgb8", "float-map-all-cores"), "remap INTER_LINEAR, float maps", t_remap_all * 1e3, k.get("kornia_remap_all_cores_ms")),

@@ -1,4 +1,5 @@
-//! Map generation and remap at 1920×1080, single thread, and the remaps on every core.
+//! Map generation and remap at 1920×1080, single thread, and the remaps on every core: RGB
+//! (`remap-rgb8`), and gray and RGBA on one thread (`remap-gray8`, `remap-rgba8`).
 //!
 //! `cargo bench --bench maps` measures this crate; `python3 benches/compare_opencv.py` runs
 //! it and OpenCV in the same session and prints the ratios.
@@ -28,11 +29,21 @@ fn camera<T: Real>() -> Camera<T> {
         .expect("camera")
 }
 
-/// A textured RGB frame.
-fn frame() -> Vec<u8> {
+/// A textured frame of `channels` (1, 3 or 4): the RGB texture, its first channel alone
+/// for gray, and an alpha of `(u + v) % 256` for RGBA (`benches/compare_opencv.py` builds
+/// the same).
+fn frame(channels: usize) -> Vec<u8> {
     (0..H)
         .flat_map(|v| {
-            (0..W).flat_map(move |u| [(u % 251) as u8, (v % 241) as u8, ((u ^ v) % 256) as u8])
+            (0..W).flat_map(move |u| {
+                let rgba = [
+                    (u % 251) as u8,
+                    (v % 241) as u8,
+                    ((u ^ v) % 256) as u8,
+                    ((u + v) % 256) as u8,
+                ];
+                rgba.into_iter().take(channels)
+            })
         })
         .collect()
 }
@@ -71,22 +82,47 @@ fn maps(c: &mut Criterion) {
     });
     group.finish();
 
-    let src_data = frame();
-    let src = ImageRef {
-        data: &src_data,
-        width: W,
-        height: H,
-        stride: 3 * W as usize,
-        channels: 3,
-    };
-    let mut out = vec![0u8; 3 * n];
     cam64
         .undistort_map(&out64, size, &mut mx, &mut my)
         .expect("map");
     let grid = MeshGrid::new(size, 3).expect("grid");
     let mut ti = vec![0i16; grid.table_len(MeshFormat::TiLdc)];
     cam64.mesh_ti_ldc(&out64, size, 3, &mut ti).expect("mesh");
-    let mut group = c.benchmark_group("remap-rgb8");
+    let maps = Maps {
+        float: (&mx, &my),
+        fixed: (&xy, &frac),
+        grid,
+        ti: &ti,
+    };
+    remaps(c, "remap-rgb8", 3, &maps, true);
+    remaps(c, "remap-gray8", 1, &maps, false);
+    remaps(c, "remap-rgba8", 4, &maps, false);
+}
+
+/// The three kinds of map of one camera for the remap benchmarks.
+struct Maps<'a> {
+    float: (&'a [f32], &'a [f32]),
+    fixed: (&'a [i16], &'a [u16]),
+    grid: MeshGrid,
+    ti: &'a [i16],
+}
+
+/// The remaps of a frame of `channels` through each map on one thread, and on every core
+/// where `all_cores`.
+fn remaps(c: &mut Criterion, name: &str, channels: u32, maps: &Maps<'_>, all_cores: bool) {
+    let n = (W * H) as usize;
+    let row = channels as usize * W as usize;
+    let src_data = frame(channels as usize);
+    let src = ImageRef {
+        data: &src_data,
+        width: W,
+        height: H,
+        stride: row,
+        channels,
+    };
+    let mut out = vec![0u8; row * H as usize];
+    let ((mx, my), (xy, frac), grid, ti) = (maps.float, maps.fixed, maps.grid, maps.ti);
+    let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(n as u64));
     let mut run = |name: &str, f: &dyn Fn(&mut ImageMut<'_, u8>)| {
         group.bench_function(name, |b| {
@@ -95,8 +131,8 @@ fn maps(c: &mut Criterion) {
                     data: &mut out,
                     width: W,
                     height: H,
-                    stride: 3 * W as usize,
-                    channels: 3,
+                    stride: row,
+                    channels,
                 };
                 f(&mut dst)
             })
@@ -105,8 +141,8 @@ fn maps(c: &mut Criterion) {
     run("float-map", &|dst| {
         remap(
             &src,
-            &mx,
-            &my,
+            mx,
+            my,
             dst,
             Interpolation::Bilinear,
             Border::Constant(0),
@@ -116,8 +152,8 @@ fn maps(c: &mut Criterion) {
     run("fixed-map", &|dst| {
         remap_fixed(
             &src,
-            &xy,
-            &frac,
+            xy,
+            frac,
             dst,
             Interpolation::Bilinear,
             Border::Constant(0),
@@ -125,50 +161,31 @@ fn maps(c: &mut Criterion) {
         .expect("remap")
     });
     run("ti-ldc-mesh-m3", &|dst| {
+        let mesh = Mesh::TiLdc(grid, ti);
         remap_mesh(
             &src,
-            &Mesh::TiLdc(grid, &ti),
+            &mesh,
             dst,
             Interpolation::Bilinear,
             Border::Constant(0),
         )
         .expect("remap")
     });
+    if !all_cores {
+        return group.finish();
+    }
     // The same on every core (row bands; the same bytes as one thread).
     run("float-map-all-cores", &|dst| {
-        remap_parallel(
-            &src,
-            &mx,
-            &my,
-            dst,
-            Interpolation::Bilinear,
-            Border::Constant(0),
-            0,
-        )
-        .expect("remap")
+        let (i, b) = (Interpolation::Bilinear, Border::Constant(0));
+        remap_parallel(&src, mx, my, dst, i, b, 0).expect("remap")
     });
     run("fixed-map-all-cores", &|dst| {
-        remap_fixed_parallel(
-            &src,
-            &xy,
-            &frac,
-            dst,
-            Interpolation::Bilinear,
-            Border::Constant(0),
-            0,
-        )
-        .expect("remap")
+        let (i, b) = (Interpolation::Bilinear, Border::Constant(0));
+        remap_fixed_parallel(&src, xy, frac, dst, i, b, 0).expect("remap")
     });
     run("ti-ldc-mesh-m3-all-cores", &|dst| {
-        remap_mesh_parallel(
-            &src,
-            &Mesh::TiLdc(grid, &ti),
-            dst,
-            Interpolation::Bilinear,
-            Border::Constant(0),
-            0,
-        )
-        .expect("remap")
+        let (i, b) = (Interpolation::Bilinear, Border::Constant(0));
+        remap_mesh_parallel(&src, &Mesh::TiLdc(grid, ti), dst, i, b, 0).expect("remap")
     });
     group.finish();
 }

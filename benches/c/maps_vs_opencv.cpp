@@ -1,7 +1,10 @@
 // The C ABI's maps and remap beside OpenCV's C++ calls on the same machine in the same run
-// (issue 18's "maps through the C ABI" figure): 1920x1080, the benchmark camera of
-// benches/points.rs (90 degree H-FOV, the strong lens), one thread for both. Prints the best
-// of N runs of each, in ms, and the ratio (ours / OpenCV's time: below 1 is faster).
+// (issue 18's "maps through the C ABI" and remap figures): 1920x1080, the benchmark camera
+// of benches/points.rs (90 degree H-FOV, the strong lens), one thread for both. Each pair
+// runs alternately, ours then OpenCV's, 25 times, so that both see the same drift of a shared
+// machine; prints the best run of each, in ms, and the ratio (ours / OpenCV's time: below 1
+// is faster). The remaps of gray, RGB and RGBA frames also give the ratio to OpenCV's
+// fastest remap of the same frame (float or fixed maps), the figure issue 18 sets at 0.5.
 //
 //   bash benches/c/run.sh        (builds the library, this program, and runs it)
 #include <chrono>
@@ -15,13 +18,23 @@
 
 #include "brown_conrady.h"
 
-template <typename F> static double best_ms(F&& f, int repeats = 15) {
-    double best = 1e30;
+template <typename F> static double ms(F&& f) {
+    auto t0 = std::chrono::steady_clock::now();
+    f();
+    auto t1 = std::chrono::steady_clock::now();
+    return std::chrono::duration<double, std::milli>(t1 - t0).count();
+}
+
+struct pair_ms {
+    double ours, theirs;
+};
+
+// The best of `repeats` alternate runs of `ours` and `theirs`.
+template <typename F, typename G> static pair_ms best_pair(F&& ours, G&& theirs, int repeats = 25) {
+    pair_ms best = {1e30, 1e30};
     for (int i = 0; i < repeats; ++i) {
-        auto t0 = std::chrono::steady_clock::now();
-        f();
-        auto t1 = std::chrono::steady_clock::now();
-        best = std::fmin(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
+        best.ours = std::fmin(best.ours, ms(ours));
+        best.theirs = std::fmin(best.theirs, ms(theirs));
     }
     return best;
 }
@@ -45,47 +58,52 @@ int main() {
     cv::Mat cv_x, cv_y, cv_xy, cv_frac;
     cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_32FC1, cv_x, cv_y);
     cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_16SC2, cv_xy, cv_frac);
-    cv::Mat image(H, W, CV_8UC3), out(H, W, CV_8UC3);
-    cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
-    bc_image src = {image.data, uint32_t(W), uint32_t(H), image.step[0], 3, BC_PIXEL_U8};
-    bc_image dst = {out.data, uint32_t(W), uint32_t(H), out.step[0], 3, BC_PIXEL_U8};
-    // The same remap of a gray and of an RGBA frame.
-    cv::Mat gray(H, W, CV_8UC1), gray_out(H, W, CV_8UC1), rgba(H, W, CV_8UC4), rgba_out(H, W, CV_8UC4);
-    cv::randu(gray, cv::Scalar::all(0), cv::Scalar::all(256));
-    cv::randu(rgba, cv::Scalar::all(0), cv::Scalar::all(256));
-    bc_image gray_src = {gray.data, uint32_t(W), uint32_t(H), gray.step[0], 1, BC_PIXEL_U8};
-    bc_image gray_dst = {gray_out.data, uint32_t(W), uint32_t(H), gray_out.step[0], 1, BC_PIXEL_U8};
-    bc_image rgba_src = {rgba.data, uint32_t(W), uint32_t(H), rgba.step[0], 4, BC_PIXEL_U8};
-    bc_image rgba_dst = {rgba_out.data, uint32_t(W), uint32_t(H), rgba_out.step[0], 4, BC_PIXEL_U8};
-
-    struct row {
-        const char *ours, *theirs;
-        double a, b;
-    } rows[] = {
-        {"bc_undistort_map_f32", "initUndistortRectifyMap CV_32FC1",
-         best_ms([&] { bc_undistort_map_f32(&cam, nullptr, W, H, mx.data(), my.data(), n); }),
-         best_ms([&] { cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_32FC1, cv_x, cv_y); })},
-        {"bc_undistort_map_fixed", "initUndistortRectifyMap CV_16SC2",
-         best_ms([&] { bc_undistort_map_fixed(&cam, nullptr, W, H, xy.data(), frac.data(), n); }),
-         best_ms([&] { cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_16SC2, cv_xy, cv_frac); })},
-        {"bc_remap, float maps", "remap INTER_LINEAR, float maps",
-         best_ms([&] { bc_remap(&src, mx.data(), my.data(), 0, &dst, nullptr); }),
-         best_ms([&] { cv::remap(image, out, cv_x, cv_y, cv::INTER_LINEAR); })},
-        {"bc_remap_fixed", "remap INTER_LINEAR, fixed maps",
-         best_ms([&] { bc_remap_fixed(&src, xy.data(), frac.data(), 0, &dst, nullptr); }),
-         best_ms([&] { cv::remap(image, out, cv_xy, cv_frac, cv::INTER_LINEAR); })},
-        {"bc_remap, float, gray", "remap INTER_LINEAR, float, gray",
-         best_ms([&] { bc_remap(&gray_src, mx.data(), my.data(), 0, &gray_dst, nullptr); }),
-         best_ms([&] { cv::remap(gray, gray_out, cv_x, cv_y, cv::INTER_LINEAR); })},
-        {"bc_remap, float, RGBA", "remap INTER_LINEAR, float, RGBA",
-         best_ms([&] { bc_remap(&rgba_src, mx.data(), my.data(), 0, &rgba_dst, nullptr); }),
-         best_ms([&] { cv::remap(rgba, rgba_out, cv_x, cv_y, cv::INTER_LINEAR); })},
-    };
-    std::printf("1920x1080 RGB (and gray, RGBA where named), one thread, best of 15; OpenCV %s (C++)\n",
-                CV_VERSION);
+    std::printf("1920x1080, one thread, best of 25 alternate runs; OpenCV %s (C++)\n", CV_VERSION);
     std::printf("%-28s %8s   %-36s %8s   %s\n", "C ABI", "ms", "OpenCV", "ms", "ours / OpenCV time");
-    for (const row& r : rows) {
-        std::printf("%-28s %8.2f   %-36s %8.2f   %.2f\n", r.ours, r.a, r.theirs, r.b, r.a / r.b);
+    auto print = [](const char* ours, const char* theirs, pair_ms t) {
+        std::printf("%-28s %8.2f   %-36s %8.2f   %.2f\n", ours, t.ours, theirs, t.theirs, t.ours / t.theirs);
+    };
+    print("bc_undistort_map_f32", "initUndistortRectifyMap CV_32FC1",
+          best_pair([&] { bc_undistort_map_f32(&cam, nullptr, W, H, mx.data(), my.data(), n); },
+                    [&] { cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_32FC1, cv_x, cv_y); }));
+    print("bc_undistort_map_fixed", "initUndistortRectifyMap CV_16SC2",
+          best_pair([&] { bc_undistort_map_fixed(&cam, nullptr, W, H, xy.data(), frac.data(), n); },
+                    [&] { cv::initUndistortRectifyMap(k, d, cv::Mat(), k, cv::Size(W, H), CV_16SC2, cv_xy, cv_frac); }));
+    // The TI LDC mesh (8-pixel blocks) of the same camera.
+    const uint32_t step = 3;
+    size_t mesh_len = 0;
+    if (bc_mesh_size(W, H, step, BC_MESH_TI_LDC, &mesh_len, nullptr, nullptr) != BC_OK) {
+        std::fprintf(stderr, "%s\n", bc_last_error_message());
+        return 1;
+    }
+    std::vector<int16_t> mesh(mesh_len);
+    double mesh_error = 0;
+    if (bc_mesh_build(&cam, nullptr, W, H, step, BC_MESH_TI_LDC, mesh.data(), mesh_len, &mesh_error) != BC_OK) {
+        std::fprintf(stderr, "%s\n", bc_last_error_message());
+        return 1;
+    }
+    std::printf("\nremap, bilinear: ours / OpenCV's time for the same maps, and / OpenCV's fastest (float or fixed)\n");
+    std::printf("%-6s %12s %8s   %10s %6s %8s   %10s %6s %8s   %10s %8s\n", "frame", "OpenCV float", "fixed",
+                "ours float", "/same", "/fastest", "fixed", "/same", "/fastest", "mesh m=3", "/fastest");
+    for (int channels : {1, 3, 4}) {
+        const int type = CV_8UC(channels);
+        cv::Mat image(H, W, type), out(H, W, type);
+        cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
+        bc_image src = {image.data, uint32_t(W), uint32_t(H), image.step[0], uint32_t(channels), BC_PIXEL_U8};
+        bc_image dst = {out.data, uint32_t(W), uint32_t(H), out.step[0], uint32_t(channels), BC_PIXEL_U8};
+        const pair_ms by_float = best_pair([&] { bc_remap(&src, mx.data(), my.data(), 0, &dst, nullptr); },
+                                           [&] { cv::remap(image, out, cv_x, cv_y, cv::INTER_LINEAR); });
+        const pair_ms by_fixed = best_pair([&] { bc_remap_fixed(&src, xy.data(), frac.data(), 0, &dst, nullptr); },
+                                           [&] { cv::remap(image, out, cv_xy, cv_frac, cv::INTER_LINEAR); });
+        const pair_ms by_mesh =
+            best_pair([&] { bc_remap_mesh(&src, mesh.data(), mesh_len, BC_MESH_TI_LDC, step, &dst, nullptr); },
+                      [&] { cv::remap(image, out, cv_xy, cv_frac, cv::INTER_LINEAR); });
+        const double fastest = std::fmin(std::fmin(by_float.theirs, by_fixed.theirs), by_mesh.theirs);
+        std::printf("%-6s %12.2f %8.2f   %10.2f %6.2f %8.2f   %10.2f %6.2f %8.2f   %10.2f %8.2f\n",
+                    channels == 1 ? "gray" : channels == 3 ? "RGB" : "RGBA", by_float.theirs,
+                    std::fmin(by_fixed.theirs, by_mesh.theirs), by_float.ours, by_float.ours / by_float.theirs,
+                    by_float.ours / fastest, by_fixed.ours, by_fixed.ours / by_fixed.theirs, by_fixed.ours / fastest,
+                    by_mesh.ours, by_mesh.ours / fastest);
     }
     return 0;
 }

@@ -2,26 +2,46 @@
 //! registers: x86-64 with `std`, chosen at run time when the CPU has AVX2. The crate's one
 //! module with `unsafe`, for the intrinsics and the unaligned loads.
 //!
-//! Per pixel it is exactly the arithmetic of one pixel at a time, in 32-bit lanes of eight
-//! pixels at once, so the bytes are the same: for three or four channels `sse2::blend4`'s
-//! (the 16-bit multiply-adds with 2¹¹ weights, the horizontal sums rounded to 2⁷ steps,
-//! then the vertical one), for one channel `u8::blend`'s (exact, rounded once). Each pixel's two rows are read
-//! as eight bytes from its top-left and bottom-left neighbours (the right neighbours follow
-//! at `C`); the offsets are checked against the image before any is read.
+//! Per pixel it is exactly the arithmetic of one pixel at a time, so the bytes are the same:
+//! for three or four channels `sse2::blend4`'s (the 16-bit multiply-adds with 2¹¹ weights,
+//! the horizontal sums rounded to 2⁷ steps, then the vertical one), for one channel
+//! `u8::blend`'s (exact, rounded once). Each pixel's two rows are read as sixteen bytes
+//! from its top-left and bottom-left neighbours (the right neighbours follow at `C`); the
+//! offsets are checked against the image before any is read.
+//!
+//! Pixels k and k + 4 share a register, one in each 128-bit half, so that after the loads
+//! every shuffle stays within the halves: Intel's cores run the shuffles that cross them on
+//! one port only, and an earlier form that gathered pixel k into 32-bit lane k across the
+//! halves was bound by that port (the same 1080p remap of three and four channels took
+//! 25-35 % longer in the L2 cache, 10-20 % from memory).
 
 use std::arch::x86_64::{
-    __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi256_si128,
-    _mm256_cvtsi256_si32, _mm256_extracti128_si256, _mm256_loadu_si256, _mm256_madd_epi16,
-    _mm256_max_epu32, _mm256_mullo_epi32, _mm256_or_si256, _mm256_permute2x128_si256,
-    _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32, _mm256_setr_epi64x,
-    _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32,
-    _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32, _mm_storel_epi64, _mm_storeu_si128,
+    __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi128_si256,
+    _mm256_castsi256_si128, _mm256_cvtsi256_si32, _mm256_extracti128_si256,
+    _mm256_inserti128_si256, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32,
+    _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
+    _mm256_permute2x128_si256, _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
+    _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32,
+    _mm256_storeu_si256, _mm256_sub_epi32, _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64,
+    _mm_storeu_si128, _MM_HINT_T0,
 };
 
 use super::{WEIGHT_BITS, WEIGHT_ONE};
 
 /// Pixels per call.
 pub(super) const LANES: usize = 8;
+
+/// The bytes read from each pixel's offset and from a stride below it (its left and right
+/// neighbours are in the first `2 · C`).
+const READ_BYTES: usize = 16;
+
+/// How many pixels ahead of the blends their source rows are prefetched. A barrel map's
+/// positions cross a source row about every few dozen pixels, and the new rows are misses
+/// the hardware prefetchers do not foresee; 64 pixels (eight groups) ahead took 10-15 %
+/// off the 1080p remap of three and four channels on this project's machine (16, 32, 48,
+/// 64, 96, 128 and 192 tried: 48-96 alike, less and more worse; gray, whose source fits
+/// the L2 cache, is unchanged).
+const PREFETCH_AHEAD: usize = 64;
 
 /// Whether this CPU has AVX2 (detected once by `std`, then a load).
 #[inline]
@@ -69,8 +89,21 @@ unsafe fn run<const C: usize>(
         1 => _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
         _ => _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
     };
+    let Some(last_byte) = data.len().checked_sub(1) else {
+        return 0;
+    };
+    // The top and bottom source rows of pixel `j`, into the cache. A prefetch reads nothing
+    // (it cannot fault), and its address is clamped into `data` all the same.
+    let prefetch = |j: usize| {
+        let at = ((yf[j] >> WEIGHT_BITS) as usize * stride + (xf[j] >> WEIGHT_BITS) as usize * C)
+            .min(last_byte);
+        let below = at.saturating_add(stride).min(last_byte);
+        _mm_prefetch::<_MM_HINT_T0>(data.as_ptr().wrapping_add(at).cast::<i8>());
+        _mm_prefetch::<_MM_HINT_T0>(data.as_ptr().wrapping_add(below).cast::<i8>());
+    };
     let mut i = 0;
     while i + LANES <= n {
+        prefetch((i + PREFETCH_AHEAD).min(n - 1));
         let (Ok(x), Ok(y)) = (xf[i..i + LANES].try_into(), yf[i..i + LANES].try_into()) else {
             break;
         };
@@ -110,36 +143,6 @@ const ZERO: i8 = -128;
 /// `index(j)` of it ([`ZERO`] for zero), written out at compile time.
 type Shuffle = [i8; 32];
 
-/// The four bytes at `first` of each eight-byte row (two rows a half) into 32-bit lanes 0-1
-/// (`high` false) or 2-3 (true) of the half.
-const fn pick(first: i8, high: bool) -> Shuffle {
-    let mut out = [ZERO; 32];
-    let mut j = 0;
-    while j < 32 {
-        let (half, k) = ((j % 16) / 8, (j % 8) as i8);
-        if (half == 1) == high {
-            out[j] = first + (k / 4) * 8 + k % 4;
-        }
-        j += 1;
-    }
-    out
-}
-
-/// Byte `c` of each 32-bit lane to its byte 0 (`high` false: the left of a 16-bit pair) or
-/// byte 2 (true: the right).
-const fn channel(c: i8, high: bool) -> Shuffle {
-    let mut out = [ZERO; 32];
-    let mut j = 0;
-    while j < 32 {
-        let k = (j % 16) as i8;
-        if k % 4 == if high { 2 } else { 0 } {
-            out[j] = k - k % 4 + c;
-        }
-        j += 1;
-    }
-    out
-}
-
 /// Four bytes a pixel to `c` (1 or 3), within each half.
 const fn pack(c: i8) -> Shuffle {
     let mut out = [ZERO; 32];
@@ -154,29 +157,22 @@ const fn pack(c: i8) -> Shuffle {
     out
 }
 
-/// [`pick`] for the left neighbour (at 0) and the right one (at C: 1, 3 or 4), low and high.
-const PICKS: [[Shuffle; 2]; 5] = {
-    let mut out = [[[0; 32]; 2]; 5];
-    let mut first = 0;
-    while first < 5 {
-        out[first] = [pick(first as i8, false), pick(first as i8, true)];
-        first += 1;
-    }
-    out
-};
-/// [`channel`] for channels 0-3, low and high.
-const CHANNELS: [[Shuffle; 2]; 4] = {
-    let mut out = [[[0; 32]; 2]; 4];
-    let mut c = 0;
-    while c < 4 {
-        out[c] = [channel(c as i8, false), channel(c as i8, true)];
-        c += 1;
-    }
-    out
-};
 /// [`pack`] for one and three channels.
 const PACK1: Shuffle = pack(1);
 const PACK3: Shuffle = pack(3);
+
+/// For pixel `k` (0-3) of a half, the first two bytes of its row into the 16-bit pair
+/// (left, right) of 32-bit lane `k`, in both halves (one channel).
+const fn gather(k: i8) -> Shuffle {
+    let mut out = [ZERO; 32];
+    out[4 * k as usize] = 0;
+    out[4 * k as usize + 2] = 1;
+    out[16 + 4 * k as usize] = 0;
+    out[16 + 4 * k as usize + 2] = 1;
+    out
+}
+/// [`gather`] for pixels 0-3.
+const GATHER: [Shuffle; 4] = [gather(0), gather(1), gather(2), gather(3)];
 
 /// Blends eight pixels (see [`blend_run`]); `None` when a read would leave `data`. For one
 /// or three channels the result holds pixels 0-3 packed in bytes 0..4·C and pixels 4-7 in
@@ -228,88 +224,161 @@ unsafe fn blend8<const C: usize>(
     let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b01_00_11_10>(m));
     let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b10_11_00_01>(m));
     let largest = _mm256_cvtsi256_si32(m) as u32 as usize;
-    if largest.saturating_add(stride).saturating_add(8) > data.len() {
+    if largest.saturating_add(stride).saturating_add(READ_BYTES) > data.len() {
         return None;
     }
     let mut at = [0u32; LANES];
     _mm256_storeu_si256(at.as_mut_ptr().cast::<__m256i>(), offsets);
-    let base = data.as_ptr();
-    // SAFETY: every offset is at most `largest`, and `largest + stride + 8 <= data.len()`,
-    // so both eight-byte reads of every pixel lie inside `data`.
-    let read = |offset: usize| unsafe { base.add(offset).cast::<i64>().read_unaligned() };
-    let top: [i64; LANES] = core::array::from_fn(|k| read(at[k] as usize));
-    let bottom: [i64; LANES] = core::array::from_fn(|k| read(at[k] as usize + stride));
-    // Pixels 0, 1 | 4, 5 and 2, 3 | 6, 7 in the two 128-bit halves of two registers, so
-    // that the byte shuffles below put pixel k in 32-bit lane k.
-    let halves = |r: &[i64; LANES]| {
-        (
-            _mm256_setr_epi64x(r[0], r[1], r[4], r[5]),
-            _mm256_setr_epi64x(r[2], r[3], r[6], r[7]),
-        )
-    };
-    let load = |indices: &Shuffle| _mm256_loadu_si256(indices.as_ptr().cast::<__m256i>());
-    // The neighbour at byte `first` of each pixel's row ([`pick`]), pixel k in lane k.
-    let neighbours = |rows: (__m256i, __m256i), first: usize| {
-        let [low, high] = &PICKS[first];
+    // SAFETY: every offset is at most `largest`, and `largest + stride + READ_BYTES <=
+    // data.len()`, so the reads at each pixel's offset and a stride below it lie inside
+    // `data`.
+    let row = |at: usize| unsafe { _mm_loadu_si128(data.as_ptr().add(at).cast::<__m128i>()) };
+    if C == 1 {
+        return Some(gray8(row, &at, stride, wx, (wy_left, wy_right)));
+    }
+    Some(colour8::<C>(row, &at, stride, wx, wy))
+}
+
+/// [`blend8`] for one channel, from `row(offset)`, the 16 bytes at `offset` (a pixel's
+/// left neighbour, its right one next): `u8::blend`'s arithmetic (the horizontal lerps
+/// exact, below 2¹⁹; the vertical one in 32-bit products, below 2³⁰; rounded once). Pixels
+/// k and k + 4 share a register for their loads, and a byte shuffle per register takes
+/// their two neighbours into 32-bit lane k of each half, where `wx` (each pixel's (2¹¹ − wx,
+/// wx) pair) and `wy` (2¹¹ − wy and wy in 32-bit lanes) have them.
+///
+/// # Safety
+/// The CPU must have AVX2 (`row` is safe to call at `at[k]` and `at[k] + stride`).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn gray8(
+    row: impl Fn(usize) -> __m128i,
+    at: &[u32; LANES],
+    stride: usize,
+    wx: __m256i,
+    (wy_left, wy_right): (__m256i, __m256i),
+) -> __m256i {
+    // The (left, right) pairs of every pixel's row `below` its offset, pixel k in lane k.
+    let pairs = |below: usize| {
+        let two = |k: usize| {
+            let (low, high) = (at[k] as usize + below, at[k + 4] as usize + below);
+            let both = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(low)), row(high));
+            _mm256_shuffle_epi8(both, load(&GATHER[k]))
+        };
         _mm256_or_si256(
-            _mm256_shuffle_epi8(rows.0, load(low)),
-            _mm256_shuffle_epi8(rows.1, load(high)),
+            _mm256_or_si256(two(0), two(1)),
+            _mm256_or_si256(two(2), two(3)),
         )
     };
-    let (top, bottom) = (halves(&top), halves(&bottom));
-    let right = C;
-    let (p00, p01) = (neighbours(top, 0), neighbours(top, right));
-    let (p10, p11) = (neighbours(bottom, 0), neighbours(bottom, right));
-    // Channel c of two neighbours as the 16-bit pair (left, right) of each lane.
-    let pairs = |left: __m256i, right: __m256i, c: usize| {
-        let [low, high] = &CHANNELS[c];
-        _mm256_or_si256(
-            _mm256_shuffle_epi8(left, load(low)),
-            _mm256_shuffle_epi8(right, load(high)),
-        )
-    };
+    let upper = _mm256_madd_epi16(pairs(0), wx);
+    let lower = _mm256_madd_epi16(pairs(stride), wx);
+    let sum = _mm256_add_epi32(
+        _mm256_mullo_epi32(upper, wy_left),
+        _mm256_mullo_epi32(lower, wy_right),
+    );
+    let round = _mm256_set1_epi32(1 << (2 * WEIGHT_BITS - 1));
+    let value = _mm256_srli_epi32::<{ 2 * WEIGHT_BITS as i32 }>(_mm256_add_epi32(sum, round));
+    _mm256_shuffle_epi8(value, load(&PACK1))
+}
+
+/// `pshufb` indices that spread a pixel's eight-byte row (its left neighbour at 0, its
+/// right one at `C`) into the 16-bit pairs (left, right) of channels 0-3, one per 32-bit
+/// lane, in both 128-bit halves; a fourth channel of three is zero.
+const fn spread(c: i8) -> Shuffle {
+    let mut out = [ZERO; 32];
+    let mut j = 0;
+    while j < 32 {
+        let k = (j % 16) as i8;
+        let (channel, right) = (k / 4, (k % 4) / 2 == 1);
+        if k % 2 == 0 && channel < c {
+            out[j] = channel + if right { c } else { 0 };
+        }
+        j += 1;
+    }
+    out
+}
+const SPREAD3: Shuffle = spread(3);
+const SPREAD4: Shuffle = spread(4);
+
+/// A `pshufb` pattern as a register.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn load(indices: &Shuffle) -> __m256i {
+    // SAFETY: `indices` is 32 bytes, read unaligned.
+    unsafe { _mm256_loadu_si256(indices.as_ptr().cast::<__m256i>()) }
+}
+
+/// [`blend8`] for three or four channels, from `row(offset)`, the 16 bytes at `offset` (a
+/// pixel's left neighbour, its right one at `C`): `sse2::blend4`'s arithmetic, with all
+/// channels of a pixel in one half of a register. Pixels k and k + 4 share a register, k
+/// in the low half, so that every step but the loads and the final packing stays within
+/// the halves (Intel runs the lane-crossing shuffles on one port only):
+/// - their top rows (and, in another register, their bottom rows) are spread into 16-bit
+///   (left, right) pairs per channel and take their horizontal weights in one `pmaddwd`,
+///   rounded to 2⁷ steps;
+/// - each top and bottom are paired per channel for the vertical `pmaddwd`.
+///
+/// `wx` and `wy` hold each pixel's (2¹¹ − w, w) pair. The result is laid out as
+/// [`blend8`] says.
+///
+/// # Safety
+/// The CPU must have AVX2 (`row` is safe to call at `at[k]` and `at[k] + stride`).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn colour8<const C: usize>(
+    row: impl Fn(usize) -> __m128i,
+    at: &[u32; LANES],
+    stride: usize,
+    wx: __m256i,
+    wy: __m256i,
+) -> __m256i {
     const NARROW_BITS: i32 = 4;
     const SHIFT: i32 = 2 * WEIGHT_BITS as i32 - NARROW_BITS;
+    let spread = load(if C == 3 { &SPREAD3 } else { &SPREAD4 });
     let (narrow_half, half) = (
         _mm256_set1_epi32(1 << (NARROW_BITS - 1)),
         _mm256_set1_epi32(1 << (SHIFT - 1)),
     );
-    let lerp = |pair, w| {
-        _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(_mm256_madd_epi16(pair, w), narrow_half))
+    // Rows at `offset_k` and `offset_{k+4}` spread, horizontally weighted and rounded
+    // (each below 2¹⁵).
+    let lerp = |k: usize, below: usize, w: __m256i| {
+        let (low, high) = (at[k] as usize + below, at[k + 4] as usize + below);
+        let both = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(low)), row(high));
+        let sum = _mm256_madd_epi16(_mm256_shuffle_epi8(both, spread), w);
+        _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(sum, narrow_half))
     };
-    if C == 1 {
-        // u8::blend: the horizontal lerps exact (below 2¹⁹), the vertical one in 32-bit
-        // products (below 2³⁰), rounded once.
-        let upper = _mm256_madd_epi16(pairs(p00, p01, 0), wx);
-        let lower = _mm256_madd_epi16(pairs(p10, p11, 0), wx);
-        let sum = _mm256_add_epi32(
-            _mm256_mullo_epi32(upper, wy_left),
-            _mm256_mullo_epi32(lower, wy_right),
-        );
-        let round = _mm256_set1_epi32(1 << (2 * WEIGHT_BITS - 1));
-        let value = _mm256_srli_epi32::<{ 2 * WEIGHT_BITS as i32 }>(_mm256_add_epi32(sum, round));
-        return Some(_mm256_shuffle_epi8(value, load(&PACK1)));
-    }
-    let mut result = _mm256_setzero_si256();
-    for c in 0..C {
-        let upper = lerp(pairs(p00, p01, c), wx);
-        let lower = lerp(pairs(p10, p11, c), wx);
-        let rows = _mm256_or_si256(upper, _mm256_slli_epi32::<16>(lower));
-        let value = _mm256_srli_epi32::<SHIFT>(_mm256_add_epi32(_mm256_madd_epi16(rows, wy), half));
-        // In [0, 255]: the rounded bilinear value of bytes.
-        let shifted = match c {
-            0 => value,
-            1 => _mm256_slli_epi32::<8>(value),
-            2 => _mm256_slli_epi32::<16>(value),
-            _ => _mm256_slli_epi32::<24>(value),
-        };
-        result = _mm256_or_si256(result, shifted);
-    }
+    // Pixels k and k + 4 (k in 0..4): their weights broadcast within each half.
+    let two = |k: usize, wx: __m256i, wy: __m256i| {
+        let (top, bottom) = (lerp(k, 0, wx), lerp(k, stride, wx));
+        let pairs = _mm256_or_si256(top, _mm256_slli_epi32::<16>(bottom));
+        _mm256_srli_epi32::<SHIFT>(_mm256_add_epi32(_mm256_madd_epi16(pairs, wy), half))
+    };
+    let v0 = two(
+        0,
+        _mm256_shuffle_epi32::<0x00>(wx),
+        _mm256_shuffle_epi32::<0x00>(wy),
+    );
+    let v1 = two(
+        1,
+        _mm256_shuffle_epi32::<0x55>(wx),
+        _mm256_shuffle_epi32::<0x55>(wy),
+    );
+    let v2 = two(
+        2,
+        _mm256_shuffle_epi32::<0xaa>(wx),
+        _mm256_shuffle_epi32::<0xaa>(wy),
+    );
+    let v3 = two(
+        3,
+        _mm256_shuffle_epi32::<0xff>(wx),
+        _mm256_shuffle_epi32::<0xff>(wy),
+    );
+    // Values in [0, 255], packed to bytes: pixels 0-3 in the low half, 4-7 in the high.
+    let bytes = _mm256_packus_epi16(_mm256_packus_epi32(v0, v1), _mm256_packus_epi32(v2, v3));
     if C == 3 {
         // Four bytes a pixel to three, within each half.
-        result = _mm256_shuffle_epi8(result, load(&PACK3));
+        return _mm256_shuffle_epi8(bytes, load(&PACK3));
     }
-    Some(result)
+    bytes
 }
 
 #[cfg(test)]
@@ -355,7 +424,10 @@ mod tests {
                     })
                     .max()
                     .unwrap_or(0);
-                assert!(largest + stride + 8 > data.len(), "declined a group inside");
+                assert!(
+                    largest + stride + READ_BYTES > data.len(),
+                    "declined a group inside"
+                );
                 continue;
             }
             taken += 1;

@@ -139,6 +139,31 @@ simd_dispatched! {
         }
     }
 
+    /// OpenCV's fixed-point entries (integer pairs `xy`, fractions `y·32 + x` in 1/32 px)
+    /// in the fast path's fixed point, into `xf` and `yf` (see [`FixedMap::fixed_inside`]);
+    /// whether every one is inside `[0, last.0) × [0, last.1)`. Indexed, not zipped
+    /// iterators, so that it vectorizes.
+    fn opencv_to_fixed(
+        xy: &[i16],
+        frac: &[u16],
+        (xf, yf): (&mut [u32], &mut [u32]),
+        (last_x, last_y): (u32, u32),
+    ) -> bool {
+        const SHIFT: u32 = WEIGHT_BITS - crate::maps::FIXED_BITS;
+        let len = xf.len().min(yf.len()).min(frac.len()).min(xy.len() / 2);
+        let (xy, frac, xf, yf) = (&xy[..2 * len], &frac[..len], &mut xf[..len], &mut yf[..len]);
+        let mut inside = true;
+        for i in 0..len {
+            // As u32, a negative integer part is above any `last`.
+            let (ix, iy) = (xy[2 * i] as i32 as u32, xy[2 * i + 1] as i32 as u32);
+            let f = u32::from(frac[i]);
+            inside &= (ix < last_x) & (iy < last_y);
+            xf[i] = (ix << WEIGHT_BITS) | ((f & 31) << SHIFT);
+            yf[i] = (iy << WEIGHT_BITS) | (((f >> 5) & 31) << SHIFT);
+        }
+        inside
+    }
+
     /// Whether every position has its four neighbours inside `[0, last.0) × [0, last.1)`
     /// (false for NaN). Branch-free, so that it vectorizes.
     fn positions_inside(xs: &[f32], ys: &[f32], last: (f32, f32)) -> bool {
@@ -676,15 +701,11 @@ impl SourcePositions for FixedMap<'_> {
         yf: &mut [u32],
         (last_x, last_y): (u32, u32),
     ) -> bool {
-        const SHIFT: u32 = WEIGHT_BITS - crate::maps::FIXED_BITS;
-        let entries = self.entries(v, u0, xf.len());
-        let mut inside = true;
-        for ((x, y), (ix, iy, f)) in xf.iter_mut().zip(yf.iter_mut()).zip(entries) {
-            inside &= (ix >= 0) & (iy >= 0) & (ix < last_x as i32) & (iy < last_y as i32);
-            *x = ((ix as u32) << WEIGHT_BITS) | ((f & 31) << SHIFT);
-            *y = ((iy as u32) << WEIGHT_BITS) | ((f >> 5) << SHIFT);
-        }
-        inside
+        let start = v * self.stride + u0;
+        let len = xf.len().min(yf.len());
+        let pairs = &self.xy[2 * start..2 * (start + len)];
+        let fractions = &self.frac[start..start + len];
+        opencv_to_fixed(pairs, fractions, (xf, yf), (last_x, last_y))
     }
 }
 
