@@ -5,7 +5,7 @@
 //! cargo run --release --example generate -- --out DIR --count N --width W --height H --seed S
 //!     [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F]
 //!     [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S]
-//!     [--photo PHOTO]... [--photo-share F] [--artifact-share F]
+//!     [--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--artifact-share F]
 //!     [--supersampling N] [--noise SIGMA] [--quiet]
 //! ```
 //!
@@ -16,7 +16,9 @@
 //!
 //! `--real-lens-share F` draws that share of the distorted cameras from real lenses (the
 //! lensfun profiles of `brown_conrady::synth::real_lenses`, tangential terms of standard
-//! deviation `--tangential-sigma`, default 5e-4) instead of the paper's adaptive ranges.
+//! deviation `--tangential-sigma`, default 5e-4) instead of the paper's adaptive ranges;
+//! `--real-lens-gain G` multiplies their radial terms (default 1), for a training
+//! curriculum that starts on stronger distortion of the same shapes.
 //!
 //! Writes `DIR/images/<index>.png` and `DIR/labels.jsonl`, one JSON object per image in
 //! index order: `index`, `file` (relative to DIR), `width`, `height`, `hfov_deg`, `fx`,
@@ -52,7 +54,7 @@ struct Options {
 const USAGE: &str = "usage: generate --out DIR --count N --width W --height H --seed S \
 [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F] \
 [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S] \
-[--photo PHOTO]... [--photo-share F] [--artifact-share F] \
+[--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--artifact-share F] \
 [--supersampling N] [--noise SIGMA] [--quiet]";
 
 /// The repository's lensfun table (CC BY-SA 3.0), for the program's life.
@@ -106,6 +108,7 @@ fn parse() -> Result<Options, String> {
             "--zero-share" => c.cameras.zero_distortion_share = number(f, args.next())?,
             "--real-lens-share" => c.cameras.real_lens_share = number(f, args.next())?,
             "--tangential-sigma" => c.cameras.tangential_sigma = number(f, args.next())?,
+            "--real-lens-gain" => c.cameras.real_lens_gain = number(f, args.next())?,
             "--photo" => options
                 .photos
                 .push(args.next().ok_or("--photo needs a file")?),

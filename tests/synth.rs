@@ -268,6 +268,17 @@ fn real_lens_cameras_look_like_real_lenses() {
     );
     assert!(drawn > 0.05, "paper's sampler: median corner shift {drawn}");
     assert_eq!(config.camera_of(7).unwrap(), config.camera_of(7).unwrap());
+    // A gain on the radial terms (a curriculum's strong first stage) moves the corners
+    // further, and keeps every camera valid.
+    let mut strong = config;
+    strong.cameras.real_lens_gain = 3.0;
+    let gained = corner_shares(&strong);
+    assert!(
+        gained > 2.0 * real,
+        "gain 3: median corner shift {gained} against {real}"
+    );
+    strong.cameras.real_lens_gain = 0.0;
+    assert!(strong.camera_of(0).is_err(), "a gain must be positive");
     config.cameras.real_lens_share = 1.5;
     assert!(config.camera_of(0).is_err());
     config.cameras.real_lens_share = 0.5;

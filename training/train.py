@@ -270,6 +270,10 @@ def main():
     ap.add_argument("--weight-decay", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--threads", type=int, default=0, help="CPU threads (0: torch default)")
+    ap.add_argument("--init", help="start from the weights of this checkpoint (an earlier "
+                    "stage of a curriculum, such as real lenses at --real-lens-gain 3), with "
+                    "this data's target normalization and a fresh optimizer and schedule; "
+                    "ignored when --checkpoint resumes")
     ap.add_argument("--checkpoint", help="save the PyTorch weights, optimizer and schedule "
                     "here after every epoch, and resume from it when it exists")
     ap.add_argument("--uncertainty", action="store_true",
@@ -362,6 +366,20 @@ def main():
         return size_batch * (width / SIZE_SCALE[0] / float(size_batch[0, 0]))
 
     start, first_epoch, spent = time.time(), 0, 0.0
+    if args.init and not (args.checkpoint and os.path.exists(args.checkpoint)):
+        state = torch.load(args.init, weights_only=False)
+        saved = state.get("args", {}).get("input", "192x108")
+        if saved != args.input:
+            sys.exit(f"{args.init} was trained with --input {saved}, not {args.input}")
+        # The normalization buffers are this data's: everything else comes from the stage.
+        buffers = {"corner_mean", "corner_scale", "mean", "scale"}
+        weights = {k: v for k, v in state["model"].items() if k not in buffers}
+        missing, unexpected = model.load_state_dict(weights, strict=False)
+        if unexpected or set(missing) - buffers:
+            sys.exit(f"{args.init} does not fit this model: missing {missing}, "
+                     f"unexpected {unexpected}")
+        if rank == 0:
+            print(f"initialized from {args.init} (its epoch {state['epoch']})", flush=True)
     if args.checkpoint and os.path.exists(args.checkpoint):
         state = torch.load(args.checkpoint, weights_only=False)
         # The weights fit any input size (the pool adapts): refuse to go on at another.

@@ -36,6 +36,12 @@ pub struct CameraRanges {
     /// Standard deviation of `p1` and `p2` of real-lens cameras (calibrated lenses have
     /// tangential terms of order 1e-3 and less).
     pub tangential_sigma: f64,
+    /// A factor on the radial terms of real-lens cameras (1: the lenses as they are). A
+    /// gain of 3 makes the median corner shift about 4 % of the width instead of 1.5 %,
+    /// with the real lenses' profile shapes: the first stage of a training curriculum that
+    /// goes from strong distortion to real lenses. Cameras it takes out of the valid domain
+    /// are drawn again.
+    pub real_lens_gain: f64,
 }
 
 impl Default for CameraRanges {
@@ -50,6 +56,7 @@ impl Default for CameraRanges {
             real_lens_share: 0.0,
             real_lenses: &[],
             tangential_sigma: 5e-4,
+            real_lens_gain: 1.0,
         }
     }
 }
@@ -94,6 +101,12 @@ impl CameraRanges {
             return Err(Error::invalid(
                 "tangential_sigma",
                 "must be non-negative and finite",
+            ));
+        }
+        if !(self.real_lens_gain > 0.0 && self.real_lens_gain.is_finite()) {
+            return Err(Error::invalid(
+                "real_lens_gain",
+                "must be positive and finite",
             ));
         }
         Ok(())
@@ -156,7 +169,7 @@ impl CameraRanges {
             if !(self.hfov_deg[0]..=self.hfov_deg[1]).contains(&hfov) {
                 continue;
             }
-            let scale = rng.uniform_f64(-0.2, 0.2).exp();
+            let scale = rng.uniform_f64(-0.2, 0.2).exp() * self.real_lens_gain;
             let radial = fit.at_focal(focal);
             let distortion = Distortion {
                 k1: radial.k1 * scale,
