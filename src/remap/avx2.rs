@@ -346,31 +346,27 @@ unsafe fn colour8<const C: usize>(
         let sum = _mm256_madd_epi16(_mm256_shuffle_epi8(both, spread), w);
         _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(sum, narrow_half))
     };
-    // Pixels k and k + 4 (k in 0..4): their weights broadcast within each half.
+    // Pixels k and k + 4 (k in 0..4), `wx` and `wy` their weights.
     let two = |k: usize, wx: __m256i, wy: __m256i| {
         let (top, bottom) = (lerp(k, 0, wx), lerp(k, stride, wx));
         let pairs = _mm256_or_si256(top, _mm256_slli_epi32::<16>(bottom));
         _mm256_srli_epi32::<SHIFT>(_mm256_add_epi32(_mm256_madd_epi16(pairs, wy), half))
     };
-    let v0 = two(
-        0,
-        _mm256_shuffle_epi32::<0x00>(wx),
-        _mm256_shuffle_epi32::<0x00>(wy),
-    );
-    let v1 = two(
-        1,
-        _mm256_shuffle_epi32::<0x55>(wx),
-        _mm256_shuffle_epi32::<0x55>(wy),
-    );
-    let v2 = two(
-        2,
-        _mm256_shuffle_epi32::<0xaa>(wx),
-        _mm256_shuffle_epi32::<0xaa>(wy),
-    );
-    let v3 = two(
-        3,
-        _mm256_shuffle_epi32::<0xff>(wx),
-        _mm256_shuffle_epi32::<0xff>(wy),
+    // Pixel k's weights in every lane of the low half, k + 4's in the high half.
+    macro_rules! pixels {
+        ($k:expr, $lanes:expr) => {
+            two(
+                $k,
+                _mm256_shuffle_epi32::<$lanes>(wx),
+                _mm256_shuffle_epi32::<$lanes>(wy),
+            )
+        };
+    }
+    let (v0, v1, v2, v3) = (
+        pixels!(0, 0x00),
+        pixels!(1, 0x55),
+        pixels!(2, 0xaa),
+        pixels!(3, 0xff),
     );
     // Values in [0, 255], packed to bytes: pixels 0-3 in the low half, 4-7 in the high.
     let bytes = _mm256_packus_epi16(_mm256_packus_epi32(v0, v1), _mm256_packus_epi32(v2, v3));
