@@ -11,9 +11,10 @@
 //!
 //! Pixels k and k + 4 share a register, one in each 128-bit half, so that after the loads
 //! every shuffle stays within the halves: Intel's cores run the shuffles that cross them on
-//! one port only, and an earlier form that gathered pixel k into 32-bit lane k across the
-//! halves was bound by that port (the same 1080p remap of three and four channels took
-//! 25-35 % longer in the L2 cache, 10-20 % from memory).
+//! one port only (no hardware counters on our VM confirm that this was the limit). Against
+//! an earlier form that gathered pixel k into 32-bit lane k across the halves, this one
+//! (with the prefetch below) takes 9-19 % less time for three and four channels on a float
+//! map in the L2 cache and 15-19 % at 1080p (`benches/README.md`, eighth session).
 
 use std::arch::x86_64::{
     __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi128_si256,
