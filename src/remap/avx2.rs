@@ -281,9 +281,9 @@ unsafe fn gray8(
     _mm256_shuffle_epi8(value, load(&PACK1))
 }
 
-/// `pshufb` indices that spread a pixel's eight-byte row (its left neighbour at 0, its
-/// right one at `C`) into the 16-bit pairs (left, right) of channels 0-3, one per 32-bit
-/// lane, in both 128-bit halves; a fourth channel of three is zero.
+/// `pshufb` indices that spread the first `2 · C` bytes of a pixel's row (its left
+/// neighbour at 0, its right one at `C`) into the 16-bit pairs (left, right) of channels
+/// 0-3, one per 32-bit lane, in both 128-bit halves; a fourth channel of three is zero.
 const fn spread(c: i8) -> Shuffle {
     let mut out = [ZERO; 32];
     let mut j = 0;
