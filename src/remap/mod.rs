@@ -653,6 +653,16 @@ struct FixedMap<'m> {
 }
 
 impl<'m> FixedMap<'m> {
+    /// The integer pairs and the fractions of destination pixels `u0..u0 + len` of row `v`.
+    #[inline(always)]
+    fn slices(&self, v: usize, u0: usize, len: usize) -> (&'m [i16], &'m [u16]) {
+        let start = v * self.stride + u0;
+        (
+            &self.xy[2 * start..2 * (start + len)],
+            &self.frac[start..start + len],
+        )
+    }
+
     /// The integer parts and the fractions (`y·32 + x`, in 1/32 px) of destination pixels
     /// `u0..u0 + len` of row `v`, sliced once: no bounds check per entry.
     #[inline(always)]
@@ -662,10 +672,9 @@ impl<'m> FixedMap<'m> {
         u0: usize,
         len: usize,
     ) -> impl Iterator<Item = (i32, i32, u32)> + 'm {
-        let start = v * self.stride + u0;
-        let pairs = self.xy[2 * start..2 * (start + len)].chunks_exact(2);
-        let fractions = &self.frac[start..start + len];
+        let (pairs, fractions) = self.slices(v, u0, len);
         pairs
+            .chunks_exact(2)
             .zip(fractions)
             .map(|(pair, &f)| (i32::from(pair[0]), i32::from(pair[1]), u32::from(f & 1023)))
     }
@@ -701,10 +710,7 @@ impl SourcePositions for FixedMap<'_> {
         yf: &mut [u32],
         (last_x, last_y): (u32, u32),
     ) -> bool {
-        let start = v * self.stride + u0;
-        let len = xf.len().min(yf.len());
-        let pairs = &self.xy[2 * start..2 * (start + len)];
-        let fractions = &self.frac[start..start + len];
+        let (pairs, fractions) = self.slices(v, u0, xf.len().min(yf.len()));
         opencv_to_fixed(pairs, fractions, (xf, yf), (last_x, last_y))
     }
 }

@@ -37,7 +37,8 @@ pub struct CameraRanges {
     /// tangential terms of order 1e-3 and less).
     pub tangential_sigma: f64,
     /// A factor on the radial terms of real-lens cameras (1: the lenses as they are). A
-    /// gain of 3 makes the median corner shift about 4 % of the width instead of 1.5 %,
+    /// gain of 3 makes the median corner shift 4.0 % of the width instead of 1.6 % (300
+    /// cameras at 1280×720, `tests/synth.rs`),
     /// with the real lenses' profile shapes: the first stage of a training curriculum that
     /// goes from strong distortion to real lenses. Cameras it takes out of the valid domain
     /// are drawn again.
