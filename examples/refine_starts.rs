@@ -5,8 +5,13 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma]
+//!     [--network-sigma] [--photo NAME]
 //! ```
+//!
+//! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
+//! `siding`, `room`, `pier` or `deck` for `photos-hd`) and runs only the set that holds
+//! it, so that one photograph's own faults can be told from the method's; `--json` names
+//! each image's photograph (`photo`).
 //!
 //! `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
@@ -66,7 +71,22 @@ struct Options {
     model: Option<String>,
     json: bool,
     network_sigma: bool,
+    /// The one photograph to view (an index into [`PHOTOS`]).
+    photo: Option<usize>,
 }
+
+/// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
+/// third as the wall behind the board, `photos-hd` the last five.
+const PHOTOS: [(&str, &str); 8] = [
+    ("brick", "brick.png"),
+    ("rocket", "rocket.jpg"),
+    ("chelsea", "chelsea.png"),
+    ("bridge", "bridge.jpg"),
+    ("siding", "siding.jpg"),
+    ("room", "room.jpg"),
+    ("pier", "pier.jpg"),
+    ("deck", "deck.jpg"),
+];
 
 fn parse() -> Result<Options, String> {
     let mut o = Options {
@@ -77,6 +97,7 @@ fn parse() -> Result<Options, String> {
         model: None,
         json: false,
         network_sigma: false,
+        photo: None,
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -100,8 +121,28 @@ fn parse() -> Result<Options, String> {
             "--json" => o.json = true,
             "--network-sigma" => o.network_sigma = true,
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
+            "--photo" => {
+                let name = args.next().ok_or("--photo needs a name")?;
+                let index = PHOTOS
+                    .iter()
+                    .position(|(n, _)| *n == name && *n != "chelsea")
+                    .ok_or(format!(
+                        "unknown photo {name}: brick, rocket, bridge, siding, room, pier or deck"
+                    ))?;
+                o.photo = Some(index);
+            }
             other => return Err(format!("unknown argument {other}")),
         }
+    }
+    if let Some(index) = o.photo {
+        let holder = if index < 2 { "photos" } else { "photos-hd" };
+        if o.sets.iter().any(|set| set != holder) {
+            return Err(format!(
+                "--photo {}: only in --set {holder}",
+                PHOTOS[index].0
+            ));
+        }
+        o.sets = vec![holder.to_string()];
     }
     if o.sets.is_empty() {
         o.sets = ["boards", "photos", "photos-hd", "streets"]
@@ -120,13 +161,19 @@ fn data(name: &str) -> Result<RgbImage, String> {
         .to_rgb8())
 }
 
-/// One image of a set, with its true camera; `None` when the drawn lens cannot hold the
-/// image in its valid domain (the case is skipped and counted).
+/// An image, its true camera and the name of the photograph it views.
+type Case = (RgbImage, Camera<f64>, &'static str);
+
+/// One image of a set, with its true camera and the name of the photograph it views (or
+/// of the wall behind the board); `None` when the drawn lens cannot hold the image in its
+/// valid domain (the case is skipped and counted). `only` views that photograph instead
+/// of the drawn one.
 fn case(
     set: &str,
     seed: u64,
     photos: &[RgbImage],
-) -> Result<Option<(RgbImage, Camera<f64>)>, String> {
+    only: Option<usize>,
+) -> Result<Option<Case>, String> {
     let mut rng = SplitMix64::new(seed);
     let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
     let size = if set == "boards" {
@@ -149,19 +196,21 @@ fn case(
         Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
         Err(e) => return Err(e.to_string()),
     };
+    let photo = match set {
+        "boards" => 2,
+        "photos" => only.unwrap_or((pick * 2.0) as usize % 2),
+        "photos-hd" => only.unwrap_or(3 + (pick * 5.0) as usize % 5),
+        _ => usize::MAX,
+    };
     let image = match set {
-        "boards" => View::chessboard(camera, size, coverage, photos[2].clone(), seed)
+        "boards" => View::chessboard(camera, size, coverage, photos[photo].clone(), seed)
             .and_then(|v| v.render()),
-        "photos" => {
-            let photo = &photos[(pick * 2.0) as usize % 2];
-            View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
-        }
-        "photos-hd" => {
-            let photo = &photos[3 + (pick * 5.0) as usize % 5];
-            View::photo(camera, size, photo.clone(), seed).and_then(|v| v.render())
+        "photos" | "photos-hd" => {
+            View::photo(camera, size, photos[photo].clone(), seed).and_then(|v| v.render())
         }
         _ => Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
     };
+    let name = PHOTOS.get(photo).map_or("city", |p| p.0);
     // The street renderer works in f32, whose valid domain can be a little smaller.
     let image = match image {
         Ok(image) => image,
@@ -171,7 +220,7 @@ fn case(
     let image = PhotoArtifacts::random(seed ^ 0x5eed)
         .apply(&image, seed)
         .map_err(|e| e.to_string())?;
-    Ok(Some((image, camera)))
+    Ok(Some((image, camera, name)))
 }
 
 /// A fixed guess: H-FOV, corner displacement (fraction of the width), the camera, and the
@@ -282,16 +331,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         None => Estimator::shipped(),
     }
     .map_err(|e| e.to_string())?;
-    let photos = [
-        data("brick.png")?,
-        data("rocket.jpg")?,
-        data("chelsea.png")?,
-        data("bridge.jpg")?,
-        data("siding.jpg")?,
-        data("room.jpg")?,
-        data("pier.jpg")?,
-        data("deck.jpg")?,
-    ];
+    let photos = PHOTOS
+        .iter()
+        .map(|(_, file)| data(file))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut report = serde_json::Map::new();
     for set in &o.sets {
         let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
@@ -303,7 +346,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let (mut corners, mut fovs) = (Vec::new(), Vec::new());
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
-            let Some((image, truth)) = case(set, seed, &photos)? else {
+            let Some((image, truth, photo)) = case(set, seed, &photos, o.photo)? else {
                 skipped += 1;
                 continue;
             };
@@ -422,6 +465,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     "lines": r.evidence.lines,
                     "true_distortion": coefficients(&truth),
                     "true_hfov_deg": truth.hfov_deg(w),
+                    "photo": photo,
                     "distortion": coefficients(&r.camera)}));
             }
             n += 1;

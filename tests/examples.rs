@@ -348,3 +348,28 @@ fn refine_starts_reports_the_three_starts_and_what_the_network_reads() {
     let corner = &boards["network_reading"]["corner_fraction"];
     assert!(number(corner, "true_min") >= 0.01 && number(corner, "true_max") <= 0.05);
 }
+
+#[cfg(feature = "onnx")]
+#[test]
+fn refine_starts_views_one_photograph_when_asked() {
+    let out = succeeds(
+        Command::new(example("refine_starts"))
+            .args(["--count", "2", "--photo", "rocket", "--json"]),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let sets: Vec<&String> = v.as_object().unwrap().keys().collect();
+    assert_eq!(sets, ["photos"], "only the set that holds the rocket");
+    for image in v["photos"]["zero"]["images"].as_array().unwrap() {
+        assert_eq!(image["photo"], "rocket", "{image}");
+    }
+    for args in [
+        ["--photo", "rocket", "--set", "photos-hd"],
+        ["--photo", "chelsea", "--set", "photos"],
+    ] {
+        let out = Command::new(example("refine_starts"))
+            .args(args)
+            .output()
+            .expect("runs");
+        assert!(!out.status.success(), "{args:?} should be refused");
+    }
+}

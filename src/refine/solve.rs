@@ -4,6 +4,13 @@
 //! loss), with a Gaussian prior around the starting camera, and never leaving the valid
 //! domain of the whole image.
 //!
+//! Each residual is the distance of an undistorted point from its line divided by how much
+//! the undistortion magnifies a step of the distorted point across the line there: the edge
+//! noise lives in the image's own pixels, and measured in undistorted pixels a camera that
+//! shrinks the image's border (less barrel, more pincushion) would make every residual
+//! there smaller and look straighter for it. The magnification is held at the current
+//! camera's within a step (Gauss-Newton); every cost is evaluated with its own camera's.
+//!
 //! Parameters are solved for in whitened units: `θ = θ₀ + σ ⊙ u`, where `θ₀` is the prior
 //! (the network's camera) and `σ` the prior's standard deviations, so the prior's residuals
 //! are `u` itself. Derivatives of an undistorted point `x` (solving `d(x; k) = y`,
@@ -49,6 +56,9 @@ pub(crate) const ALL: Free = [true; PARAMETERS];
 const INITIAL_DAMPING: f64 = 1e-3;
 const MAX_DAMPING: f64 = 1e10;
 const DAMPING_FACTOR: f64 = 10.0;
+/// The smallest magnification a residual is divided by (see the module docs): a camera
+/// about to fold has none across its fold.
+const MIN_MAGNIFICATION: f64 = 1e-6;
 /// A step that lowers the cost by less than this (relative) ends the solve.
 const RELATIVE_DECREASE: f64 = 1e-7;
 
@@ -104,6 +114,11 @@ struct Linearization {
     /// Weight of each residual: a segment counts as at most
     /// `Problem::points_per_segment` independent points.
     weights: Vec<f64>,
+    /// What each residual was divided by (see the module docs); the derivative test reads
+    /// it.
+    #[cfg_attr(not(test), allow(dead_code))]
+    magnifications: Vec<f64>,
+    /// Derivatives of the residuals, the magnifications held fixed.
     jacobian: Vec<[f64; PARAMETERS]>,
 }
 
@@ -143,8 +158,8 @@ impl Problem<'_> {
         .ok()
     }
 
-    /// Residuals (pixels) of every segment point, and their derivatives; `None` when a point
-    /// cannot be undistorted.
+    /// Residuals (distorted pixels, see the module docs) of every segment point, and their
+    /// derivatives; `None` when a point cannot be undistorted.
     fn linearize(&self, camera: &Camera<f64>, with_jacobian: bool) -> Option<Linearization> {
         let solved = self.undistorted(camera)?;
         Some(self.linearize_at(camera, &solved, with_jacobian))
@@ -175,39 +190,54 @@ impl Problem<'_> {
         let k = camera.intrinsics();
         let mut residuals = Vec::with_capacity(solved.len());
         let mut weights = Vec::with_capacity(solved.len());
+        let mut magnifications = Vec::with_capacity(solved.len());
         let mut jacobian = Vec::with_capacity(if with_jacobian { solved.len() } else { 0 });
         let mut ideal = Vec::new();
+        let mut inverses: Vec<DMat2> = Vec::new();
+        let mut raw = Vec::new();
         let mut derivatives: Vec<[DVec2; PARAMETERS]> = Vec::new();
+        let (f, f_inverse) = (DVec2::new(k.fx, k.fy), DVec2::new(1.0 / k.fx, 1.0 / k.fy));
         let mut start = 0;
         for segment in self.segments {
             ideal.clear();
+            inverses.clear();
             derivatives.clear();
             for &p in &solved[start..start + segment.points.len()] {
                 let x = camera.to_normalized(p);
                 ideal.push(DVec2::new(k.fx * x.x, k.fy * x.y));
+                inverses.push(camera.distortion().jacobian(x).inverse());
                 if with_jacobian {
                     derivatives.push(self.point_derivatives(camera, x));
                 }
             }
             start += segment.points.len();
             let line = fit_line(&ideal);
+            raw.clear();
+            raw.extend(ideal.iter().map(|&p| line.distance(p)));
+            // A step δq of the distorted point moves the ideal one by F J⁻¹ F⁻¹ δq (J the
+            // distortion's Jacobian, F the focal lengths), and its distance from the line
+            // by (F⁻¹ J⁻ᵀ F n)·δq.
+            let n = line.normal;
             let first = residuals.len();
-            residuals.extend(ideal.iter().map(|&p| line.distance(p)));
+            magnifications.extend(inverses.iter().map(|inverse| {
+                (f_inverse * (inverse.transpose() * (f * n)))
+                    .length()
+                    .max(MIN_MAGNIFICATION)
+            }));
+            residuals.extend(raw.iter().zip(&magnifications[first..]).map(|(r, m)| r / m));
             let weight = (self.points_per_segment / ideal.len().max(1) as f64).min(1.0);
             weights.extend(core::iter::repeat_n(weight, ideal.len()));
             if with_jacobian {
-                self.line_jacobian(
-                    &line,
-                    &ideal,
-                    &residuals[first..],
-                    &derivatives,
-                    &mut jacobian,
-                );
+                self.line_jacobian(&line, &ideal, &raw, &derivatives, &mut jacobian);
+                for (row, m) in jacobian[first..].iter_mut().zip(&magnifications[first..]) {
+                    row.iter_mut().for_each(|v| *v /= m);
+                }
             }
         }
         Linearization {
             residuals,
             weights,
+            magnifications,
             jacobian,
         }
     }
@@ -644,6 +674,38 @@ mod tests {
     }
 
     #[test]
+    fn residuals_are_in_the_images_own_pixels() {
+        // A strong barrel lens magnifies its border when undistorted; a point moved half
+        // a distorted pixel off its line must still be half a pixel off, at the centre and
+        // at the border alike.
+        let strong = Distortion {
+            k1: -0.3,
+            k2: 0.08,
+            ..Distortion::NONE
+        };
+        let fixture = Fixture::new(strong, strong);
+        let camera = fixture.prior;
+        // The first of the fixture's lines (near the border) and a middle one.
+        for line in [0, 6] {
+            let points = &fixture.segments[line].points;
+            let n = points.len();
+            for k in [2, n / 2, n - 3] {
+                let normal = (points[k + 1] - points[k - 1]).normalize().perp();
+                let mut moved = fixture.segments.clone();
+                moved[line].points[k] += 0.5 * normal;
+                let mut problem = fixture.problem(0.5, 2.0, 8.0);
+                problem.segments = &moved;
+                let residual = problem.linearize(&camera, false).unwrap().residuals[line * n + k];
+                // The refitted line takes a share of the step: 1/40 of its points moved.
+                assert!(
+                    (residual.abs() - 0.5).abs() < 0.05,
+                    "line {line}, point {k}: {residual}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn derivatives_match_finite_differences() {
         let truth = Distortion {
             k1: -0.21,
@@ -664,6 +726,15 @@ mod tests {
         let at = problem
             .linearize(&problem.camera(&u).unwrap(), true)
             .unwrap();
+        // The rows are the derivatives of the undistorted distances over the magnifications
+        // at `u` (held fixed within a step).
+        let distances = |l: &Linearization| -> Vec<f64> {
+            l.residuals
+                .iter()
+                .zip(&l.magnifications)
+                .map(|(r, m)| r * m)
+                .collect()
+        };
         let h = 1e-6;
         for j in 0..PARAMETERS {
             let mut v = u;
@@ -671,12 +742,11 @@ mod tests {
             let moved = problem
                 .linearize(&problem.camera(&v).unwrap(), false)
                 .unwrap();
-            let worst = at
-                .residuals
+            let worst = distances(&at)
                 .iter()
-                .zip(&moved.residuals)
-                .zip(&at.jacobian)
-                .map(|((a, b), row)| ((b - a) / h - row[j]).abs())
+                .zip(&distances(&moved))
+                .zip(at.jacobian.iter().zip(&at.magnifications))
+                .map(|((a, b), (row, m))| ((b - a) / h / m - row[j]).abs())
                 .fold(0.0, f64::max);
             let scale = at
                 .jacobian
