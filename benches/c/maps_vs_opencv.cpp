@@ -4,12 +4,17 @@
 // runs alternately, ours then OpenCV's, 25 times, so that both see the same drift of a shared
 // machine; prints the best run of each, in ms, and the ratio (ours / OpenCV's time: below 1
 // is faster). The remaps of gray, RGB and RGBA frames also give the ratio to OpenCV's
-// fastest remap of the same frame (float or fixed maps), the figure issue 18 sets at 0.5.
+// fastest remap of the same frame (float or fixed maps), the figure issue 18 sets at 0.5,
+// and a memory bound measured in the same run: the time to copy the frame (read the source,
+// write the destination) plus the time to read the map, each best of 25, which no remap
+// through that map can beat on one core.
 //
 //   bash benches/c/run.sh        (builds the library, this program, and runs it)
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -36,6 +41,22 @@ template <typename F, typename G> static pair_ms best_pair(F&& ours, G&& theirs,
         best.ours = std::fmin(best.ours, ms(ours));
         best.theirs = std::fmin(best.theirs, ms(theirs));
     }
+    return best;
+}
+
+// Reads every 64-bit word of `bytes` bytes at `data` (a multiple of 8) and returns their sum,
+// so that the reads are not optimized away.
+static uint64_t read_all(const void* data, size_t bytes) {
+    const uint64_t* words = static_cast<const uint64_t*>(data);
+    uint64_t sum = 0;
+    for (size_t i = 0; i < bytes / 8; ++i) sum += words[i];
+    return sum;
+}
+
+// The best of 25 runs of `f`.
+template <typename F> static double best_of(F&& f) {
+    double best = 1e30;
+    for (int i = 0; i < 25; ++i) best = std::fmin(best, ms(f));
     return best;
 }
 
@@ -85,6 +106,10 @@ int main() {
     std::printf("\nremap, bilinear: ours / OpenCV's time for the same maps, and / OpenCV's fastest (float or fixed)\n");
     std::printf("%-6s %12s %8s   %10s %6s %8s   %10s %6s %8s   %10s %8s\n", "frame", "OpenCV float", "fixed",
                 "ours float", "/same", "/fastest", "fixed", "/same", "/fastest", "mesh m=3", "/fastest");
+    struct bound {
+        double float_map, fixed_map, mesh, opencv_fastest;
+    };
+    std::vector<bound> bounds;
     for (int channels : {1, 3, 4}) {
         const int type = CV_8UC(channels);
         cv::Mat image(H, W, type), out(H, W, type);
@@ -99,11 +124,29 @@ int main() {
             best_pair([&] { bc_remap_mesh(&src, mesh.data(), mesh_len, BC_MESH_TI_LDC, step, &dst, nullptr); },
                       [&] { cv::remap(image, out, cv_xy, cv_frac, cv::INTER_LINEAR); });
         const double fastest = std::fmin(std::fmin(by_float.theirs, by_fixed.theirs), by_mesh.theirs);
+        // The memory bound of each map: copy the frame, then read the map.
+        volatile uint64_t sink = 0;
+        const double copy = best_of([&] { std::memcpy(out.data, image.data, n * channels); });
+        const double read_float = best_of([&] {
+            sink = sink + read_all(mx.data(), n * sizeof(float)) + read_all(my.data(), n * sizeof(float));
+        });
+        const double read_fixed = best_of([&] {
+            sink = sink + read_all(xy.data(), 2 * n * sizeof(int16_t)) + read_all(frac.data(), n * sizeof(uint16_t));
+        });
+        bounds.push_back({copy + read_float, copy + read_fixed, copy, fastest});
         std::printf("%-6s %12.2f %8.2f   %10.2f %6.2f %8.2f   %10.2f %6.2f %8.2f   %10.2f %8.2f\n",
                     channels == 1 ? "gray" : channels == 3 ? "RGB" : "RGBA", by_float.theirs,
                     std::fmin(by_fixed.theirs, by_mesh.theirs), by_float.ours, by_float.ours / by_float.theirs,
                     by_float.ours / fastest, by_fixed.ours, by_fixed.ours / by_fixed.theirs, by_fixed.ours / fastest,
                     by_mesh.ours, by_mesh.ours / fastest);
+    }
+    std::printf("\nmemory bound (copy the frame + read the map, ms, best of 25 each), and half OpenCV's fastest"
+                " (issue 18's 2x)\n");
+    std::printf("%-6s %12s %8s %8s   %16s\n", "frame", "float map", "fixed", "mesh", "OpenCV fastest/2");
+    const char* names[] = {"gray", "RGB", "RGBA"};
+    for (size_t i = 0; i < bounds.size(); ++i) {
+        std::printf("%-6s %12.2f %8.2f %8.2f   %16.2f\n", names[i], bounds[i].float_map, bounds[i].fixed_map,
+                    bounds[i].mesh, 0.5 * bounds[i].opencv_fastest);
     }
     return 0;
 }
