@@ -8,8 +8,11 @@
 //! the undistortion magnifies a step of the distorted point across the line there: the edge
 //! noise lives in the image's own pixels, and measured in undistorted pixels a camera that
 //! shrinks the image's border (less barrel, more pincushion) would make every residual
-//! there smaller and look straighter for it. The magnification is held at the current
-//! camera's within a step (Gauss-Newton); every cost is evaluated with its own camera's.
+//! there smaller and look straighter for it. Within one solve the magnifications are those
+//! of its starting camera (so that the cost the steps see is the one they lower; the
+//! rounds of cutting and solving start each solve where the last one ended), while a cost
+//! that compares cameras ([`Problem::posterior_cost`], [`Problem::rms`]) takes each
+//! camera's own.
 //!
 //! Parameters are solved for in whitened units: `θ = θ₀ + σ ⊙ u`, where `θ₀` is the prior
 //! (the network's camera) and `σ` the prior's standard deviations, so the prior's residuals
@@ -114,9 +117,7 @@ struct Linearization {
     /// Weight of each residual: a segment counts as at most
     /// `Problem::points_per_segment` independent points.
     weights: Vec<f64>,
-    /// What each residual was divided by (see the module docs); the derivative test reads
-    /// it.
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// What each residual was divided by (see the module docs).
     magnifications: Vec<f64>,
     /// Derivatives of the residuals, the magnifications held fixed.
     jacobian: Vec<[f64; PARAMETERS]>,
@@ -162,7 +163,7 @@ impl Problem<'_> {
     /// derivatives; `None` when a point cannot be undistorted.
     fn linearize(&self, camera: &Camera<f64>, with_jacobian: bool) -> Option<Linearization> {
         let solved = self.undistorted(camera)?;
-        Some(self.linearize_at(camera, &solved, with_jacobian))
+        Some(self.linearize_at(camera, &solved, with_jacobian, None))
     }
 
     /// Every segment point undistorted through `camera` (ideal pixels, in segment order),
@@ -181,11 +182,14 @@ impl Problem<'_> {
     }
 
     /// [`Problem::linearize`] from the points [`Problem::undistorted`] gave for `camera`.
+    /// `fixed`: the magnifications to divide by (those of another camera), instead of
+    /// `camera`'s own.
     fn linearize_at(
         &self,
         camera: &Camera<f64>,
         solved: &[DVec2],
         with_jacobian: bool,
+        fixed: Option<&[f64]>,
     ) -> Linearization {
         let k = camera.intrinsics();
         let mut residuals = Vec::with_capacity(solved.len());
@@ -205,9 +209,13 @@ impl Problem<'_> {
             for &p in &solved[start..start + segment.points.len()] {
                 let x = camera.to_normalized(p);
                 ideal.push(DVec2::new(k.fx * x.x, k.fy * x.y));
-                inverses.push(camera.distortion().jacobian(x).inverse());
-                if with_jacobian {
-                    derivatives.push(self.point_derivatives(camera, x));
+                // The Jacobian's inverse serves the derivatives and the magnifications.
+                if with_jacobian || fixed.is_none() {
+                    let inverse = camera.distortion().jacobian(x).inverse();
+                    inverses.push(inverse);
+                    if with_jacobian {
+                        derivatives.push(self.point_derivatives(camera, x, &inverse));
+                    }
                 }
             }
             start += segment.points.len();
@@ -219,11 +227,14 @@ impl Problem<'_> {
             // by (F⁻¹ J⁻ᵀ F n)·δq.
             let n = line.normal;
             let first = residuals.len();
-            magnifications.extend(inverses.iter().map(|inverse| {
-                (f_inverse * (inverse.transpose() * (f * n)))
-                    .length()
-                    .max(MIN_MAGNIFICATION)
-            }));
+            match fixed {
+                Some(m) => magnifications.extend_from_slice(&m[first..first + raw.len()]),
+                None => magnifications.extend(inverses.iter().map(|inverse| {
+                    (f_inverse * (inverse.transpose() * (f * n)))
+                        .length()
+                        .max(MIN_MAGNIFICATION)
+                })),
+            }
             residuals.extend(raw.iter().zip(&magnifications[first..]).map(|(r, m)| r / m));
             let weight = (self.points_per_segment / ideal.len().max(1) as f64).min(1.0);
             weights.extend(core::iter::repeat_n(weight, ideal.len()));
@@ -288,9 +299,14 @@ impl Problem<'_> {
     }
 
     /// `∂(f ⊙ x)/∂u` of an undistorted normalized point `x`.
-    fn point_derivatives(&self, camera: &Camera<f64>, x: DVec2) -> [DVec2; PARAMETERS] {
+    /// `inverse` is the inverse of the distortion's Jacobian at `x`.
+    fn point_derivatives(
+        &self,
+        camera: &Camera<f64>,
+        x: DVec2,
+        inverse: &DMat2,
+    ) -> [DVec2; PARAMETERS] {
         let k = camera.intrinsics();
-        let inverse: DMat2 = camera.distortion().jacobian(x).inverse();
         let (xx, yy, xy) = (x.x * x.x, x.y * x.y, x.x * x.y);
         let r2 = xx + yy;
         let model = [
@@ -303,7 +319,7 @@ impl Problem<'_> {
             DVec2::new(0.0, 1.0 / k.fy),
         ];
         core::array::from_fn(|j| {
-            let dx = -(inverse * model[j]) * self.sigma[j];
+            let dx = -(*inverse * model[j]) * self.sigma[j];
             DVec2::new(k.fx * dx.x, k.fy * dx.y)
         })
     }
@@ -330,37 +346,35 @@ impl Problem<'_> {
         Some(self.offsets(&camera.with_distortion(*scaled.distortion()).ok()?))
     }
 
-    /// The robust cost at `u`, or `None` outside the valid domain.
-    fn cost(&self, u: &[f64; PARAMETERS]) -> Option<Evaluation> {
-        let camera = self.camera(u)?;
-        if !camera.covers_with_margin(self.size, self.domain_margin_px) {
-            return None;
-        }
-        self.cost_inside(u)
-    }
-
-    /// The robust cost at `u`, whose camera is known to cover the image.
-    fn cost_inside(&self, u: &[f64; PARAMETERS]) -> Option<Evaluation> {
+    /// The robust cost at `u`, whose camera is known to cover the image (`fixed` as in
+    /// [`Problem::linearize_at`]).
+    fn cost_inside(&self, u: &[f64; PARAMETERS], fixed: Option<&[f64]>) -> Option<Evaluation> {
         let camera = self.camera(u)?;
         let solved = self.undistorted(&camera)?;
-        let lin = self.linearize_at(&camera, &solved, false);
+        let lin = self.linearize_at(&camera, &solved, false, fixed);
+        Some(Evaluation {
+            cost: self.cost_of(&lin, u),
+            camera,
+            solved,
+        })
+    }
+
+    /// The cost of residuals `lin` at `u`: the lines' robust, weighted residuals and the
+    /// prior's penalty.
+    fn cost_of(&self, lin: &Linearization, u: &[f64; PARAMETERS]) -> f64 {
         let lines: f64 = lin
             .residuals
             .iter()
             .zip(&lin.weights)
             .map(|(&r, w)| w * self.robust(r).0)
             .sum();
-        Some(Evaluation {
-            cost: lines + u.iter().map(|v| v * v).sum::<f64>(),
-            camera,
-            solved,
-        })
+        lines + u.iter().map(|v| v * v).sum::<f64>()
     }
 
     /// The cost the solve minimizes (the lines' robust, weighted residuals and the prior's
     /// penalty) at `camera`, or `None` when a point cannot be undistorted.
     pub fn posterior_cost(&self, camera: &Camera<f64>) -> Option<f64> {
-        Some(self.cost_inside(&self.offsets(camera))?.cost)
+        Some(self.cost_inside(&self.offsets(camera), None)?.cost)
     }
 
     /// The robust root-mean-square line residual through `camera`, pixels (the Cauchy
@@ -401,7 +415,8 @@ impl Problem<'_> {
         self.segments.iter().map(|s| s.points.len()).sum()
     }
 
-    /// Solves over the `free` parameters, starting from the camera at `start`.
+    /// Solves over the `free` parameters, starting from the camera at `start`, with the
+    /// magnifications of the starting camera (see the module docs).
     pub fn solve(
         &self,
         start: &[f64; PARAMETERS],
@@ -410,14 +425,18 @@ impl Problem<'_> {
     ) -> Option<Solution> {
         // The parameters held fixed keep their starting values.
         let mut u = *start;
-        let Evaluation {
-            mut cost,
-            mut camera,
-            solved,
-        } = self.cost(&u)?;
+        let mut camera = self.camera(&u)?;
+        if !camera.covers_with_margin(self.size, self.domain_margin_px) {
+            return None;
+        }
+        let solved = self.undistorted(&camera)?;
+        // The starting camera's magnifications, for every cost and step of this solve.
+        let start = self.linearize_at(&camera, &solved, false, None);
+        let mut cost = self.cost_of(&start, &u);
+        let fixed = Some(start.magnifications.as_slice());
         let mut damping = INITIAL_DAMPING;
         let mut iterations = 0;
-        let mut normal = self.normal_equations(&camera, &solved, &u, free);
+        let mut normal = self.normal_equations(&camera, &solved, &u, free, fixed);
         while iterations < max_iterations && damping < MAX_DAMPING {
             iterations += 1;
             let (a, g) = &normal;
@@ -429,7 +448,7 @@ impl Problem<'_> {
             let step: [f64; PARAMETERS] = core::array::from_fn(|j| u[j] + step[j]);
             // A step out of the valid domain is pulled back to its edge.
             let candidate = self.pulled_into_domain(&step);
-            match candidate.and_then(|c| self.cost_inside(&c).map(|e| (c, e))) {
+            match candidate.and_then(|c| self.cost_inside(&c, fixed).map(|e| (c, e))) {
                 Some((candidate, e)) if e.cost < cost => {
                     let decrease = (cost - e.cost) / cost.max(f64::MIN_POSITIVE);
                     u = candidate;
@@ -437,7 +456,7 @@ impl Problem<'_> {
                     camera = e.camera;
                     damping = (damping / DAMPING_FACTOR).max(1e-12);
                     // The candidate's undistorted points serve its normal equations too.
-                    normal = self.normal_equations(&camera, &e.solved, &u, free);
+                    normal = self.normal_equations(&camera, &e.solved, &u, free, fixed);
                     if decrease < RELATIVE_DECREASE {
                         break;
                     }
@@ -476,8 +495,9 @@ impl Problem<'_> {
         solved: &[DVec2],
         u: &[f64; PARAMETERS],
         free: &Free,
+        fixed: Option<&[f64]>,
     ) -> ([[f64; PARAMETERS]; PARAMETERS], [f64; PARAMETERS]) {
-        let lin = self.linearize_at(camera, solved, true);
+        let lin = self.linearize_at(camera, solved, true, fixed);
         let mut a = [[0.0; PARAMETERS]; PARAMETERS];
         let mut g = [0.0; PARAMETERS];
         let inv_noise = 1.0 / self.edge_noise_px;
@@ -527,7 +547,8 @@ impl Problem<'_> {
                 continue;
             };
             // The ideal pixel is `f ⊙ x + c`: the principal point moves it too.
-            let mut d = self.point_derivatives(camera, s.point);
+            let inverse = camera.distortion().jacobian(s.point).inverse();
+            let mut d = self.point_derivatives(camera, s.point, &inverse);
             let (cx, cy) = (slot(Parameter::Cx), slot(Parameter::Cy));
             d[cx].x += self.sigma[cx];
             d[cy].y += self.sigma[cy];
@@ -727,7 +748,7 @@ mod tests {
             .linearize(&problem.camera(&u).unwrap(), true)
             .unwrap();
         // The rows are the derivatives of the undistorted distances over the magnifications
-        // at `u` (held fixed within a step).
+        // at `u` (held fixed within a solve).
         let distances = |l: &Linearization| -> Vec<f64> {
             l.residuals
                 .iter()
