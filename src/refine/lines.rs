@@ -224,6 +224,8 @@ struct Grid {
     half_offsets: i64,
     /// `cells[angle · (2 · half_offsets + 1) + half_offsets + offset]`.
     cells: Vec<Vec<usize>>,
+    /// The unit normal at the centre of each orientation cell.
+    normals: Vec<DVec2>,
 }
 
 impl Grid {
@@ -245,12 +247,19 @@ impl Grid {
         let angle_cells = (core::f64::consts::PI / ANGLE_CELL).round() as i64;
         // Every offset of a point in the bounding box, with a cell to spare on each side.
         let half_offsets = (0.5 * reach / offset_cell).ceil() as i64 + 2;
+        let normals = (0..angle_cells)
+            .map(|cell| {
+                let angle = (cell as f64 + 0.5) * ANGLE_CELL;
+                DVec2::new(angle.cos(), angle.sin())
+            })
+            .collect();
         Grid {
             origin,
             offset_cell,
             angle_cells,
             half_offsets,
             cells: vec![Vec::new(); (angle_cells * (2 * half_offsets + 1)) as usize],
+            normals,
         }
     }
 
@@ -260,8 +269,7 @@ impl Grid {
     }
 
     fn normal_of_cell(&self, cell: i64) -> DVec2 {
-        let angle = (cell as f64 + 0.5) * ANGLE_CELL;
-        DVec2::new(angle.cos(), angle.sin())
+        self.normals[cell as usize]
     }
 
     fn offset_cell_of(&self, cell: i64, p: DVec2) -> i64 {
