@@ -431,9 +431,9 @@ impl Problem<'_> {
         }
         let solved = self.undistorted(&camera)?;
         // The starting camera's magnifications, for every cost and step of this solve.
-        let start = self.linearize_at(&camera, &solved, false, None);
-        let mut cost = self.cost_of(&start, &u);
-        let fixed = Some(start.magnifications.as_slice());
+        let at_start = self.linearize_at(&camera, &solved, false, None);
+        let mut cost = self.cost_of(&at_start, &u);
+        let fixed = Some(at_start.magnifications.as_slice());
         let mut damping = INITIAL_DAMPING;
         let mut iterations = 0;
         let mut normal = self.normal_equations(&camera, &solved, &u, free, fixed);
