@@ -196,21 +196,27 @@ fn case(
         Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
         Err(e) => return Err(e.to_string()),
     };
-    let photo = match set {
-        "boards" => 2,
-        "photos" => only.unwrap_or((pick * 2.0) as usize % 2),
-        "photos-hd" => only.unwrap_or(3 + (pick * 5.0) as usize % 5),
-        _ => usize::MAX,
-    };
-    let image = match set {
-        "boards" => View::chessboard(camera, size, coverage, photos[photo].clone(), seed)
-            .and_then(|v| v.render()),
+    let (image, name) = match set {
+        "boards" => (
+            View::chessboard(camera, size, coverage, photos[2].clone(), seed)
+                .and_then(|v| v.render()),
+            PHOTOS[2].0,
+        ),
         "photos" | "photos-hd" => {
-            View::photo(camera, size, photos[photo].clone(), seed).and_then(|v| v.render())
+            let photo = match set {
+                "photos" => only.unwrap_or((pick * 2.0) as usize % 2),
+                _ => only.unwrap_or(3 + (pick * 5.0) as usize % 5),
+            };
+            (
+                View::photo(camera, size, photos[photo].clone(), seed).and_then(|v| v.render()),
+                PHOTOS[photo].0,
+            )
         }
-        _ => Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
+        _ => (
+            Scene::from_seed(seed).render(&camera, size, &RenderOptions::default(), &[], seed),
+            "city",
+        ),
     };
-    let name = PHOTOS.get(photo).map_or("city", |p| p.0);
     // The street renderer works in f32, whose valid domain can be a little smaller.
     let image = match image {
         Ok(image) => image,

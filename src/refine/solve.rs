@@ -209,10 +209,12 @@ impl Problem<'_> {
             for &p in &solved[start..start + segment.points.len()] {
                 let x = camera.to_normalized(p);
                 ideal.push(DVec2::new(k.fx * x.x, k.fy * x.y));
-                // The Jacobian's inverse serves the derivatives and the magnifications.
+                // The Jacobian's inverse serves the derivatives and the own magnifications.
                 if with_jacobian || fixed.is_none() {
                     let inverse = camera.distortion().jacobian(x).inverse();
-                    inverses.push(inverse);
+                    if fixed.is_none() {
+                        inverses.push(inverse);
+                    }
                     if with_jacobian {
                         derivatives.push(self.point_derivatives(camera, x, &inverse));
                     }
