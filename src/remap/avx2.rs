@@ -9,6 +9,12 @@
 //! from its top-left and bottom-left neighbours (the right neighbours follow at `C`); the
 //! offsets are checked against the image before any is read.
 //!
+//! The offsets of up to 128 pixels are worked out first, in one vectorized loop, and
+//! checked against the image once (the largest of them); the blends then read them from
+//! that array. Against computing, checking and extracting them per eight pixels, that took
+//! 14-31 % off the 1080p remaps of one, three and four channels (`benches/README.md`, tenth
+//! session).
+//!
 //! Pixels k and k + 4 share a register, one in each 128-bit half, so that after the loads
 //! every shuffle stays within the halves: Intel's cores run the shuffles that cross them on
 //! one port only (no hardware counters on our VM confirm that this was the limit). Against
@@ -18,10 +24,9 @@
 
 use std::arch::x86_64::{
     __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi128_si256,
-    _mm256_castsi256_si128, _mm256_cvtsi256_si32, _mm256_extracti128_si256,
-    _mm256_inserti128_si256, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32,
-    _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
-    _mm256_permute2x128_si256, _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
+    _mm256_castsi256_si128, _mm256_extracti128_si256, _mm256_inserti128_si256, _mm256_loadu_si256,
+    _mm256_madd_epi16, _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16,
+    _mm256_packus_epi32, _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
     _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32,
     _mm256_storeu_si256, _mm256_sub_epi32, _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64,
     _mm_storeu_si128, _MM_HINT_T0,
@@ -71,10 +76,16 @@ pub(super) fn blend_run<const C: usize>(
     unsafe { run::<C>(data, stride, xf, yf, out) }
 }
 
-/// [`blend_run`]'s loop.
+/// Pixels whose source offsets [`run`] works out at once, before blending them.
+const CHUNK: usize = 128;
+
+/// [`blend_run`]'s loop: per chunk of [`CHUNK`] pixels, every pixel's source offset (its
+/// top-left neighbour, in 32-bit arithmetic as the loads use it) into an array and the
+/// chunk checked against `data` once, then eight pixels at a time from those offsets.
 ///
 /// # Safety
-/// The CPU must have AVX2; any arguments are safe otherwise (see [`blend8`]).
+/// The CPU must have AVX2; any arguments are safe otherwise: every read is at an offset of
+/// the array, each checked against `data.len()` before the blends of its chunk.
 #[target_feature(enable = "avx2")]
 unsafe fn run<const C: usize>(
     data: &[u8],
@@ -84,55 +95,86 @@ unsafe fn run<const C: usize>(
     out: &mut [u8],
 ) -> usize {
     let n = xf.len().min(yf.len()).min(out.len() / C);
+    let Ok(stride32) = u32::try_from(stride) else {
+        return 0;
+    };
+    // The largest offset a group may read from: sixteen bytes there and a stride below.
+    let Some(limit) = data.len().checked_sub(stride.saturating_add(READ_BYTES)) else {
+        return 0;
+    };
     // Where the packed pixels of a result go ([`blend8`]'s halves): for one and three
     // channels, the two halves' pixels brought together in the low 8 · C bytes.
     let order = match C {
         1 => _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
         _ => _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
     };
-    let Some(last_byte) = data.len().checked_sub(1) else {
-        return 0;
-    };
-    // The top and bottom source rows of pixel `j`, into the cache. A prefetch reads nothing
-    // (it cannot fault), and its address is clamped into `data` all the same.
-    let prefetch = |j: usize| {
-        let at = ((yf[j] >> WEIGHT_BITS) as usize * stride + (xf[j] >> WEIGHT_BITS) as usize * C)
-            .min(last_byte);
-        let below = at.saturating_add(stride).min(last_byte);
-        _mm_prefetch::<_MM_HINT_T0>(data.as_ptr().wrapping_add(at).cast::<i8>());
-        _mm_prefetch::<_MM_HINT_T0>(data.as_ptr().wrapping_add(below).cast::<i8>());
-    };
+    let mut offsets = [0u32; CHUNK];
     let mut i = 0;
     while i + LANES <= n {
-        prefetch((i + PREFETCH_AHEAD).min(n - 1));
-        let (Ok(x), Ok(y)) = (xf[i..i + LANES].try_into(), yf[i..i + LANES].try_into()) else {
-            break;
+        let len = CHUNK.min(n - i) / LANES * LANES;
+        let chunk = &mut offsets[..len];
+        // A plain loop that the compiler vectorizes (the same wrapping 32-bit arithmetic
+        // as the loads' offsets, so the check below bounds exactly what is read).
+        let mut largest = 0u32;
+        for ((o, &x), &y) in chunk.iter_mut().zip(&xf[i..i + len]).zip(&yf[i..i + len]) {
+            *o = (y >> WEIGHT_BITS)
+                .wrapping_mul(stride32)
+                .wrapping_add((x >> WEIGHT_BITS).wrapping_mul(C as u32));
+            largest = largest.max(*o);
+        }
+        // The groups before the first offset past the limit (all of them, as a rule).
+        let len = if largest as usize <= limit {
+            len
+        } else {
+            chunk
+                .iter()
+                .position(|&o| o as usize > limit)
+                .unwrap_or(len)
+                / LANES
+                * LANES
         };
-        let Some(result) = blend8::<C>(data, stride, x, y) else {
-            break;
-        };
-        // Plain stores of exactly the `8 · C` bytes of pixels i..i + 8 (AMD's masked
-        // stores are microcoded and slow).
-        let pixels = &mut out[i * C..(i + LANES) * C];
-        let at = pixels.as_mut_ptr();
-        // SAFETY: `pixels` holds `8 · C` bytes, and each store below writes within them:
-        // 8 bytes for one channel, 16 + 8 for three, 32 for four.
-        match C {
-            4 => _mm256_storeu_si256(at.cast::<__m256i>(), result),
-            1 => _mm_storel_epi64(
-                at.cast::<__m128i>(),
-                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(result, order)),
-            ),
-            _ => {
-                let packed = _mm256_permutevar8x32_epi32(result, order);
-                _mm_storeu_si128(at.cast::<__m128i>(), _mm256_castsi256_si128(packed));
-                _mm_storel_epi64(
-                    at.add(16).cast::<__m128i>(),
-                    _mm256_extracti128_si256::<1>(packed),
-                );
+        for g in (0..len).step_by(LANES) {
+            // The top and bottom source rows of the pixel `PREFETCH_AHEAD` on, within the
+            // chunk, into the cache (a prefetch reads nothing and cannot fault).
+            let ahead = offsets[(g + PREFETCH_AHEAD).min(len - 1)] as usize;
+            let base = data.as_ptr();
+            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
+            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
+            let (Ok(at), Ok(x), Ok(y)) = (
+                offsets[g..g + LANES].try_into(),
+                xf[i + g..i + g + LANES].try_into(),
+                yf[i + g..i + g + LANES].try_into(),
+            ) else {
+                return i + g;
+            };
+            // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
+            let result = blend8::<C>(data, stride, at, x, y);
+            // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
+            // masked stores are microcoded and slow).
+            let pixels = &mut out[(i + g) * C..(i + g + LANES) * C];
+            let to = pixels.as_mut_ptr();
+            // SAFETY: `pixels` holds `8 · C` bytes, and each store below writes within
+            // them: 8 bytes for one channel, 16 + 8 for three, 32 for four.
+            match C {
+                4 => _mm256_storeu_si256(to.cast::<__m256i>(), result),
+                1 => _mm_storel_epi64(
+                    to.cast::<__m128i>(),
+                    _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(result, order)),
+                ),
+                _ => {
+                    let packed = _mm256_permutevar8x32_epi32(result, order);
+                    _mm_storeu_si128(to.cast::<__m128i>(), _mm256_castsi256_si128(packed));
+                    _mm_storel_epi64(
+                        to.add(16).cast::<__m128i>(),
+                        _mm256_extracti128_si256::<1>(packed),
+                    );
+                }
             }
         }
-        i += LANES;
+        if len < CHUNK.min(n - i) / LANES * LANES {
+            return i + len;
+        }
+        i += len;
     }
     i
 }
@@ -175,69 +217,42 @@ const fn gather(k: i8) -> Shuffle {
 /// [`gather`] for pixels 0-3.
 const GATHER: [Shuffle; 4] = [gather(0), gather(1), gather(2), gather(3)];
 
-/// Blends eight pixels (see [`blend_run`]); `None` when a read would leave `data`. For one
-/// or three channels the result holds pixels 0-3 packed in bytes 0..4·C and pixels 4-7 in
-/// bytes 16..16 + 4·C; for four, pixel k in bytes 4k..4k + 4.
-/// One channel takes the arithmetic of `u8::blend` (exact, rounded once, in 32-bit
-/// products), three and four that of `sse2::blend4`, as one pixel at a time does.
+/// Blends eight pixels at fixed-point positions `(xf, yf)` whose top-left neighbours are at
+/// offsets `at` (see [`run`]). For one or three channels the result holds pixels 0-3
+/// packed in bytes 0..4·C and pixels 4-7 in bytes 16..16 + 4·C; for four, pixel k in bytes
+/// 4k..4k + 4. One channel takes the arithmetic of `u8::blend` (exact, rounded once, in
+/// 32-bit products), three and four that of `sse2::blend4`, as one pixel at a time does.
 ///
 /// # Safety
-/// The CPU must have AVX2. Any `data`, `stride`, `xf` and `yf` are safe: the reads are
-/// checked against `data.len()`. The blends are right when the positions have their four
-/// neighbours inside the image and `data.len()` fits an `i32`, so that the offsets, computed
-/// in 32-bit lanes, do not wrap ([`blend_run`] checks the length; its callers, the
-/// positions).
+/// The CPU must have AVX2, and `data` must hold `READ_BYTES` bytes at every offset of `at`
+/// and a stride below it. The blends are right when the offsets are those of the positions
+/// and the positions have their four neighbours inside the image.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn blend8<const C: usize>(
     data: &[u8],
     stride: usize,
+    at: &[u32; LANES],
     xf: &[u32; LANES],
     yf: &[u32; LANES],
-) -> Option<__m256i> {
-    let Ok(stride32) = i32::try_from(stride) else {
-        return None;
-    };
-    // SAFETY (every intrinsic below): AVX2 is enabled for this function; the loads and
-    // stores go through `loadu`/`storeu` of arrays of 32 bytes.
+) -> __m256i {
+    // SAFETY (every intrinsic below): AVX2 is enabled for this function; the loads go
+    // through `loadu` of arrays of 32 bytes.
     let x = _mm256_loadu_si256(xf.as_ptr().cast::<__m256i>());
     let y = _mm256_loadu_si256(yf.as_ptr().cast::<__m256i>());
     let fraction = _mm256_set1_epi32((WEIGHT_ONE - 1) as i32);
-    let (xi, yi) = (
-        _mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(x),
-        _mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(y),
-    );
     let (wx, wy) = (_mm256_and_si256(x, fraction), _mm256_and_si256(y, fraction));
     let one = _mm256_set1_epi32(WEIGHT_ONE as i32);
     // (2¹¹ − w, w) as the 16-bit pair of each 32-bit lane, for `pmaddwd`.
     let pair = |w| _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(one, w));
     let (wy_left, wy_right) = (_mm256_sub_epi32(one, wy), wy);
     let (wx, wy) = (pair(wx), pair(wy));
-    let column = match C {
-        1 => xi,
-        4 => _mm256_slli_epi32::<2>(xi),
-        _ => _mm256_add_epi32(xi, _mm256_slli_epi32::<1>(xi)),
-    };
-    let offsets = _mm256_add_epi32(_mm256_mullo_epi32(yi, _mm256_set1_epi32(stride32)), column);
-    // The largest offset (unsigned), then the bound of every read: eight bytes at it and
-    // at it plus the stride.
-    let m = _mm256_max_epu32(offsets, _mm256_permute2x128_si256::<1>(offsets, offsets));
-    let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b01_00_11_10>(m));
-    let m = _mm256_max_epu32(m, _mm256_shuffle_epi32::<0b10_11_00_01>(m));
-    let largest = _mm256_cvtsi256_si32(m) as u32 as usize;
-    if largest.saturating_add(stride).saturating_add(READ_BYTES) > data.len() {
-        return None;
-    }
-    let mut at = [0u32; LANES];
-    _mm256_storeu_si256(at.as_mut_ptr().cast::<__m256i>(), offsets);
-    // SAFETY: every offset is at most `largest`, and `largest + stride + READ_BYTES <=
-    // data.len()`, so the reads at each pixel's offset and a stride below it lie inside
-    // `data`.
+    // SAFETY: the caller guarantees the reads at each offset and a stride below it.
     let row = |at: usize| unsafe { _mm_loadu_si128(data.as_ptr().add(at).cast::<__m128i>()) };
     if C == 1 {
-        return Some(gray8(row, &at, stride, wx, (wy_left, wy_right)));
+        return gray8(row, at, stride, wx, (wy_left, wy_right));
     }
-    Some(colour8::<C>(row, &at, stride, wx, wy))
+    colour8::<C>(row, at, stride, wx, wy)
 }
 
 /// [`blend8`] for one channel, from `row(offset)`, the 16 bytes at `offset` (a pixel's
