@@ -133,25 +133,25 @@ unsafe fn run<const C: usize>(
                 / LANES
                 * LANES
         };
-        for g in (0..len).step_by(LANES) {
+        let base = data.as_ptr();
+        let groups = offsets[..len]
+            .chunks_exact(LANES)
+            .zip(xf[i..i + len].chunks_exact(LANES))
+            .zip(yf[i..i + len].chunks_exact(LANES))
+            .zip(out[i * C..(i + len) * C].chunks_exact_mut(LANES * C));
+        for (g, (((at, x), y), pixels)) in groups.enumerate() {
             // The top and bottom source rows of the pixel `PREFETCH_AHEAD` on, within the
             // chunk, into the cache (a prefetch reads nothing and cannot fault).
-            let ahead = offsets[(g + PREFETCH_AHEAD).min(len - 1)] as usize;
-            let base = data.as_ptr();
+            let ahead = offsets[(g * LANES + PREFETCH_AHEAD).min(len - 1)] as usize;
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
-            let (Ok(at), Ok(x), Ok(y)) = (
-                offsets[g..g + LANES].try_into(),
-                xf[i + g..i + g + LANES].try_into(),
-                yf[i + g..i + g + LANES].try_into(),
-            ) else {
-                return i + g;
+            let (Ok(at), Ok(x), Ok(y)) = (at.try_into(), x.try_into(), y.try_into()) else {
+                return i + g * LANES;
             };
             // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
             let result = blend8::<C>(data, stride, at, x, y);
             // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
             // masked stores are microcoded and slow).
-            let pixels = &mut out[(i + g) * C..(i + g + LANES) * C];
             let to = pixels.as_mut_ptr();
             // SAFETY: `pixels` holds `8 · C` bytes, and each store below writes within
             // them: 8 bytes for one channel, 16 + 8 for three, 32 for four.
