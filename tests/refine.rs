@@ -312,6 +312,15 @@ fn chessboard_photos() -> Vec<(DynamicImage, Camera<f64>)> {
 
 /// [`chessboard_photos`] of other seeds.
 fn chessboard_photos_of(seeds: core::ops::Range<u64>) -> Vec<(DynamicImage, Camera<f64>)> {
+    chessboards_through(seeds, |i| 0.015 + 0.01 * i)
+}
+
+/// Chessboard photos as [`chessboard_photos`] says, with board `seed`'s lens moving the
+/// corner by `corner(seed % 4)` of the width.
+fn chessboards_through(
+    seeds: core::ops::Range<u64>,
+    corner: impl Fn(f64) -> f64,
+) -> Vec<(DynamicImage, Camera<f64>)> {
     use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(640, 480).unwrap();
     let wall = brown_conrady::image::open(
@@ -323,7 +332,7 @@ fn chessboard_photos_of(seeds: core::ops::Range<u64>) -> Vec<(DynamicImage, Came
         .map(|seed| {
             let i = (seed % 4) as f64;
             let pinhole = Camera::from_hfov(55.0 + 10.0 * i, size, 321.0, 238.5).unwrap();
-            let truth = barrel_lens(&pinhole, size, 0.015 + 0.01 * i, seed).unwrap();
+            let truth = barrel_lens(&pinhole, size, corner(i), seed).unwrap();
             let board = View::chessboard(truth, size, 0.45 + 0.1 * i, wall.clone(), seed)
                 .unwrap()
                 .render()
@@ -422,6 +431,33 @@ fn a_first_estimate_that_bends_the_other_way_does_not_hold_the_lines_back() {
     let (before, after) = worst_line_after(&chessboard_photos(), network_like);
     assert!(
         after <= 5e-3 && after < 0.2 * before,
+        "worst line error of the mean map {before:.4} -> {after:.4}"
+    );
+}
+
+#[test]
+fn strong_barrel_lenses_are_straightened_from_no_distortion() {
+    // Webcam-like lenses (the corner moved by 5-6.5 % of the width) and a first estimate
+    // with no distortion (the true focal length, the principal point at the centre): the
+    // camera the lines vote for must not lose to the solution held near no distortion by
+    // a prior centred there.
+    let photos = chessboards_through(4..12, |i| 0.05 + 0.005 * i);
+    let (before, after) = worst_line_after(&photos, |truth| {
+        let k = truth.intrinsics();
+        Camera::new(
+            brown_conrady::Intrinsics {
+                cx: 319.5,
+                cy: 239.5,
+                ..*k
+            },
+            Distortion::NONE,
+        )
+        .unwrap()
+    });
+    // 0.0449 -> 0.0026 here; 0.0055 when the solutions were judged under the prior
+    // centred on the first estimate alone.
+    assert!(
+        after <= 4e-3,
         "worst line error of the mean map {before:.4} -> {after:.4}"
     );
 }

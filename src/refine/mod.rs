@@ -436,13 +436,21 @@ pub(crate) fn refine_gray(
         return Ok(result);
     }
     // The two solutions are compared as the solve compares cameras, on the lines straight
-    // through either of them, with the prior centred on the first estimate (or, for a real
-    // lens, on the first estimate without its tangential terms, whichever is the nearer):
-    // moving far from it must buy straighter lines.
+    // through either of them, with the prior centred on whichever is the nearest of the
+    // first estimate, the first estimate without its tangential terms (for a real lens) and
+    // the camera the lines voted for: the vote is a hypothesis as good as the first
+    // estimate, so a solution near it pays no more for its distance from a first estimate
+    // that may be far off (a network's mild barrel for a strong one, or no distortion).
+    // Against the first estimate's prior alone, that distance decided: from no distortion,
+    // a chessboard's solution near the vote (k1 −0.064, truth −0.062) lost to the one
+    // centred on no distortion (−0.036).
     if let [(_, one, _), (_, other, _)] = attempts.as_slice() {
         let mut judging = straight_segments(&curves, &one.camera, &judge_rule);
         judging.extend(straight_segments(&curves, &other.camera, &judge_rule));
-        let judges: Vec<_> = core::iter::once(*initial).chain(lens_like).collect();
+        let judges: Vec<_> = core::iter::once(*initial)
+            .chain(lens_like)
+            .chain(core::iter::once(voted))
+            .collect();
         let cost = |camera| {
             judges
                 .iter()
