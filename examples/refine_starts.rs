@@ -5,13 +5,16 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma] [--photo NAME]
+//!     [--network-sigma] [--photo NAME] [--corner MIN,MAX]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
 //! `siding`, `room`, `pier` or `deck` for `photos-hd`) and runs only the set that holds
 //! it, so that one photograph's own faults can be told from the method's; `--json` names
 //! each image's photograph (`photo`).
+//!
+//! `--corner MIN,MAX` draws the lenses' corner displacements from `[MIN, MAX)` (fractions
+//! of the width) instead of 1-5 %: `--corner 0.05,0.07` for webcam-like lenses, say.
 //!
 //! `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
@@ -21,7 +24,8 @@
 //! actual error (and the first estimate's), line residuals before and after, lines used, and true and returned
 //! distortion. Each set also reports the
 //! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
-//! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width),
+//! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width, and
+//! with `--corner` beyond 4 % also by a quarter, a half and three quarters into its range),
 //! the one whose mean error map scores best, as the baseline a network must beat, and how
 //! far the network reads each image: the range and spread of its corner displacements and
 //! H-FOVs over the set, and their correlation with the truth (a network that gives every
@@ -73,6 +77,8 @@ struct Options {
     network_sigma: bool,
     /// The one photograph to view (an index into [`PHOTOS`]).
     photo: Option<usize>,
+    /// The range of the lenses' corner displacements, fractions of the width.
+    corner: (f64, f64),
 }
 
 /// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
@@ -98,6 +104,7 @@ fn parse() -> Result<Options, String> {
         json: false,
         network_sigma: false,
         photo: None,
+        corner: (0.01, 0.05),
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -130,6 +137,22 @@ fn parse() -> Result<Options, String> {
                         "unknown photo {name}: brick, rocket, bridge, siding, room, pier or deck"
                     ))?;
                 o.photo = Some(index);
+            }
+            "--corner" => {
+                let range = args.next().ok_or("--corner needs MIN,MAX")?;
+                let bounds: Vec<f64> = range
+                    .split(',')
+                    .map(|v| v.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| format!("--corner {range}: two numbers, MIN,MAX"))?;
+                match bounds[..] {
+                    [lo, hi] if 0.0 < lo && lo < hi && hi <= 0.2 => o.corner = (lo, hi),
+                    _ => {
+                        return Err(format!(
+                            "--corner {range}: MIN,MAX with 0 < MIN < MAX <= 0.2 (of the width)"
+                        ))
+                    }
+                }
             }
             other => return Err(format!("unknown argument {other}")),
         }
@@ -167,12 +190,14 @@ type Case = (RgbImage, Camera<f64>, &'static str);
 /// One image of a set, with its true camera and the name of the photograph it views (or
 /// of the wall behind the board); `None` when the drawn lens cannot hold the image in its
 /// valid domain (the case is skipped and counted). `only` views that photograph instead
-/// of the drawn one.
+/// of the drawn one; the lens moves the corner by a fraction of the width drawn from
+/// `corner`.
 fn case(
     set: &str,
     seed: u64,
     photos: &[RgbImage],
     only: Option<usize>,
+    corner: (f64, f64),
 ) -> Result<Option<Case>, String> {
     let mut rng = SplitMix64::new(seed);
     let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
@@ -188,7 +213,7 @@ fn case(
         0.5 * (w - 1.0) + uniform(-0.02, 0.02) * w,
         0.5 * (h - 1.0) + uniform(-0.02, 0.02) * h,
     );
-    let corner = uniform(0.01, 0.05);
+    let corner = uniform(corner.0, corner.1);
     let (coverage, pick) = (uniform(0.3, 0.8), uniform(0.0, 1.0));
     let pinhole = Camera::from_hfov(hfov, size, cx, cy).map_err(|e| e.to_string())?;
     let camera = match barrel_lens(&pinhole, size, corner, seed) {
@@ -233,15 +258,29 @@ fn case(
 /// mean of its error maps.
 type Guess = (f64, f64, Camera<f64>, MeanMap);
 
-/// The fixed guesses for images of `size`, their sums zeroed.
-fn fixed_guesses(size: ImageSize) -> Result<Vec<Guess>, String> {
+/// The fixed guesses for images of `size`, their sums zeroed: corner displacements of 1-4 %
+/// of the width, and a quarter, half and three quarters into `corner` (the lenses' range)
+/// where that lies beyond 4 %.
+fn fixed_guesses(size: ImageSize, corner: (f64, f64)) -> Result<Vec<Guess>, String> {
     let (w, h) = (f64::from(size.width()), f64::from(size.height()));
+    let mut corners = vec![0.01, 0.02, 0.03, 0.04];
+    corners.extend(
+        [0.25, 0.5, 0.75]
+            .map(|t| corner.0 + t * (corner.1 - corner.0))
+            .into_iter()
+            .filter(|&c| c > 0.04),
+    );
     let mut guesses = Vec::new();
     for hfov in [50.0, 60.0, 70.0, 80.0, 90.0] {
         let pinhole = Camera::from_hfov(hfov, size, 0.5 * (w - 1.0), 0.5 * (h - 1.0))
             .map_err(|e| e.to_string())?;
-        for corner in [0.01, 0.02, 0.03, 0.04] {
-            let camera = barrel_lens(&pinhole, size, corner, 0).map_err(|e| e.to_string())?;
+        for &corner in &corners {
+            let camera = match barrel_lens(&pinhole, size, corner, 0) {
+                Ok(camera) => camera,
+                // A lens this strong cannot hold the image at this field of view.
+                Err(brown_conrady::Error::OutOfDomain) => continue,
+                Err(e) => return Err(e.to_string()),
+            };
             let mean = MeanMap::new(size);
             guesses.push((hfov, corner, camera, mean));
         }
@@ -352,7 +391,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let (mut corners, mut fovs) = (Vec::new(), Vec::new());
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
-            let Some((image, truth, photo)) = case(set, seed, &photos, o.photo)? else {
+            let Some((image, truth, photo)) = case(set, seed, &photos, o.photo, o.corner)? else {
                 skipped += 1;
                 continue;
             };
@@ -409,7 +448,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             });
             let mut errors = vec![0.0; s.pixel_count()];
             if guesses.is_empty() {
-                guesses = fixed_guesses(s)?;
+                guesses = fixed_guesses(s, o.corner)?;
             }
             for (_, _, guess, mean) in &mut guesses {
                 error_map(&truth, guess, s, &mut errors).map_err(|e| e.to_string())?;

@@ -351,6 +351,29 @@ fn refine_starts_reports_the_three_starts_and_what_the_network_reads() {
 
 #[cfg(feature = "onnx")]
 #[test]
+fn refine_starts_draws_the_lenses_asked_for() {
+    let out = succeeds(Command::new(example("refine_starts")).args([
+        "--count",
+        "3",
+        "--seed",
+        "5",
+        "--set",
+        "boards",
+        "--corner",
+        "0.05,0.07",
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let corner = &v["boards"]["network_reading"]["corner_fraction"];
+    let number = |key: &str| corner[key].as_f64().expect(key);
+    assert!(
+        number("true_min") >= 0.05 - 1e-4 && number("true_max") <= 0.07 + 1e-4,
+        "{corner}"
+    );
+}
+
+#[cfg(feature = "onnx")]
+#[test]
 fn refine_starts_views_one_photograph_when_asked() {
     let out = succeeds(
         Command::new(example("refine_starts"))
@@ -365,6 +388,8 @@ fn refine_starts_views_one_photograph_when_asked() {
     for args in [
         ["--photo", "rocket", "--set", "photos-hd"],
         ["--photo", "chelsea", "--set", "photos"],
+        ["--corner", "0.07,0.05", "--set", "boards"],
+        ["--corner", "0.05", "--set", "boards"],
     ] {
         let out = Command::new(example("refine_starts"))
             .args(args)
