@@ -111,12 +111,13 @@ unsafe fn run<const C: usize>(
     let mut offsets = [0u32; CHUNK];
     let mut i = 0;
     while i + LANES <= n {
-        let len = CHUNK.min(n - i) / LANES * LANES;
-        let chunk = &mut offsets[..len];
+        // The chunk's whole groups.
+        let full = CHUNK.min(n - i) / LANES * LANES;
+        let chunk = &mut offsets[..full];
         // A plain loop that the compiler vectorizes (the same wrapping 32-bit arithmetic
         // as the loads' offsets, so the check below bounds exactly what is read).
         let mut largest = 0u32;
-        for ((o, &x), &y) in chunk.iter_mut().zip(&xf[i..i + len]).zip(&yf[i..i + len]) {
+        for ((o, &x), &y) in chunk.iter_mut().zip(&xf[i..i + full]).zip(&yf[i..i + full]) {
             *o = (y >> WEIGHT_BITS)
                 .wrapping_mul(stride32)
                 .wrapping_add((x >> WEIGHT_BITS).wrapping_mul(C as u32));
@@ -124,12 +125,12 @@ unsafe fn run<const C: usize>(
         }
         // The groups before the first offset past the limit (all of them, as a rule).
         let len = if largest as usize <= limit {
-            len
+            full
         } else {
             chunk
                 .iter()
                 .position(|&o| o as usize > limit)
-                .unwrap_or(len)
+                .unwrap_or(full)
                 / LANES
                 * LANES
         };
@@ -171,7 +172,7 @@ unsafe fn run<const C: usize>(
                 }
             }
         }
-        if len < CHUNK.min(n - i) / LANES * LANES {
+        if len < full {
             return i + len;
         }
         i += len;
