@@ -449,7 +449,7 @@ pub(crate) fn refine_gray(
         judging.extend(straight_segments(&curves, &other.camera, &judge_rule));
         let judges: Vec<_> = core::iter::once(*initial)
             .chain(lens_like)
-            .chain(core::iter::once(voted))
+            .chain((Some(voted) != lens_like).then_some(voted))
             .collect();
         let cost = |camera| {
             judges

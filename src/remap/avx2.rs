@@ -136,9 +136,11 @@ unsafe fn run<const C: usize>(
         };
         let base = data.as_ptr();
         let groups = offsets[..len]
-            .chunks_exact(LANES)
-            .zip(xf[i..i + len].chunks_exact(LANES))
-            .zip(yf[i..i + len].chunks_exact(LANES))
+            .as_chunks::<LANES>()
+            .0
+            .iter()
+            .zip(xf[i..i + len].as_chunks::<LANES>().0)
+            .zip(yf[i..i + len].as_chunks::<LANES>().0)
             .zip(out[i * C..(i + len) * C].chunks_exact_mut(LANES * C));
         for (g, (((at, x), y), pixels)) in groups.enumerate() {
             // The top and bottom source rows of the pixel `PREFETCH_AHEAD` on, within the
@@ -146,9 +148,6 @@ unsafe fn run<const C: usize>(
             let ahead = offsets[(g * LANES + PREFETCH_AHEAD).min(len - 1)] as usize;
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
-            let (Ok(at), Ok(x), Ok(y)) = (at.try_into(), x.try_into(), y.try_into()) else {
-                return i + g * LANES;
-            };
             // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
             let result = blend8::<C>(data, stride, at, x, y);
             // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
