@@ -16,7 +16,8 @@
 //! `refine_outcome` (`refined`, `too_few_lines`, `weak_evidence`, `no_improvement`,
 //! `inconsistent`), `refine_confidence`, `refine_expected_error` (the error to expect at
 //! the image corners, a fraction of the width), the evidence `line_curves`, `line_segments`,
-//! `line_points`, `line_rms_before_px`, `line_rms_after_px`, `determined_parameters`, and
+//! `line_points`, `line_rms_before_px`, `line_rms_after_px`, `line_wobble_px` (how far the
+//! long edges wander about straight, pixels), `determined_parameters`, and
 //! `network`: the network's own camera (same keys) with its `distortion_scale`, and, for a
 //! model that predicts its uncertainty, `sigma`: one standard deviation of each of
 //! `hfov_deg`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (pixels).
@@ -155,6 +156,7 @@ fn run(o: &Options) -> Result<(), String> {
                 v["line_points"] = json!(e.points);
                 v["line_rms_before_px"] = json!(e.rms_before_px);
                 v["line_rms_after_px"] = json!(e.rms_after_px);
+                v["line_wobble_px"] = json!(e.edge_wobble_px);
                 v["determined_parameters"] = json!(r.determined_parameters);
             }
             None => v["refined"] = json!(false),

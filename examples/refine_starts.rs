@@ -20,13 +20,14 @@
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
-//! `error_map` example); `--json` reports each image's outcome, confidence, expected and
-//! actual error (and the first estimate's), line residuals before and after, lines used, and true and returned
-//! distortion. Each set also reports the
-//! best fixed guess: of 20 cameras the same for every image (H-FOV 50°-90° in steps of
-//! 10°, centred principal point, a barrel lens moving the corner by 1-4 % of the width, and
-//! with `--corner` beyond 4 % also by a quarter, a half and three quarters into its range),
-//! the one whose mean error map scores best, as the baseline a network must beat, and how
+//! `error_map` example; the folder is created if need be); `--json` reports each image's
+//! outcome, confidence, expected and actual error (and the first estimate's), line
+//! residuals before and after, how far its edges wander (`edge_wobble_px`), lines used,
+//! and true and returned distortion. Each set also reports the best fixed guess: of 20
+//! cameras the same for every image (H-FOV 50°-90° in steps of 10°, centred principal
+//! point, a barrel lens moving the corner by 1-4 % of the width, and with `--corner` beyond
+//! 4 % also by a quarter, a half and three quarters into its range), the one whose mean
+//! error map scores best, as the baseline a network must beat, and how
 //! far the network reads each image: the range and spread of its corner displacements and
 //! H-FOVs over the set, and their correlation with the truth (a network that gives every
 //! image the same camera has a spread near zero and no correlation).
@@ -396,6 +397,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                 continue;
             };
             if let Some(dir) = &o.dump {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{dir}: {e}"))?;
                 let path = std::path::Path::new(dir).join(format!("{set}-{i}.png"));
                 image
                     .save(&path)
@@ -507,6 +509,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     "first_worst_line_error": first_error,
                     "rms_before_px": r.evidence.rms_before_px,
                     "rms_after_px": r.evidence.rms_after_px,
+                    "edge_wobble_px": r.evidence.edge_wobble_px,
                     "lines": r.evidence.lines,
                     "true_distortion": coefficients(&truth),
                     "true_hfov_deg": truth.hfov_deg(w),

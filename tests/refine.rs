@@ -632,3 +632,38 @@ fn the_gaps_between_planks_are_lines() {
         "a refined view at {worst_ratio:.2} times its expected error"
     );
 }
+
+#[test]
+fn mortar_joints_that_wander_are_lines() {
+    // A real photograph of a brick wall, enlarged two to three times by views through
+    // barrel lenses: its mortar joints wander about straight by one to four pixels over
+    // their length, so cut into pieces within the half-pixel tolerance that suits clean
+    // edges, no joint stayed whole and every view ended `weak_evidence` or
+    // `no_improvement` from no distortion, as the brick views of `refine_starts --set
+    // photos` did from every start. Cut with tolerances widened by how much the joints
+    // wander (`LineEvidence::edge_wobble_px`), the views must get most of the way to the
+    // lens and say how far they are (2026-12-20: the median went from 0.0266 to 0.0058,
+    // five of six views refined, each within 0.75 times its expected error; with the
+    // tolerances of clean edges it stayed at 0.0266, no view refined).
+    let views = six_views_from_no_distortion(&test_photo("brick.png"), 9100, |seed| {
+        ((50.0 + 6.0 * seed, 641.5, 358.5), 0.02 + 0.004 * seed)
+    });
+    let refined: Vec<_> = views.iter().filter(|(r, _, _)| r.refined()).collect();
+    let worst_ratio = refined
+        .iter()
+        .map(|(r, _, end)| end / r.expected_error)
+        .fold(0.0, f64::max);
+    let (before, after) = median_errors(&views);
+    assert!(
+        after <= 0.5 * before,
+        "median worst line error {before:.4} -> {after:.4}"
+    );
+    assert!(refined.len() >= 4, "{} of 6 views refined", refined.len());
+    assert!(
+        worst_ratio <= 2.0,
+        "a refined view at {worst_ratio:.2} times its expected error"
+    );
+    for (r, _, _) in &views {
+        assert!(r.evidence.edge_wobble_px > 0.06, "{:?}", r.evidence);
+    }
+}

@@ -14,7 +14,9 @@
 //! 3. The curves are undistorted with the current camera, cut into straight pieces whose
 //!    points lie within a tolerance of a line, and pieces on one line are joined across
 //!    gaps (a chessboard row broken at every corner is one line); lines long enough are
-//!    the evidence.
+//!    the evidence. The tolerances widen with how much the image's long edges wander
+//!    about straight over a few dozen pixels (mortar, siding, enlarged photographs), so
+//!    that such lines stay whole ([`wobble`]).
 //! 4. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
 //!    lines straight, with a Gaussian prior around the first estimate so that weak
 //!    evidence cannot run away (a parameter the lines do not determine stays near its first
@@ -50,6 +52,7 @@ mod lines;
 mod search;
 mod segments;
 mod solve;
+mod wobble;
 
 use glam::DVec2;
 
@@ -85,7 +88,8 @@ const MIN_CURVE_POINTS: usize = 8;
 const MIN_PIECE_FRACTION: f64 = 0.012;
 /// Widest gap a line bridges between its pieces, as a fraction of the image diagonal.
 const MAX_GAP_FRACTION: f64 = 0.05;
-/// The cutting tolerance of the evidence search, pixels.
+/// The cutting tolerance of the evidence search, pixels (this and the other tolerances for
+/// clean edges: wider for edges that wander, [`wobble::tolerance_scale`]).
 const SEARCH_TOLERANCE_PX: f64 = 1.0;
 /// Most points a line contributes to the solve.
 const MAX_SEGMENT_POINTS: usize = 64;
@@ -107,7 +111,8 @@ const MAX_SEGMENTS: usize = 100;
 const FIRST_TOLERANCE_FRACTION: f64 = 2e-3;
 /// Rounds of cutting and solving.
 const ROUNDS: usize = 6;
-/// The tolerance never goes below this, pixels: edge points are not that exact.
+/// The tolerance never goes below this, pixels: edge points are not that exact (for clean
+/// edges; [`wobble::tolerance_scale`] times it for edges that wander).
 const MIN_TOLERANCE_PX: f64 = 0.5;
 /// Assumed standard deviation of a sub-pixel edge point, pixels.
 const EDGE_NOISE_PX: f64 = 0.5;
@@ -268,10 +273,17 @@ pub struct LineEvidence {
     pub points: usize,
     /// Robust RMS distance of the undistorted points from their lines through the first
     /// estimate, pixels, over the judging evidence: the lines straight within half a pixel
-    /// through the first estimate or through the refined camera, the same for both.
+    /// (more for edges that wander, see [`LineEvidence::edge_wobble_px`]) through the first
+    /// estimate or through the refined camera, the same for both.
     pub rms_before_px: f64,
     /// The same through the refined camera.
     pub rms_after_px: f64,
+    /// How far the image's long edges wander about straight over about 33 px (the lower
+    /// quartile of their RMS distance from a line fitted there), pixels: a few hundredths
+    /// for rendered or sharp edges, 0.1-0.2 for mortar, siding or an enlarged photograph.
+    /// Above 0.06 px the curves are cut into straight pieces with proportionally wider
+    /// tolerances (up to four times), so that such lines stay whole.
+    pub edge_wobble_px: f64,
 }
 
 /// A refinement's result.
@@ -370,11 +382,14 @@ pub(crate) fn refine_gray(
             .into_iter()
             .filter(|curve| long_and_nearly_straight(curve, size)),
     );
+    let edge_wobble_px = wobble::edge_wobble_px(&curves, size);
+    let tolerance_scale = wobble::tolerance_scale(edge_wobble_px);
     let mut result = Refinement {
         camera: *initial,
         outcome: RefineOutcome::TooFewLines,
         evidence: LineEvidence {
             curves: curves.len(),
+            edge_wobble_px,
             ..LineEvidence::default()
         },
         confidence: 0.0,
@@ -401,7 +416,7 @@ pub(crate) fn refine_gray(
         .find(|&m| initial.covers_with_margin(size, m))
         .unwrap_or(0);
     let mut rule = SegmentRule {
-        tolerance_px: SEARCH_TOLERANCE_PX,
+        tolerance_px: SEARCH_TOLERANCE_PX * tolerance_scale,
         min_points: MIN_CURVE_POINTS,
         min_piece_px: MIN_PIECE_FRACTION * diagonal,
         max_gap_px: MAX_GAP_FRACTION * diagonal,
@@ -411,10 +426,11 @@ pub(crate) fn refine_gray(
     };
     let search_rule = rule;
     let judge_rule = SegmentRule {
-        tolerance_px: JUDGE_TOLERANCE_PX,
+        tolerance_px: JUDGE_TOLERANCE_PX * tolerance_scale,
         ..search_rule
     };
-    rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(MIN_TOLERANCE_PX);
+    let min_tolerance_px = MIN_TOLERANCE_PX * tolerance_scale;
+    rule.tolerance_px = (FIRST_TOLERANCE_FRACTION * diagonal).max(min_tolerance_px);
     // Two priors are tried when the lines vote against the first estimate's distortion:
     // centred on the first estimate, and on the camera the lines voted for. A first
     // estimate that bends the lines the wrong way (a network's pincushion for a barrel
@@ -425,7 +441,15 @@ pub(crate) fn refine_gray(
     let voted = evidence_start(&curves, initial, lens_like, size, margin, &search_rule);
     let mut attempts = Vec::with_capacity(2);
     for centre in core::iter::once(voted).chain((voted != *initial).then_some(*initial)) {
-        let attempt = cut_and_solve(&curves, &centre, size, margin, sigma, rule, options);
+        let attempt = cut_and_solve(
+            &curves,
+            &centre,
+            size,
+            margin,
+            sigma,
+            (rule, min_tolerance_px),
+            options,
+        );
         result.evidence.lines = result.evidence.lines.max(attempt.first_lines);
         result.iterations += attempt.iterations;
         if let Some(solution) = attempt.solution {
@@ -609,15 +633,15 @@ struct Attempt {
 }
 
 /// Cuts the curves into lines through `prior` and solves with the prior centred on it,
-/// cutting and solving again with a shrinking tolerance (from `rule`'s) as the camera
-/// improves; the last solve is on the last cut.
+/// cutting and solving again with a shrinking tolerance (from `rule`'s, halving down to
+/// `min_tolerance_px`) as the camera improves; the last solve is on the last cut.
 fn cut_and_solve(
     curves: &[Vec<DVec2>],
     prior: &Camera<f64>,
     size: ImageSize,
     margin: u32,
     sigma: [f64; PARAMETERS],
-    mut rule: SegmentRule,
+    (mut rule, min_tolerance_px): (SegmentRule, f64),
     options: &RefineOptions,
 ) -> Attempt {
     let first = straight_segments(curves, prior, &rule);
@@ -645,10 +669,10 @@ fn cut_and_solve(
         };
         attempt.iterations += solution.iterations;
         attempt.solution = Some(solution);
-        if rule.tolerance_px <= MIN_TOLERANCE_PX {
+        if rule.tolerance_px <= min_tolerance_px {
             break;
         }
-        rule.tolerance_px = (0.5 * rule.tolerance_px).max(MIN_TOLERANCE_PX);
+        rule.tolerance_px = (0.5 * rule.tolerance_px).max(min_tolerance_px);
         let cut = straight_segments(curves, &solution.camera, &rule);
         if cut.len() < options.min_lines {
             break;

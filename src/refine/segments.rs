@@ -260,6 +260,18 @@ impl Moments {
         }
     }
 
+    /// The root-mean-square distance of the points from the fitted line: the square root
+    /// of the scatter's smaller eigenvalue over the count.
+    pub(crate) fn rms_residual(&self) -> f64 {
+        if self.n == 0.0 {
+            return 0.0;
+        }
+        let half_trace = 0.5 * (self.sxx + self.syy);
+        let det = self.sxx * self.syy - self.sxy * self.sxy;
+        let smaller = half_trace - (half_trace * half_trace - det).max(0.0).sqrt();
+        (smaller.max(0.0) / self.n).sqrt()
+    }
+
     /// The fitted line.
     pub(crate) fn line(&self) -> Line {
         // Direction of the larger eigenvalue: angle θ with tan 2θ = 2 sxy / (sxx - syy).
