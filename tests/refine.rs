@@ -642,9 +642,10 @@ fn mortar_joints_that_wander_are_lines() {
     // `no_improvement` from no distortion, as the brick views of `refine_starts --set
     // photos` did from every start. Cut with tolerances widened by how much the joints
     // wander (`LineEvidence::edge_wobble_px`), the views must get most of the way to the
-    // lens and say how far they are (2026-12-20: the median went from 0.0266 to 0.0058,
-    // five of six views refined, each within 0.75 times its expected error; with the
-    // tolerances of clean edges it stayed at 0.0266, no view refined).
+    // lens and say how far they are (2026-12-20: the median went from 0.0266 to 0.0053,
+    // all six views refined, each within 0.65 times its expected error; five of six with
+    // the stricter improvement rule of before, 0.97; with the tolerances of clean edges it
+    // stayed at 0.0266, no view refined).
     let views = six_views_from_no_distortion(&test_photo("brick.png"), 9100, |seed| {
         ((50.0 + 6.0 * seed, 641.5, 358.5), 0.02 + 0.004 * seed)
     });

@@ -135,8 +135,13 @@ const CAUCHY_SCALE: f64 = 2.0;
 const TANGENTIAL_PRIOR_SHARE: f64 = 0.3;
 /// A refinement has found something when it lowers the line residual of the judging
 /// evidence (the lines straight within [`JUDGE_TOLERANCE_PX`] through either camera) to
-/// this fraction of the first estimate's.
-const MIN_IMPROVEMENT: f64 = 0.97;
+/// this fraction of the first estimate's. Where edges wander (mortar, decking), their
+/// wander dominates that residual, and a camera that straightens the lines lowers it by
+/// only a percent or two: 0.97 turned such solutions away (`no_improvement` with
+/// confidence 0.5-0.8 on most brick and deck views). 0.99 was chosen on the tuning seeds 1
+/// and 2 of `refine_starts` (0.98, 0.995 and 1 tried; 1 lets the true camera drift, to
+/// 0.0056 on `photos-hd`; `models/README.md`).
+const MIN_IMPROVEMENT: f64 = 0.99;
 /// The cutting tolerance of the judging evidence, pixels.
 const JUDGE_TOLERANCE_PX: f64 = 0.5;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
