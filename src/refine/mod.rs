@@ -16,7 +16,7 @@
 //!    gaps (a chessboard row broken at every corner is one line); lines long enough are
 //!    the evidence. The tolerances widen with how much the image's long edges wander
 //!    about straight over a few dozen pixels (mortar, siding, enlarged photographs), so
-//!    that such lines stay whole ([`wobble`]).
+//!    that such lines stay whole (`src/refine/wobble.rs`).
 //! 4. Levenberg-Marquardt moves k1, k2, k3, p1, p2 and the principal point to make the
 //!    lines straight, with a Gaussian prior around the first estimate so that weak
 //!    evidence cannot run away (a parameter the lines do not determine stays near its first
