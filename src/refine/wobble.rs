@@ -57,8 +57,11 @@ pub(crate) fn edge_wobble_px(curves: &[Vec<DVec2>], size: ImageSize) -> f64 {
 
 /// How much wider than for clean edges the cutting tolerances are for an image whose
 /// edges wander by `wobble_px` ([`edge_wobble_px`]): in proportion, from 1 (clean) to
-/// [`MAX_SCALE`].
+/// [`MAX_SCALE`]; 1 for a wander that is not a number.
 pub(crate) fn tolerance_scale(wobble_px: f64) -> f64 {
+    if wobble_px.is_nan() {
+        return 1.0;
+    }
     (wobble_px / CLEAN_WOBBLE_PX).clamp(1.0, MAX_SCALE)
 }
 
@@ -103,5 +106,7 @@ mod tests {
         assert_eq!(edge_wobble_px(&[noisy(140, 2.0)], size), 0.0);
         // The scale is bounded.
         assert_eq!(tolerance_scale(10.0), MAX_SCALE);
+        assert_eq!(tolerance_scale(f64::INFINITY), MAX_SCALE);
+        assert_eq!(tolerance_scale(f64::NAN), 1.0);
     }
 }
