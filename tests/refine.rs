@@ -542,6 +542,15 @@ fn median_errors(views: &[(brown_conrady::refine::Refinement, f64, f64)]) -> (f6
     )
 }
 
+/// The largest ratio of actual to expected error over the refined views (0 when none is).
+fn worst_refined_ratio(views: &[(brown_conrady::refine::Refinement, f64, f64)]) -> f64 {
+    views
+        .iter()
+        .filter(|(refined, _, _)| refined.refined())
+        .map(|(refined, _, end)| end / refined.expected_error)
+        .fold(0.0, f64::max)
+}
+
 /// A photograph of `tests/data`.
 fn test_photo(name: &str) -> RgbImage {
     brown_conrady::image::open(
@@ -617,11 +626,7 @@ fn the_gaps_between_planks_are_lines() {
     let views = six_views_from_no_distortion(&test_photo("pier.jpg"), 6000, |seed| {
         ((50.0 + 6.0 * seed, 642.5, 356.5), 0.02 + 0.003 * seed)
     });
-    let worst_ratio = views
-        .iter()
-        .filter(|(refined, _, _)| refined.refined())
-        .map(|(refined, _, end)| end / refined.expected_error)
-        .fold(0.0, f64::max);
+    let worst_ratio = worst_refined_ratio(&views);
     let (before, after) = median_errors(&views);
     assert!(
         after <= 0.7 * before,
@@ -649,17 +654,14 @@ fn mortar_joints_that_wander_are_lines() {
     let views = six_views_from_no_distortion(&test_photo("brick.png"), 9100, |seed| {
         ((50.0 + 6.0 * seed, 641.5, 358.5), 0.02 + 0.004 * seed)
     });
-    let refined: Vec<_> = views.iter().filter(|(r, _, _)| r.refined()).collect();
-    let worst_ratio = refined
-        .iter()
-        .map(|(r, _, end)| end / r.expected_error)
-        .fold(0.0, f64::max);
+    let refined = views.iter().filter(|(r, _, _)| r.refined()).count();
+    let worst_ratio = worst_refined_ratio(&views);
     let (before, after) = median_errors(&views);
     assert!(
         after <= 0.5 * before,
         "median worst line error {before:.4} -> {after:.4}"
     );
-    assert!(refined.len() >= 4, "{} of 6 views refined", refined.len());
+    assert!(refined >= 4, "{refined} of 6 views refined");
     assert!(
         worst_ratio <= 2.0,
         "a refined view at {worst_ratio:.2} times its expected error"
