@@ -47,6 +47,9 @@ pub(crate) struct EdgeMap {
     pub points: Vec<EdgePoint>,
     /// `index[y · width + x]` is the point's index plus one, 0 for none.
     pub index: Vec<u32>,
+    /// The pixel of each point, `y · width + x` (the points are in the order of their
+    /// pixels), so that the map can be thinned without a pass over the whole index.
+    pub pixels: Vec<usize>,
     pub size: ImageSize,
 }
 
@@ -58,25 +61,26 @@ impl EdgeMap {
 
     /// Keeps only the points for which `keep(index, point)` is true.
     fn retain_indexed(&mut self, mut keep: impl FnMut(usize, &EdgePoint) -> bool) {
-        let mut points = Vec::with_capacity(self.points.len());
-        for slot in &mut self.index {
-            if *slot > 0 {
-                let i = *slot as usize - 1;
-                let p = self.points[i];
-                if keep(i, &p) {
-                    points.push(p);
-                    *slot = points.len() as u32;
-                } else {
-                    *slot = 0;
-                }
+        let mut kept = 0;
+        for i in 0..self.points.len() {
+            let (p, pixel) = (self.points[i], self.pixels[i]);
+            let slot = &mut self.index[pixel];
+            if keep(i, &p) {
+                self.points[kept] = p;
+                self.pixels[kept] = pixel;
+                kept += 1;
+                *slot = kept as u32;
+            } else {
+                *slot = 0;
             }
         }
-        self.points = points;
+        self.points.truncate(kept);
+        self.pixels.truncate(kept);
     }
 
     /// Takes out the points on either side of ridges at most `max_width` pixels wide
     /// ([`EdgeMap::on_thin_ridge`]) and returns them as a map of their own, in one pass
-    /// over the index.
+    /// over the points.
     pub fn split_thin_ridges(&mut self, max_width: f32) -> EdgeMap {
         let thin: Vec<bool> = (0..self.points.len())
             .map(|i| self.on_thin_ridge(i, max_width))
@@ -85,23 +89,26 @@ impl EdgeMap {
         let mut ridges = EdgeMap {
             points: Vec::new(),
             index: vec![0; self.index.len()],
+            pixels: Vec::new(),
             size: self.size,
         };
-        let mut kept = Vec::with_capacity(self.points.len());
-        for (slot, ridge_slot) in self.index.iter_mut().zip(&mut ridges.index) {
-            if *slot > 0 {
-                let i = *slot as usize - 1;
-                if thin[i] {
-                    ridges.points.push(self.points[i]);
-                    *ridge_slot = ridges.points.len() as u32;
-                    *slot = 0;
-                } else {
-                    kept.push(self.points[i]);
-                    *slot = kept.len() as u32;
-                }
+        let mut kept = 0;
+        for (i, &on_ridge) in thin.iter().enumerate() {
+            let (p, pixel) = (self.points[i], self.pixels[i]);
+            if on_ridge {
+                ridges.points.push(p);
+                ridges.pixels.push(pixel);
+                ridges.index[pixel] = ridges.points.len() as u32;
+                self.index[pixel] = 0;
+            } else {
+                self.points[kept] = p;
+                self.pixels[kept] = pixel;
+                kept += 1;
+                self.index[pixel] = kept as u32;
             }
         }
-        self.points = kept;
+        self.points.truncate(kept);
+        self.pixels.truncate(kept);
         ridges
     }
 
@@ -155,12 +162,14 @@ impl EdgeMap {
 pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) -> EdgeMap {
     let (w, h) = (size.width() as usize, size.height() as usize);
     let mut points = Vec::new();
+    let mut pixels = Vec::new();
     let mut index = vec![0u32; w * h];
     if w < 5 || h < 5 {
         // No pixel is two pixels from the border.
         return EdgeMap {
             points,
             index,
+            pixels: Vec::new(),
             size,
         };
     }
@@ -244,11 +253,13 @@ pub(crate) fn detect_edges(gray: &[f32], size: ImageSize, sigma: f32, low: f32) 
                 magnitude: m,
             });
             index[y * w + x] = points.len() as u32;
+            pixels.push(y * w + x);
         }
     }
     EdgeMap {
         points,
         index,
+        pixels,
         size,
     }
 }

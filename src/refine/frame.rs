@@ -21,8 +21,9 @@ const MARGIN_PX: f32 = 3.0;
 pub(crate) struct FrameMask {
     width: usize,
     height: usize,
-    /// `sums[(y + 1) · (width + 1) + x + 1]`: frame pixels in `[0, x] × [0, y]`.
-    sums: Vec<u32>,
+    /// `sums[(y + 1) · (width + 1) + x + 1]`: frame pixels in `[0, x] × [0, y]`; `None`
+    /// when no pixel is frame (most images), which spares an image-sized table.
+    sums: Option<Vec<u32>>,
     margin: i64,
 }
 
@@ -32,16 +33,19 @@ impl FrameMask {
     pub(crate) fn find(gray: &[f32], size: ImageSize, edge_sigma: f32) -> FrameMask {
         let (w, h) = (size.width() as usize, size.height() as usize);
         let mut frame = vec![false; w * h];
-        mark_strips(gray, w, h, &mut frame);
-        mark_dark_border_regions(gray, w, h, &mut frame);
-        let mut sums = vec![0u32; (w + 1) * (h + 1)];
-        for y in 0..h {
-            let mut row = 0u32;
-            for x in 0..w {
-                row += u32::from(frame[y * w + x]);
-                sums[(y + 1) * (w + 1) + x + 1] = sums[y * (w + 1) + x + 1] + row;
+        let strips = mark_strips(gray, w, h, &mut frame);
+        let dark = mark_dark_border_regions(gray, w, h, &mut frame);
+        let sums = (strips || dark).then(|| {
+            let mut sums = vec![0u32; (w + 1) * (h + 1)];
+            for y in 0..h {
+                let mut row = 0u32;
+                for x in 0..w {
+                    row += u32::from(frame[y * w + x]);
+                    sums[(y + 1) * (w + 1) + x + 1] = sums[y * (w + 1) + x + 1] + row;
+                }
             }
-        }
+            sums
+        });
         FrameMask {
             width: w,
             height: h,
@@ -58,14 +62,17 @@ impl FrameMask {
         if px < m || py < m || px >= w - m || py >= h - m {
             return true;
         }
+        let Some(sums) = &self.sums else {
+            return false;
+        };
         let (x0, y0, x1, y1) = (px - m, py - m, px + m + 1, py + m + 1);
-        let at = |x: i64, y: i64| self.sums[y as usize * (self.width + 1) + x as usize];
+        let at = |x: i64, y: i64| sums[y as usize * (self.width + 1) + x as usize];
         at(x1, y1) + at(x0, y0) > at(x0, y1) + at(x1, y0)
     }
 }
 
-/// Marks the uniform rows and columns that run in from each side.
-fn mark_strips(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) {
+/// Marks the uniform rows and columns that run in from each side; whether there were any.
+fn mark_strips(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) -> bool {
     let uniform = |values: &mut dyn Iterator<Item = f32>| {
         let (mut n, mut sum, mut sq) = (0f32, 0f32, 0f32);
         for v in values {
@@ -85,7 +92,7 @@ fn mark_strips(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) {
                 .take_while(|&y| uniform(&mut gray[y * w..(y + 1) * w].iter().copied())),
         )
         .collect();
-    for y in rows {
+    for &y in &rows {
         frame[y * w..(y + 1) * w].fill(true);
     }
     let column = |x: usize| (0..h).map(move |y| gray[y * w + x]);
@@ -97,21 +104,26 @@ fn mark_strips(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) {
                 .take_while(|&x| uniform(&mut column(x))),
         )
         .collect();
-    for x in columns {
+    for &x in &columns {
         for y in 0..h {
             frame[y * w + x] = true;
         }
     }
+    !(rows.is_empty() && columns.is_empty())
 }
 
-/// Marks the pixels at or below [`DARK_LEVEL`] connected (4-neighbours) to the border.
-fn mark_dark_border_regions(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) {
-    let mut seen = vec![false; w * h];
+/// Marks the pixels at or below [`DARK_LEVEL`] connected (4-neighbours) to the border;
+/// whether there were any.
+fn mark_dark_border_regions(gray: &[f32], w: usize, h: usize, frame: &mut [bool]) -> bool {
     let mut stack: Vec<usize> = (0..w)
         .flat_map(|x| [x, (h - 1) * w + x])
         .chain((0..h).flat_map(|y| [y * w, y * w + w - 1]))
         .filter(|&i| gray[i] <= DARK_LEVEL)
         .collect();
+    if stack.is_empty() {
+        return false;
+    }
+    let mut seen = vec![false; w * h];
     while let Some(i) = stack.pop() {
         if seen[i] {
             continue;
@@ -137,6 +149,7 @@ fn mark_dark_border_regions(gray: &[f32], w: usize, h: usize, frame: &mut [bool]
             push(i + w);
         }
     }
+    true
 }
 
 #[cfg(test)]

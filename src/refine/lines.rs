@@ -14,6 +14,9 @@ use glam::DVec2;
 
 use super::segments::{Line, Moments};
 
+/// An empty link of [`Grid`]'s lists.
+const NONE: u32 = u32::MAX;
+
 /// Orientation cells of the line grid, radians.
 const ANGLE_CELL: f64 = 2.0 * core::f64::consts::PI / 180.0;
 
@@ -222,8 +225,14 @@ struct Grid {
     angle_cells: i64,
     /// Offset cells on each side of the origin.
     half_offsets: i64,
-    /// `cells[angle · (2 · half_offsets + 1) + half_offsets + offset]`.
-    cells: Vec<Vec<usize>>,
+    /// The first and last line of each cell, `(angle · (2 · half_offsets + 1) +
+    /// half_offsets + offset)`, [`NONE`] when it is empty: a cell's lines are a list in the
+    /// order they entered it, linked through `next`. (A vector per cell cost more to set up
+    /// and drop, once per pass, than the joining itself.)
+    first: Vec<u32>,
+    last: Vec<u32>,
+    /// The line after each line in its cell, by line.
+    next: Vec<u32>,
     /// The unit normal at the centre of each orientation cell.
     normals: Vec<DVec2>,
 }
@@ -258,7 +267,9 @@ impl Grid {
             offset_cell,
             angle_cells,
             half_offsets,
-            cells: vec![Vec::new(); (angle_cells * (2 * half_offsets + 1)) as usize],
+            first: vec![NONE; (angle_cells * (2 * half_offsets + 1)) as usize],
+            last: vec![NONE; (angle_cells * (2 * half_offsets + 1)) as usize],
+            next: Vec::with_capacity(pieces.len()),
             normals,
         }
     }
@@ -286,14 +297,47 @@ impl Grid {
         (cell, self.offset_cell_of(cell, line.centroid))
     }
 
+    /// Puts `group` last in the cell of `key`.
     fn insert(&mut self, key: (i64, i64), group: usize) {
-        let i = self.index(key);
-        self.cells[i].push(group);
+        let (i, g) = (self.index(key), group as u32);
+        if self.next.len() <= group {
+            self.next.resize(group + 1, NONE);
+        }
+        self.next[group] = NONE;
+        match self.last[i] {
+            NONE => self.first[i] = g,
+            tail => self.next[tail as usize] = g,
+        }
+        self.last[i] = g;
     }
 
+    /// Takes `group` out of the cell of `key`, the others keeping their order.
     fn remove(&mut self, key: (i64, i64), group: usize) {
-        let i = self.index(key);
-        self.cells[i].retain(|&m| m != group);
+        let (i, g) = (self.index(key), group as u32);
+        let (mut before, mut at) = (NONE, self.first[i]);
+        while at != NONE && at != g {
+            (before, at) = (at, self.next[at as usize]);
+        }
+        if at == NONE {
+            return;
+        }
+        let after = self.next[at as usize];
+        match before {
+            NONE => self.first[i] = after,
+            b => self.next[b as usize] = after,
+        }
+        if self.last[i] == g {
+            self.last[i] = before;
+        }
+    }
+
+    /// Appends the lines of the cell at `index` to `out`, in their order.
+    fn extend_with_cell(&self, index: usize, out: &mut Vec<usize>) {
+        let mut at = self.first[index];
+        while at != NONE {
+            out.push(at as usize);
+            at = self.next[at as usize];
+        }
     }
 
     /// Writes into `out` the lines that a piece from `a` to `b`, of orientation cell
@@ -310,7 +354,7 @@ impl Grid {
                 (oa.max(ob) + 1).min(self.half_offsets),
             );
             for offset in lo..=hi {
-                out.extend_from_slice(&self.cells[self.index((cell, offset))]);
+                self.extend_with_cell(self.index((cell, offset)), out);
             }
         }
     }

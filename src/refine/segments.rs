@@ -4,6 +4,8 @@
 //! on one line are then joined across gaps ([`super::lines`]), and long enough lines are
 //! the line evidence.
 
+use core::cmp::Ordering;
+
 use glam::DVec2;
 
 use super::lines::{join_collinear, Piece};
@@ -62,18 +64,23 @@ pub(crate) fn straight_segments(
 /// (NaN where a point cannot be undistorted).
 pub(crate) fn lines_of(curves: &[Vec<DVec2>], ideal: &[DVec2], rule: &SegmentRule) -> Vec<Segment> {
     let mut pieces = Vec::new();
+    let mut stack = Vec::new();
     let mut start = 0;
     for curve in curves {
-        let mut run: Vec<(DVec2, DVec2)> = Vec::new();
-        for (&q, &p) in curve.iter().zip(&ideal[start..]) {
-            if p.is_finite() {
-                run.push((q, p));
-            } else {
-                split_run(&run, rule, &mut pieces);
-                run.clear();
-            }
+        let end = (start + curve.len()).min(ideal.len());
+        let own = &ideal[start.min(end)..end];
+        // Runs of points that could be undistorted, each split on its own.
+        let mut i = 0;
+        while i < own.len() {
+            let run = own[i..].iter().take_while(|p| p.is_finite()).count();
+            split_run(
+                (&curve[i..i + run], &own[i..i + run]),
+                rule,
+                &mut stack,
+                &mut pieces,
+            );
+            i += run + 1;
         }
-        split_run(&run, rule, &mut pieces);
         start += curve.len();
     }
     let join_tolerance = JOIN_TOLERANCE_FACTOR * rule.tolerance_px;
@@ -94,31 +101,37 @@ pub(crate) fn lines_of(curves: &[Vec<DVec2>], ideal: &[DVec2], rule: &SegmentRul
     segments
 }
 
-/// Splits one run of `(distorted, ideal)` points into straight pieces.
-fn split_run(run: &[(DVec2, DVec2)], rule: &SegmentRule, out: &mut Vec<Piece>) {
-    let mut stack = vec![(0usize, run.len())];
+/// Splits one run of distorted points and the same undistorted into straight pieces, on
+/// `stack` (empty between calls; kept to spare an allocation per run).
+fn split_run(
+    (points, ideal): (&[DVec2], &[DVec2]),
+    rule: &SegmentRule,
+    stack: &mut Vec<(usize, usize)>,
+    out: &mut Vec<Piece>,
+) {
+    stack.push((0, ideal.len()));
     while let Some((lo, hi)) = stack.pop() {
         if hi - lo < rule.min_points {
             continue;
         }
-        let ideal: Vec<DVec2> = run[lo..hi].iter().map(|p| p.1).collect();
-        let (first, last) = (ideal[0], ideal[ideal.len() - 1]);
+        let part = &ideal[lo..hi];
+        let (first, last) = (part[0], part[part.len() - 1]);
         if (last - first).length() < rule.min_piece_px {
             continue;
         }
-        let line = fit_line(&ideal);
-        let worst = ideal
-            .iter()
-            .map(|&p| line.distance(p).abs())
-            .fold(0.0, f64::max);
-        if worst <= rule.tolerance_px {
+        let line = fit_line(part);
+        // No point farther than the tolerance (a distance that is not a number is none).
+        let beyond = |p: DVec2| {
+            line.distance(p).abs().partial_cmp(&rule.tolerance_px) == Some(Ordering::Greater)
+        };
+        if !part.iter().any(|&p| beyond(p)) {
             out.push(Piece {
-                points: run[lo..hi].iter().map(|p| p.0).collect(),
-                ideal,
+                points: points[lo..hi].to_vec(),
+                ideal: part.to_vec(),
             });
             continue;
         }
-        let cut = lo + farthest_from_chord(&ideal).clamp(1, ideal.len() - 2);
+        let cut = lo + farthest_from_chord(part).clamp(1, part.len() - 2);
         stack.push((lo, cut + 1));
         stack.push((cut, hi));
     }
