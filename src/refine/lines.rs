@@ -27,9 +27,20 @@ pub(crate) struct Piece {
     pub points: Vec<DVec2>,
     /// The same undistorted.
     pub ideal: Vec<DVec2>,
+    /// `Moments::of(&ideal)` and its line, where already worked out (by the split that
+    /// made the piece, or a joining pass that left it as it was).
+    pub fit: Option<(Moments, Line)>,
 }
 
 impl Piece {
+    /// `Moments::of(&self.ideal)` and its line.
+    fn fit(&self) -> (Moments, Line) {
+        self.fit.unwrap_or_else(|| {
+            let moments = Moments::of(&self.ideal);
+            (moments, moments.line())
+        })
+    }
+
     /// The two ends, undistorted.
     fn ends(&self) -> (DVec2, DVec2) {
         (self.ideal[0], self.ideal[self.ideal.len() - 1])
@@ -60,11 +71,13 @@ struct Group {
     lo: f64,
     hi: f64,
     cell: (i64, i64),
+    /// Whether a piece joined it (its points are no longer the first piece's alone).
+    joined: bool,
 }
 
 impl Group {
-    fn new(points: Vec<DVec2>, ideal: Vec<DVec2>, moments: Moments, grid: &Grid) -> Group {
-        let line = moments.line();
+    fn new(piece: Piece, (moments, line): (Moments, Line), grid: &Grid) -> Group {
+        let Piece { points, ideal, .. } = piece;
         let (lo, hi) = extent(&line, &ideal);
         let cell = grid.key(&line);
         Group {
@@ -75,6 +88,7 @@ impl Group {
             lo,
             hi,
             cell,
+            joined: false,
         }
     }
 }
@@ -114,8 +128,7 @@ fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<
     let mut candidates = Vec::new();
     for piece in pieces {
         let (a, b) = piece.ends();
-        let moments = Moments::of(&piece.ideal);
-        let line = moments.line();
+        let (moments, line) = piece.fit();
         // A line that holds both ends of the piece within the tolerance differs from the
         // piece's own orientation by at most about atan(2 tolerance / length).
         let spread = (2.0 * tolerance_px / (b - a).length().max(1e-9)).atan();
@@ -162,6 +175,7 @@ fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<
                 group.ideal.extend_from_slice(&piece.ideal);
                 group.moments = joined;
                 group.line = merged;
+                group.joined = true;
                 (group.lo, group.hi) = extent(&merged, &group.ideal);
                 group.cell = grid.key(&merged);
                 if group.cell != old {
@@ -171,7 +185,7 @@ fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<
                 continue;
             }
         }
-        let group = Group::new(piece.points, piece.ideal, moments, &grid);
+        let group = Group::new(piece, (moments, line), &grid);
         grid.insert(group.cell, groups.len());
         groups.push(group);
     }
@@ -183,22 +197,29 @@ fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<
             let t = g.line.normal.perp();
             let along = |p: &DVec2| t.dot(*p - g.line.centroid);
             let (mut first, mut last) = (0, 0);
+            let (mut lo, mut hi) = (along(&g.ideal[0]), along(&g.ideal[0]));
             for (i, p) in g.ideal.iter().enumerate() {
-                if along(p) < along(&g.ideal[first]) {
-                    first = i;
+                let s = along(p);
+                if s < lo {
+                    (first, lo) = (i, s);
                 }
-                if along(p) > along(&g.ideal[last]) {
-                    last = i;
+                if s > hi {
+                    (last, hi) = (i, s);
                 }
             }
             let n = g.ideal.len();
+            let mut moved = false;
             for (from, to) in [(first, 0), (if last == 0 { first } else { last }, n - 1)] {
                 g.ideal.swap(from, to);
                 g.points.swap(from, to);
+                moved |= from != to;
             }
+            // A line of one piece, its points where they were, keeps the piece's fit.
+            let fit = (!g.joined && !moved).then_some((g.moments, g.line));
             Piece {
                 points: g.points,
                 ideal: g.ideal,
+                fit,
             }
         })
         .collect()
@@ -371,6 +392,7 @@ mod tests {
         Piece {
             points: ideal.clone(),
             ideal,
+            fit: None,
         }
     }
 

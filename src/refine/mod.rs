@@ -473,9 +473,13 @@ pub(crate) fn refine_gray(
     // Against the first estimate's prior alone, that distance decided: from no distortion,
     // a chessboard's solution near the vote (k1 −0.064, truth −0.062) lost to the one
     // centred on no distortion (−0.036).
+    // The lines straight through the chosen solution, when already worked out for this.
+    let mut solution_lines = None;
     if let [(_, one, _), (_, other, _)] = attempts.as_slice() {
-        let mut judging = straight_segments(&curves, &one.camera, &judge_rule);
-        judging.extend(straight_segments(&curves, &other.camera, &judge_rule));
+        let one_lines = straight_segments(&curves, &one.camera, &judge_rule);
+        let other_lines = straight_segments(&curves, &other.camera, &judge_rule);
+        let mut judging = one_lines.clone();
+        judging.extend_from_slice(&other_lines);
         let judges: Vec<_> = core::iter::once(*initial)
             .chain(lens_like)
             .chain((Some(voted) != lens_like).then_some(voted))
@@ -488,6 +492,9 @@ pub(crate) fn refine_gray(
         };
         if cost(&other.camera) < cost(&one.camera) {
             attempts.swap(0, 1);
+            solution_lines = Some(other_lines);
+        } else {
+            solution_lines = Some(one_lines);
         }
     }
     let Some((prior, solution, segments)) = attempts.into_iter().next() else {
@@ -499,7 +506,9 @@ pub(crate) fn refine_gray(
     result.evidence.points = problem.points();
     // Both cameras are judged on the same lines: those either of them makes straight.
     let mut judging = straight_segments(&curves, initial, &judge_rule);
-    judging.extend(straight_segments(&curves, &solution.camera, &judge_rule));
+    judging.extend(
+        solution_lines.unwrap_or_else(|| straight_segments(&curves, &solution.camera, &judge_rule)),
+    );
     let judge = self::problem(&judging, size, margin, &prior, sigma);
     result.evidence.rms_before_px = judge.rms(initial).unwrap_or(f64::NAN);
     result.evidence.rms_after_px = judge.rms(&solution.camera).unwrap_or(f64::NAN);

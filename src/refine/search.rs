@@ -95,20 +95,28 @@ pub(crate) fn best_division(
         }
     };
     let steps = ((COARSE_TO - COARSE_FROM) / COARSE_STEP).round() as usize;
+    let fine = (COARSE_STEP / FINE_STEP).round() as i64;
+    // Each fraction once: the coarse steps pass through zero, and the fine ones through
+    // the best coarse one (a fraction tried again would score the same and not win).
+    let mut tried = Vec::with_capacity(steps + 2 * fine as usize + 2);
     let mut best = try_fraction(0.0);
-    for i in 0..=steps {
-        let c = try_fraction(COARSE_FROM + i as f64 * COARSE_STEP);
-        if c.support > best.support {
-            best = c;
+    tried.push(0.0);
+    let mut consider = |fraction: f64, best: &mut Candidate| {
+        if tried.contains(&fraction) {
+            return;
         }
+        tried.push(fraction);
+        let c = try_fraction(fraction);
+        if c.support > best.support {
+            *best = c;
+        }
+    };
+    for i in 0..=steps {
+        consider(COARSE_FROM + i as f64 * COARSE_STEP, &mut best);
     }
     let centre = best.corner_fraction;
-    let fine = (COARSE_STEP / FINE_STEP).round() as i64;
     for i in -fine..=fine {
-        let c = try_fraction(centre + i as f64 * FINE_STEP);
-        if c.support > best.support {
-            best = c;
-        }
+        consider(centre + i as f64 * FINE_STEP, &mut best);
     }
     best
 }

@@ -119,7 +119,8 @@ fn split_run(
         if (last - first).length() < rule.min_piece_px {
             continue;
         }
-        let line = fit_line(part);
+        let moments = Moments::of(part);
+        let line = moments.line();
         // No point farther than the tolerance (a distance that is not a number is none).
         let beyond = |p: DVec2| {
             line.distance(p).abs().partial_cmp(&rule.tolerance_px) == Some(Ordering::Greater)
@@ -128,6 +129,7 @@ fn split_run(
             out.push(Piece {
                 points: points[lo..hi].to_vec(),
                 ideal: part.to_vec(),
+                fit: Some((moments, line)),
             });
             continue;
         }
