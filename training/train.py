@@ -411,12 +411,17 @@ def main():
         sched.step()
         net.eval()
         with torch.no_grad():
-            val_loss, z2 = 0.0, torch.zeros(N_OUT)
+            val_loss, z2, per_target = 0.0, torch.zeros(N_OUT), torch.zeros(N_OUT)
+            # What the network regresses (with --targets corner, the corner effects).
+            per_fit = torch.zeros(N_OUT)
             for idx in batches_by_size(list(val), sizes, 256, rng):
-                x, s, _, y = to_tensor(idx)
+                x, s, y_fit, y = to_tensor(idx)
                 out = model(x, s)
+                raw = model.net.raw(x, s) if args.targets == "corner" else model.raw(x, s)
+                per_fit += ((raw[:, :N_OUT] - y_fit) ** 2).sum(dim=0).cpu()
                 pred = out[0] if isinstance(out, tuple) else out
                 val_loss += F.mse_loss(pred, y, reduction="sum").item() / N_OUT
+                per_target += ((pred - y) ** 2).sum(dim=0).cpu()
                 if isinstance(out, tuple):
                     z2 += (((y - pred) / out[1]) ** 2).clamp(max=100).sum(dim=0).cpu()
             val_loss /= len(val)
@@ -425,7 +430,10 @@ def main():
                            " ".join(f"{v:.2f}" for v in (z2 / len(val)).tolist()))
         if rank == 0:
             print(f"epoch {epoch + 1}/{args.epochs}: train loss {total / count:.4f}, "
-                  f"val mse {val_loss:.4f} (paper targets){calibration}, "
+                  f"val mse {val_loss:.4f} (paper targets; per target "
+                  + " ".join(f"{v:.3f}" for v in (per_target / len(val)).tolist())
+                  + "; regressed " + " ".join(f"{v:.3f}" for v in (per_fit / len(val)).tolist())
+                  + f"){calibration}, "
                   f"{time.time() - start:.0f} s", flush=True)
             if args.checkpoint:
                 # Written whole, then renamed: a session that stops mid-write keeps the last.
