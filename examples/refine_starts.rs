@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma] [--photo NAME] [--corner MIN,MAX]
+//!     [--network-sigma] [--photo NAME] [--corner MIN,MAX] [--pincushion]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
@@ -15,6 +15,9 @@
 //!
 //! `--corner MIN,MAX` draws the lenses' corner displacements from `[MIN, MAX)` (fractions
 //! of the width) instead of 1-5 %: `--corner 0.05,0.07` for webcam-like lenses, say.
+//! `--pincushion` turns the signs of the lenses' radial terms, for pincushion lenses (a
+//! long zoom's, say) of about the same corner displacement; views whose lens then folds
+//! inside the image are skipped.
 //!
 //! `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
@@ -80,6 +83,8 @@ struct Options {
     photo: Option<usize>,
     /// The range of the lenses' corner displacements, fractions of the width.
     corner: (f64, f64),
+    /// Pincushion lenses instead of barrel ones (the radial terms' signs turned).
+    pincushion: bool,
 }
 
 /// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
@@ -106,6 +111,7 @@ fn parse() -> Result<Options, String> {
         network_sigma: false,
         photo: None,
         corner: (0.01, 0.05),
+        pincushion: false,
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -155,6 +161,7 @@ fn parse() -> Result<Options, String> {
                     }
                 }
             }
+            "--pincushion" => o.pincushion = true,
             other => return Err(format!("unknown argument {other}")),
         }
     }
@@ -198,7 +205,7 @@ fn case(
     seed: u64,
     photos: &[RgbImage],
     only: Option<usize>,
-    corner: (f64, f64),
+    (corner, pincushion): ((f64, f64), bool),
 ) -> Result<Option<Case>, String> {
     let mut rng = SplitMix64::new(seed);
     let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
@@ -221,6 +228,23 @@ fn case(
         Ok(camera) => camera,
         Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
         Err(e) => return Err(e.to_string()),
+    };
+    let camera = if pincushion {
+        let d = camera.distortion();
+        let turned = camera.with_distortion(brown_conrady::Distortion {
+            k1: -d.k1,
+            k2: -d.k2,
+            k3: -d.k3,
+            ..*d
+        });
+        match turned {
+            Ok(camera) if camera.image_in_domain(size) => camera,
+            // A pincushion lens that folds inside the image.
+            Ok(_) | Err(brown_conrady::Error::OutOfDomain) => return Ok(None),
+            Err(e) => return Err(e.to_string()),
+        }
+    } else {
+        camera
     };
     let (image, name) = match set {
         "boards" => (
@@ -392,7 +416,9 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         let (mut corners, mut fovs) = (Vec::new(), Vec::new());
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
-            let Some((image, truth, photo)) = case(set, seed, &photos, o.photo, o.corner)? else {
+            let Some((image, truth, photo)) =
+                case(set, seed, &photos, o.photo, (o.corner, o.pincushion))?
+            else {
                 skipped += 1;
                 continue;
             };
