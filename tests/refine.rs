@@ -321,6 +321,16 @@ fn chessboards_through(
     seeds: core::ops::Range<u64>,
     corner: impl Fn(f64) -> f64,
 ) -> Vec<(DynamicImage, Camera<f64>)> {
+    chessboards_through_lenses(seeds, corner, |lens| lens)
+}
+
+/// [`chessboards_through`], each barrel lens passed through `turn` first (to make it a
+/// pincushion one, say).
+fn chessboards_through_lenses(
+    seeds: core::ops::Range<u64>,
+    corner: impl Fn(f64) -> f64,
+    turn: impl Fn(Camera<f64>) -> Camera<f64>,
+) -> Vec<(DynamicImage, Camera<f64>)> {
     use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(640, 480).unwrap();
     let wall = brown_conrady::image::open(
@@ -332,7 +342,7 @@ fn chessboards_through(
         .map(|seed| {
             let i = (seed % 4) as f64;
             let pinhole = Camera::from_hfov(55.0 + 10.0 * i, size, 321.0, 238.5).unwrap();
-            let truth = barrel_lens(&pinhole, size, corner(i), seed).unwrap();
+            let truth = turn(barrel_lens(&pinhole, size, corner(i), seed).unwrap());
             let board = View::chessboard(truth, size, 0.45 + 0.1 * i, wall.clone(), seed)
                 .unwrap()
                 .render()
@@ -433,6 +443,51 @@ fn a_first_estimate_that_bends_the_other_way_does_not_hold_the_lines_back() {
         after <= 5e-3 && after < 0.2 * before,
         "worst line error of the mean map {before:.4} -> {after:.4}"
     );
+}
+
+#[test]
+fn pincushion_lenses_are_straightened_from_no_distortion_and_from_a_barrel_guess() {
+    // Every choice of the refinement was made on barrel lenses; a long zoom's pincushion
+    // (the corner moved inwards by 1.5-3 % of the width) must be read as well, from no
+    // distortion and from a first estimate that bends the other way (a network's barrel).
+    let pincushion = |lens: Camera<f64>| {
+        let d = *lens.distortion();
+        with(
+            &lens,
+            Distortion {
+                k1: -d.k1,
+                k2: -d.k2,
+                k3: -d.k3,
+                ..d
+            },
+        )
+    };
+    let photos = chessboards_through_lenses(12..16, |i| 0.015 + 0.005 * i, pincushion);
+    let zero = |truth: &Camera<f64>| with(truth, Distortion::NONE);
+    let barrel = |truth: &Camera<f64>| {
+        with(
+            truth,
+            Distortion {
+                k1: -0.1,
+                k2: 0.02,
+                ..Distortion::NONE
+            },
+        )
+    };
+    for (name, first) in [
+        (
+            "no distortion",
+            &zero as &dyn Fn(&Camera<f64>) -> Camera<f64>,
+        ),
+        ("a barrel guess", &barrel),
+    ] {
+        // 0.0191 -> 0.0015 from no distortion, 0.0749 -> 0.0029 from the barrel guess.
+        let (before, after) = worst_line_after(&photos, first);
+        assert!(
+            after <= 5e-3 && after < 0.3 * before,
+            "from {name}: worst line error of the mean map {before:.4} -> {after:.4}"
+        );
+    }
 }
 
 #[test]
