@@ -248,8 +248,8 @@ struct Grid {
     half_offsets: i64,
     /// The first and last line of each cell, `(angle · (2 · half_offsets + 1) +
     /// half_offsets + offset)`, [`NONE`] when it is empty: a cell's lines are a list in the
-    /// order they entered it, linked through `next`. (A vector per cell cost more to set up
-    /// and drop, once per pass, than the joining itself.)
+    /// order they entered it, linked through `next`, instead of a vector per cell (about
+    /// 10 000 cells at 1080p, each set up and dropped once per pass).
     first: Vec<u32>,
     last: Vec<u32>,
     /// The line after each line in its cell, by line.
