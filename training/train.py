@@ -176,7 +176,10 @@ class DeepBrownConrady(nn.Module):
         return self.head(torch.cat([self.backbone(x), size], dim=1))
 
     def forward(self, image, size):
-        out = self.raw(image, size)
+        return self.from_raw(self.raw(image, size), size)
+
+    def from_raw(self, out, size):
+        """The model's output from `raw`'s."""
         if self.training or not self.uncertainty:
             return out
         return out[:, :N_OUT], torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE))
@@ -218,11 +221,19 @@ class CornerTargets(nn.Module):
                         ("mean", mean), ("scale", scale)]:
             self.register_buffer(name, torch.tensor(v, dtype=torch.float32))
 
+    def raw(self, image, size):
+        """What the network regresses: the normalized corner effects (then log standard
+        deviations, with uncertainty)."""
+        return self.net.raw(image, size)
+
     def forward(self, image, size):
         """In training mode the normalized corner effects (what the loss sees); in eval mode
         (validation, export) the paper's normalized targets (and, with uncertainty, their
         standard deviations in the same units, through the predicted H-FOV's powers)."""
-        out = self.net.raw(image, size)
+        return self.from_raw(self.raw(image, size), size)
+
+    def from_raw(self, out, size):
+        """The model's output from `raw`'s."""
         if self.training:
             return out
         c = out[:, :N_OUT] * self.corner_scale + self.corner_mean
@@ -416,8 +427,8 @@ def main():
             per_fit = torch.zeros(N_OUT)
             for idx in batches_by_size(list(val), sizes, 256, rng):
                 x, s, y_fit, y = to_tensor(idx)
-                out = model(x, s)
-                raw = model.net.raw(x, s) if args.targets == "corner" else model.raw(x, s)
+                raw = model.raw(x, s)
+                out = model.from_raw(raw, s)
                 per_fit += ((raw[:, :N_OUT] - y_fit) ** 2).sum(dim=0).cpu()
                 pred = out[0] if isinstance(out, tuple) else out
                 val_loss += F.mse_loss(pred, y, reduction="sum").item() / N_OUT
