@@ -205,21 +205,29 @@ impl Mesh<'_> {
 const SEGMENT_COLUMNS: usize = SEGMENT + 2;
 
 /// The vertices of one segment of one band of vertex rows, decoded once and reused for
-/// every output row of the band (`remap_with` visits rows band by band).
+/// every output row of the band (`remap_with` visits rows band by band), and the lines of
+/// the row being filled.
 struct SegmentVertices {
     /// `(vertex row, first vertex column)` of what is decoded, if anything.
     key: Option<(usize, usize)>,
-    /// The vertices of the band's top and bottom rows.
-    top: [(f32, f32); SEGMENT_COLUMNS],
-    bottom: [(f32, f32); SEGMENT_COLUMNS],
+    /// The x and y of the vertices of the band's top and bottom rows.
+    top: [[f32; SEGMENT_COLUMNS]; 2],
+    bottom: [[f32; SEGMENT_COLUMNS]; 2],
+    /// For the row being filled, x and y: the position at each vertex column (blended
+    /// between the two vertex rows), and the step per pixel from it to the next.
+    starts: [[f32; SEGMENT_COLUMNS]; 2],
+    steps: [[f32; SEGMENT_COLUMNS]; 2],
 }
 
 impl SegmentVertices {
     fn new() -> Self {
+        let zero = [[0.0; SEGMENT_COLUMNS]; 2];
         SegmentVertices {
             key: None,
-            top: [(0.0, 0.0); SEGMENT_COLUMNS],
-            bottom: [(0.0, 0.0); SEGMENT_COLUMNS],
+            top: zero,
+            bottom: zero,
+            starts: zero,
+            steps: zero,
         }
     }
 
@@ -238,85 +246,108 @@ impl SegmentVertices {
         let scale = 1.0 / step as f32;
         let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
         let (first_col, last_col) = (u0 >> m, (u0 + xs.len() - 1) >> m);
+        // The vertex columns of the segment, and one beyond its last block.
+        let columns = last_col + 2 - first_col;
         if self.key != Some((row, first_col)) {
-            for (k, col) in (first_col..=last_col + 1).enumerate() {
-                self.top[k] = mesh.vertex(col, row);
-                self.bottom[k] = mesh.vertex(col, row + 1);
+            for (k, col) in (first_col..first_col + columns).enumerate() {
+                let (top, bottom) = (mesh.vertex(col, row), mesh.vertex(col, row + 1));
+                [self.top[0][k], self.top[1][k]] = [top.0, top.1];
+                [self.bottom[0][k], self.bottom[1][k]] = [bottom.0, bottom.1];
             }
             self.key = Some((row, first_col));
         }
-        let column = |k: usize| {
-            let (a, c) = (self.top[k], self.bottom[k]);
-            (a.0 + (c.0 - a.0) * fv, a.1 + (c.1 - a.1) * fv)
-        };
-        // Block by block: within a block the position moves by a constant step per pixel,
-        // from its left vertex column towards its right one. Segments start on a block
-        // boundary (`SEGMENT` is a multiple of every step up to 2^7); the common steps get
-        // blocks of a fixed length, which vectorize without bounds checks.
+        for axis in 0..2 {
+            block_lines(
+                (&self.top[axis][..columns], &self.bottom[axis][..columns]),
+                (fv, scale),
+                (
+                    &mut self.starts[axis][..columns],
+                    &mut self.steps[axis][..columns],
+                ),
+            );
+        }
+        let lines = |axis: usize| (&self.starts[axis][..], &self.steps[axis][..]);
+        // Segments start on a block boundary (`SEGMENT` is a multiple of every step up to
+        // 2^7); the common steps get blocks of a fixed length, which vectorize without
+        // bounds checks.
         let first = u0 & (step - 1);
-        let starts = |k: usize| {
-            let (l, r) = (column(k), column(k + 1));
-            ((l.0, l.1), ((r.0 - l.0) * scale, (r.1 - l.1) * scale))
-        };
-        match m {
-            2 if first == 0 => fill_blocks::<4>(xs, ys, starts),
-            3 if first == 0 => fill_blocks::<8>(xs, ys, starts),
-            4 if first == 0 => fill_blocks::<16>(xs, ys, starts),
-            _ => {
-                let end = u0 + xs.len();
-                let mut u = u0;
-                while u < end {
-                    let col = u >> m;
-                    let block_end = ((col + 1) << m).min(end);
-                    let (start, delta) = starts(col - first_col);
-                    let range = u - u0..block_end - u0;
-                    fill_block(
-                        (&mut xs[range.clone()], &mut ys[range]),
-                        start,
-                        delta,
-                        u & (step - 1),
-                    );
-                    u = block_end;
-                }
-            }
+        if first == 0 && (2..=4).contains(&m) {
+            fill_row(m, xs, lines(0));
+            fill_row(m, ys, lines(1));
+            return;
+        }
+        let end = u0 + xs.len();
+        let mut u = u0;
+        while u < end {
+            let col = u >> m;
+            let block_end = ((col + 1) << m).min(end);
+            let k = col - first_col;
+            let range = u - u0..block_end - u0;
+            let at = |axis: usize| (self.starts[axis][k], self.steps[axis][k]);
+            fill_block(&mut xs[range.clone()], at(0), u & (step - 1));
+            fill_block(&mut ys[range], at(1), u & (step - 1));
+            u = block_end;
         }
     }
 }
 
-/// Fills blocks of `STEP` positions (the last may be shorter) from `starts(k)`, the first
-/// position of block `k` and the step per pixel within it.
+/// One coordinate of a row's lines: at each vertex column, the blend of the top and
+/// bottom vertex rows at `fv` (`a + (c − a)·fv`), and the step per pixel to the next
+/// column (`(r − l)·scale`, the last left as it was).
 #[inline(always)]
-fn fill_blocks<const STEP: usize>(
-    xs: &mut [f32],
-    ys: &mut [f32],
-    starts: impl Fn(usize) -> ((f32, f32), (f32, f32)),
+fn block_lines(
+    (top, bottom): (&[f32], &[f32]),
+    (fv, scale): (f32, f32),
+    (starts, steps): (&mut [f32], &mut [f32]),
 ) {
-    let (xb, xt) = xs.as_chunks_mut::<STEP>();
-    let (yb, yt) = ys.as_chunks_mut::<STEP>();
-    let blocks = xb.len();
-    for (k, (bx, by)) in xb.iter_mut().zip(yb.iter_mut()).enumerate() {
-        let (start, delta) = starts(k);
-        fill_block((bx, by), start, delta, 0);
+    let n = starts
+        .len()
+        .min(steps.len())
+        .min(top.len())
+        .min(bottom.len());
+    let (top, bottom) = (&top[..n], &bottom[..n]);
+    let blend = |k: usize| top[k] + (bottom[k] - top[k]) * fv;
+    for (k, s) in starts[..n].iter_mut().enumerate() {
+        *s = blend(k);
     }
-    if !xt.is_empty() {
-        let (start, delta) = starts(blocks);
-        fill_block((xt, yt), start, delta, 0);
+    // From the vertices again, not from `starts`: reading back the values just stored,
+    // one element on, stalled on the stores (a quarter of this function's time).
+    for (k, d) in steps[..n - 1].iter_mut().enumerate() {
+        *d = (blend(k + 1) - blend(k)) * scale;
     }
 }
 
-/// `x = x0 + dx·t`, `y = y0 + dy·t` for `t = first, first + 1, ...`.
+/// One coordinate of a row of whole blocks of `2^m` pixels (`m` 2, 3 or 4; a last block
+/// may be shorter) from its lines: block `k` from `starts[k]` by `steps[k]` a pixel.
 #[inline(always)]
-fn fill_block(
-    (xs, ys): (&mut [f32], &mut [f32]),
-    (x0, y0): (f32, f32),
-    (dx, dy): (f32, f32),
-    first: usize,
-) {
-    for (j, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+fn fill_row(m: u32, values: &mut [f32], lines: (&[f32], &[f32])) {
+    match m {
+        2 => fill_blocks::<4>(values, lines),
+        3 => fill_blocks::<8>(values, lines),
+        _ => fill_blocks::<16>(values, lines),
+    }
+}
+
+/// [`fill_row`] for blocks of `STEP` pixels.
+#[inline(always)]
+fn fill_blocks<const STEP: usize>(values: &mut [f32], (starts, steps): (&[f32], &[f32])) {
+    let (blocks, tail) = values.as_chunks_mut::<STEP>();
+    let whole = blocks.len();
+    for ((block, &start), &step) in blocks.iter_mut().zip(starts).zip(steps) {
+        fill_block(block, (start, step), 0);
+    }
+    if !tail.is_empty() {
+        fill_block(tail, (starts[whole], steps[whole]), 0);
+    }
+}
+
+/// `value = start + step·t` for `t = first, first + 1, ...`.
+#[inline(always)]
+fn fill_block(values: &mut [f32], (start, step): (f32, f32), first: usize) {
+    for (j, value) in values.iter_mut().enumerate() {
         // i32 converts to f32 in one (vector) instruction.
         let t = (first + j) as i32 as f32;
-        *x = x0 + dx * t;
-        *y = y0 + dy * t;
+        *value = start + step * t;
     }
 }
 

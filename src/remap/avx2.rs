@@ -6,14 +6,18 @@
 //! for three or four channels `sse2::blend4`'s (the 16-bit multiply-adds with 2¹¹ weights,
 //! the horizontal sums rounded to 2⁷ steps, then the vertical one), for one channel
 //! `u8::blend`'s (exact, rounded once). Each pixel's two rows are read as sixteen bytes
-//! from its top-left and bottom-left neighbours (the right neighbours follow at `C`); the
-//! offsets are checked against the image before any is read.
+//! from its top-left and bottom-left neighbours (the right neighbours follow at `C`), or,
+//! for one channel where gathers are fast, gathered four bytes a pixel; the offsets are
+//! checked against the image before any is read.
 //!
-//! The offsets of up to 128 pixels are worked out first, in one vectorized loop, and
-//! checked against the image once (the largest of them); the blends then read them from
-//! that array. Against computing, checking and extracting them per eight pixels, that took
-//! 14-31 % off the 1080p remaps of one, three and four channels (`benches/README.md`, tenth
-//! session).
+//! The offsets and weights of up to 128 pixels are worked out first, in one vectorized
+//! pass straight from the positions as the caller has them (a float map's or a mesh's
+//! positions, OpenCV's fixed-point entries, or fixed-point positions), which also checks
+//! that every one is inside; the largest offset is checked against the image once, and the
+//! blends read the arrays. Against computing, checking and extracting the offsets per
+//! eight pixels, the arrays took 14-31 % off the 1080p remaps (`benches/README.md`, tenth
+//! session); converting in the same pass, rather than in passes of their own before it,
+//! took another 4-7 % off the fixed-point maps (thirteenth session).
 //!
 //! Pixels k and k + 4 share a register, one in each 128-bit half, so that after the loads
 //! every shuffle stays within the halves: Intel's cores run the shuffles that cross them on
@@ -23,14 +27,20 @@
 //! map in the L2 cache and 15-19 % at 1080p (`benches/README.md`, eighth session).
 
 use std::arch::x86_64::{
-    __m128i, __m256i, _mm256_add_epi32, _mm256_and_si256, _mm256_castsi128_si256,
-    _mm256_castsi256_si128, _mm256_extracti128_si256, _mm256_inserti128_si256, _mm256_loadu_si256,
-    _mm256_madd_epi16, _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16,
-    _mm256_packus_epi32, _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
-    _mm256_shuffle_epi32, _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srli_epi32,
-    _mm256_storeu_si256, _mm256_sub_epi32, _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64,
-    _mm_storeu_si128, _MM_HINT_T0,
+    __m128i, __m256, __m256i, _mm256_add_epi32, _mm256_and_ps, _mm256_and_si256,
+    _mm256_castps_si256, _mm256_castsi128_si256, _mm256_castsi256_si128, _mm256_cmp_ps,
+    _mm256_cmpgt_epi32, _mm256_cvtepi32_ps, _mm256_cvtepu16_epi32, _mm256_cvttps_epi32,
+    _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256, _mm256_loadu_ps,
+    _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32, _mm256_movemask_epi8, _mm256_mul_ps,
+    _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
+    _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
+    _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8,
+    _mm256_slli_epi32, _mm256_srai_epi32, _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
+    _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64, _mm_storeu_si128, _CMP_EQ_OQ, _CMP_GE_OQ,
+    _CMP_LT_OQ, _MM_HINT_T0,
 };
+
+use std::mem::MaybeUninit;
 
 use super::{WEIGHT_BITS, WEIGHT_ONE};
 
@@ -55,46 +65,115 @@ pub(super) fn available() -> bool {
     std::is_x86_feature_detected!("avx2")
 }
 
-/// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (see `to_fixed`)
-/// of an 8-bit image of `C` (1, 3 or 4) channels, rows `stride` bytes apart, into `out` (`C`
-/// bytes each), eight at a time, as long as their reads stay inside `data`; returns how
-/// many it blended (a multiple of eight: the caller blends the rest one at a time). 0
-/// where the CPU lacks AVX2 ([`available`]).
+/// Where the positions of a run come from, all in the fast path's fixed point in the end
+/// (1/2048 px, `super::to_fixed`'s values).
+#[derive(Clone, Copy)]
+pub(super) enum Positions<'a> {
+    /// Fixed-point positions, every one with its four neighbours inside the image.
+    Fixed(&'a [u32], &'a [u32]),
+    /// Float positions (a dense map's, or computed), converted as `to_fixed` converts
+    /// them; a chunk with one whose neighbours are not all inside `[0, last.0) × [0,
+    /// last.1)` (NaN included) is not blended.
+    Float(&'a [f32], &'a [f32], (u32, u32)),
+    /// OpenCV's fixed-point entries (integer pairs `xy`, fractions `y·32 + x` in 1/32 px),
+    /// converted as `super::opencv_to_fixed` converts them; a chunk with an integer part
+    /// outside `[0, last.0) × [0, last.1)` is not blended.
+    OpenCv(&'a [i16], &'a [u16], (u32, u32)),
+}
+
+impl Positions<'_> {
+    /// How many positions there are.
+    fn len(&self) -> usize {
+        match *self {
+            Positions::Fixed(xf, yf) => xf.len().min(yf.len()),
+            Positions::Float(xs, ys, _) => xs.len().min(ys.len()),
+            Positions::OpenCv(xy, frac, _) => (xy.len() / 2).min(frac.len()),
+        }
+    }
+}
+
+/// Blends the first pixels of a run at `positions` of an 8-bit image of `C` (1, 3 or 4)
+/// channels, rows `stride` bytes apart, into `out` (`C` bytes each), eight at a time, as
+/// long as their reads stay inside `data` and their chunk's positions inside the image;
+/// returns how many it blended (a multiple of eight: the caller takes the rest another
+/// way). 0 where the CPU lacks AVX2 ([`available`]).
 #[inline]
 pub(super) fn blend_run<const C: usize>(
     data: &[u8],
     stride: usize,
-    xf: &[u32],
-    yf: &[u32],
+    positions: Positions<'_>,
     out: &mut [u8],
 ) -> usize {
     if !(C == 1 || C == 3 || C == 4) || !available() || i32::try_from(data.len()).is_err() {
         return 0;
     }
     // SAFETY: AVX2 is available (checked above); `run` reads `data` only at offsets it
-    // has checked against `data.len()`, and writes `out` only within its length.
-    unsafe { run::<C>(data, stride, xf, yf, out) }
+    // has checked against `data.len()`, the positions only within their slices, and
+    // writes `out` only within its length.
+    unsafe {
+        if C == 1 && gathers_are_fast() {
+            run::<C, true>(data, stride, positions, out)
+        } else {
+            run::<C, false>(data, stride, positions, out)
+        }
+    }
 }
 
-/// Pixels whose source offsets [`run`] works out at once, before blending them.
+/// Whether this machine's AVX2 gathers run at full speed: where Linux says the CPU is
+/// not affected by Gather Data Sampling, or is but runs without its microcode mitigation
+/// (which makes every gather several times slower, on Intel's cores from Skylake to Tiger
+/// Lake). Read once; elsewhere, or where the kernel does not say, the blends load rows
+/// instead. One channel gathers its pixels' neighbours where this holds: 14-16 % less time
+/// for a 1080p gray remap on this project's machine (`benches/README.md`); three and four
+/// channels were slower with gathers and always load.
+fn gathers_are_fast() -> bool {
+    static FAST: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FAST.get_or_init(|| {
+        let path = "/sys/devices/system/cpu/vulnerabilities/gather_data_sampling";
+        std::fs::read_to_string(path)
+            .is_ok_and(|state| state.starts_with("Not affected") || state.starts_with("Vulnerable"))
+    })
+}
+
+/// Pixels whose source offsets and weights [`run`] works out at once, before blending them.
 const CHUNK: usize = 128;
 
-/// [`blend_run`]'s loop: per chunk of [`CHUNK`] pixels, every pixel's source offset (its
-/// top-left neighbour, in 32-bit arithmetic as the loads use it) into an array and the
-/// chunk checked against `data` once, then eight pixels at a time from those offsets.
+/// A chunk's source offsets (each pixel's top-left neighbour, in 32-bit arithmetic as
+/// the loads use it) and weights ((2¹¹ − w, w) as the 16-bit pair of a 32-bit lane, for x
+/// and y), worked out before its blends. Left uninitialized (zeroing the three arrays for
+/// every call cost more than the blends gained), and read only where [`prepare`] wrote.
+struct Chunk {
+    offsets: [MaybeUninit<u32>; CHUNK],
+    wx: [MaybeUninit<u32>; CHUNK],
+    wy: [MaybeUninit<u32>; CHUNK],
+}
+
+/// The first `len` values of one of [`Chunk`]'s arrays.
 ///
 /// # Safety
-/// The CPU must have AVX2; any arguments are safe otherwise: every read is at an offset of
-/// the array, each checked against `data.len()` before the blends of its chunk.
+/// [`prepare`] must have written them.
+unsafe fn written(values: &[MaybeUninit<u32>; CHUNK], len: usize) -> &[u32] {
+    // SAFETY: `MaybeUninit<u32>` has `u32`'s layout, and the first `len ≤ CHUNK` are
+    // initialized (the caller's guarantee).
+    unsafe { std::slice::from_raw_parts(values.as_ptr().cast::<u32>(), len.min(CHUNK)) }
+}
+
+/// [`blend_run`]'s loop: per chunk of [`CHUNK`] pixels, every pixel's offset and weights
+/// ([`prepare`]) and the chunk's largest offset checked against `data` once, then eight
+/// pixels at a time from them.
+///
+/// # Safety
+/// The CPU must have AVX2; any arguments are safe otherwise: every read of `data` is at
+/// an offset of the chunk, each checked against `data.len()` before the blends of its
+/// chunk.
 #[target_feature(enable = "avx2")]
-unsafe fn run<const C: usize>(
+unsafe fn run<const C: usize, const GATHER: bool>(
     data: &[u8],
     stride: usize,
-    xf: &[u32],
-    yf: &[u32],
+    positions: Positions<'_>,
     out: &mut [u8],
 ) -> usize {
-    let n = xf.len().min(yf.len()).min(out.len() / C);
+    let n = positions.len().min(out.len() / C);
     let Ok(stride32) = u32::try_from(stride) else {
         return 0;
     };
@@ -108,26 +187,33 @@ unsafe fn run<const C: usize>(
         1 => _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
         _ => _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 0, 0),
     };
-    let mut offsets = [0u32; CHUNK];
+    let mut chunk = Chunk {
+        offsets: [MaybeUninit::uninit(); CHUNK],
+        wx: [MaybeUninit::uninit(); CHUNK],
+        wy: [MaybeUninit::uninit(); CHUNK],
+    };
     let mut i = 0;
     while i + LANES <= n {
         // The chunk's whole groups.
         let full = CHUNK.min(n - i) / LANES * LANES;
-        let chunk = &mut offsets[..full];
-        // A plain loop that the compiler vectorizes (the same wrapping 32-bit arithmetic
-        // as the loads' offsets, so the check below bounds exactly what is read).
-        let mut largest = 0u32;
-        for ((o, &x), &y) in chunk.iter_mut().zip(&xf[i..i + full]).zip(&yf[i..i + full]) {
-            *o = (y >> WEIGHT_BITS)
-                .wrapping_mul(stride32)
-                .wrapping_add((x >> WEIGHT_BITS).wrapping_mul(C as u32));
-            largest = largest.max(*o);
-        }
+        // SAFETY: AVX2 is available; `i + full ≤ n` positions exist.
+        let Some(largest) = (unsafe { prepare::<C>(positions, i, full, stride32, &mut chunk) })
+        else {
+            return i;
+        };
+        // SAFETY: `prepare` wrote the first `full` of each.
+        let (offsets, wx, wy) = unsafe {
+            (
+                written(&chunk.offsets, full),
+                written(&chunk.wx, full),
+                written(&chunk.wy, full),
+            )
+        };
         // The groups before the first offset past the limit (all of them, as a rule).
         let len = if largest as usize <= limit {
             full
         } else {
-            chunk
+            offsets
                 .iter()
                 .position(|&o| o as usize > limit)
                 .unwrap_or(full)
@@ -139,35 +225,37 @@ unsafe fn run<const C: usize>(
             .as_chunks::<LANES>()
             .0
             .iter()
-            .zip(xf[i..i + len].as_chunks::<LANES>().0)
-            .zip(yf[i..i + len].as_chunks::<LANES>().0)
+            .zip(wx[..len].as_chunks::<LANES>().0)
+            .zip(wy[..len].as_chunks::<LANES>().0)
             .zip(out[i * C..(i + len) * C].chunks_exact_mut(LANES * C));
-        for (g, (((at, x), y), pixels)) in groups.enumerate() {
+        for (g, (((at, wx), wy), pixels)) in groups.enumerate() {
             // The top and bottom source rows of the pixel `PREFETCH_AHEAD` on, within the
             // chunk, into the cache (a prefetch reads nothing and cannot fault).
             let ahead = offsets[(g * LANES + PREFETCH_AHEAD).min(len - 1)] as usize;
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
             // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
-            let result = blend8::<C>(data, stride, at, x, y);
+            let result = unsafe { blend8::<C, GATHER>(data, stride, at, wx, wy) };
             // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
             // masked stores are microcoded and slow).
             let to = pixels.as_mut_ptr();
             // SAFETY: `pixels` holds `8 · C` bytes, and each store below writes within
             // them: 8 bytes for one channel, 16 + 8 for three, 32 for four.
-            match C {
-                4 => _mm256_storeu_si256(to.cast::<__m256i>(), result),
-                1 => _mm_storel_epi64(
-                    to.cast::<__m128i>(),
-                    _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(result, order)),
-                ),
-                _ => {
-                    let packed = _mm256_permutevar8x32_epi32(result, order);
-                    _mm_storeu_si128(to.cast::<__m128i>(), _mm256_castsi256_si128(packed));
-                    _mm_storel_epi64(
-                        to.add(16).cast::<__m128i>(),
-                        _mm256_extracti128_si256::<1>(packed),
-                    );
+            unsafe {
+                match C {
+                    4 => _mm256_storeu_si256(to.cast::<__m256i>(), result),
+                    1 => _mm_storel_epi64(
+                        to.cast::<__m128i>(),
+                        _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(result, order)),
+                    ),
+                    _ => {
+                        let packed = _mm256_permutevar8x32_epi32(result, order);
+                        _mm_storeu_si128(to.cast::<__m128i>(), _mm256_castsi256_si128(packed));
+                        _mm_storel_epi64(
+                            to.add(16).cast::<__m128i>(),
+                            _mm256_extracti128_si256::<1>(packed),
+                        );
+                    }
                 }
             }
         }
@@ -177,6 +265,160 @@ unsafe fn run<const C: usize>(
         i += len;
     }
     i
+}
+
+/// The offsets and weights of pixels `first..first + len` (`len` a multiple of eight, at
+/// most [`CHUNK`]) into `chunk`, eight at a time; their largest offset, or `None` when one
+/// of the positions is outside (for the kinds that say so). One pass over the positions
+/// as they come: converted to fixed point in the registers, without an array between.
+///
+/// # Safety
+/// The CPU must have AVX2, and `positions` must hold `first + len` positions.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn prepare<const C: usize>(
+    positions: Positions<'_>,
+    first: usize,
+    len: usize,
+    stride: u32,
+    chunk: &mut Chunk,
+) -> Option<u32> {
+    let len = len.min(CHUNK) / LANES * LANES;
+    let mut largest = _mm256_setzero_si256();
+    let mut inside = _mm256_set1_epi32(-1);
+    let stride = _mm256_set1_epi32(stride as i32);
+    let (fraction, one) = (
+        _mm256_set1_epi32((WEIGHT_ONE - 1) as i32),
+        _mm256_set1_epi32(WEIGHT_ONE as i32),
+    );
+    // (2¹¹ − w, w) as the 16-bit pair of each 32-bit lane, for `pmaddwd`.
+    let pair = |f: __m256i| {
+        let w = _mm256_and_si256(f, fraction);
+        _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(one, w))
+    };
+    // Pixels `j..j + 8` of the chunk at fixed-point positions `(xf, yf)`.
+    let mut write = |j: usize, xf: __m256i, yf: __m256i| {
+        // The top-left neighbour's offset, in the same wrapping 32-bit arithmetic as the
+        // loads' offsets, so that the largest bounds exactly what is read.
+        let column = _mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(xf);
+        let column = match C {
+            1 => column,
+            3 => _mm256_add_epi32(_mm256_slli_epi32::<1>(column), column),
+            _ => _mm256_slli_epi32::<2>(column),
+        };
+        let offset = _mm256_add_epi32(
+            _mm256_mullo_epi32(_mm256_srli_epi32::<{ WEIGHT_BITS as i32 }>(yf), stride),
+            column,
+        );
+        largest = _mm256_max_epu32(largest, offset);
+        let store = |to: &mut [MaybeUninit<u32>; CHUNK], v: __m256i| {
+            // SAFETY: `j + 8 ≤ len ≤ CHUNK`: within the array, written unaligned.
+            unsafe { _mm256_storeu_si256(to.as_mut_ptr().add(j).cast::<__m256i>(), v) }
+        };
+        store(&mut chunk.offsets, offset);
+        store(&mut chunk.wx, pair(xf));
+        store(&mut chunk.wy, pair(yf));
+    };
+    // SAFETY (the loads below): `first + j + 8 ≤ first + len` positions exist, read
+    // unaligned.
+    match positions {
+        Positions::Fixed(xf, yf) => {
+            for j in (0..len).step_by(LANES) {
+                let at = first + j;
+                let (x, y) = unsafe {
+                    (
+                        _mm256_loadu_si256(xf.as_ptr().add(at).cast::<__m256i>()),
+                        _mm256_loadu_si256(yf.as_ptr().add(at).cast::<__m256i>()),
+                    )
+                };
+                write(j, x, y);
+            }
+        }
+        Positions::Float(xs, ys, (last_x, last_y)) => {
+            let zero = _mm256_setzero_ps();
+            let (last_x, last_y) = (_mm256_set1_ps(last_x as f32), _mm256_set1_ps(last_y as f32));
+            for j in (0..len).step_by(LANES) {
+                let at = first + j;
+                let (x, y) = unsafe {
+                    (
+                        _mm256_loadu_ps(xs.as_ptr().add(at)),
+                        _mm256_loadu_ps(ys.as_ptr().add(at)),
+                    )
+                };
+                // The comparisons of `positions_inside` (false for NaN).
+                let ok = _mm256_and_ps(
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(x, zero),
+                        _mm256_cmp_ps::<_CMP_LT_OQ>(x, last_x),
+                    ),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(y, zero),
+                        _mm256_cmp_ps::<_CMP_LT_OQ>(y, last_y),
+                    ),
+                );
+                inside = _mm256_and_si256(inside, _mm256_castps_si256(ok));
+                write(j, to_fixed8(x), to_fixed8(y));
+            }
+        }
+        Positions::OpenCv(xy, frac, (last_x, last_y)) => {
+            const SHIFT: i32 = (WEIGHT_BITS - crate::maps::FIXED_BITS) as i32;
+            let five = _mm256_set1_epi32(31);
+            // `0 ≤ v < last` in signed 32-bit lanes (`last` is below 2²⁰).
+            let below = |v: __m256i, last: __m256i| {
+                _mm256_and_si256(
+                    _mm256_cmpgt_epi32(v, _mm256_set1_epi32(-1)),
+                    _mm256_cmpgt_epi32(last, v),
+                )
+            };
+            let (last_x, last_y) = (
+                _mm256_set1_epi32(last_x as i32),
+                _mm256_set1_epi32(last_y as i32),
+            );
+            for j in (0..len).step_by(LANES) {
+                let at = first + j;
+                // Eight (x, y) pairs and eight fractions.
+                let (pairs, f) = unsafe {
+                    (
+                        _mm256_loadu_si256(xy.as_ptr().add(2 * at).cast::<__m256i>()),
+                        _mm256_cvtepu16_epi32(_mm_loadu_si128(frac.as_ptr().add(at).cast())),
+                    )
+                };
+                // The integer parts, sign-extended from the low and the high 16 bits.
+                let ix = _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(pairs));
+                let iy = _mm256_srai_epi32::<16>(pairs);
+                let ok = _mm256_and_si256(below(ix, last_x), below(iy, last_y));
+                inside = _mm256_and_si256(inside, ok);
+                let fx = _mm256_slli_epi32::<SHIFT>(_mm256_and_si256(f, five));
+                let fy =
+                    _mm256_slli_epi32::<SHIFT>(_mm256_and_si256(_mm256_srli_epi32::<5>(f), five));
+                write(
+                    j,
+                    _mm256_or_si256(_mm256_slli_epi32::<{ WEIGHT_BITS as i32 }>(ix), fx),
+                    _mm256_or_si256(_mm256_slli_epi32::<{ WEIGHT_BITS as i32 }>(iy), fy),
+                );
+            }
+        }
+    }
+    if _mm256_movemask_epi8(inside) != -1 {
+        return None;
+    }
+    let mut lanes = [0u32; LANES];
+    // SAFETY: `lanes` is 32 bytes, written unaligned.
+    unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast::<__m256i>(), largest) };
+    lanes.into_iter().max()
+}
+
+/// `super::to_fixed` of eight positions in `[0, FAST_PATH_LIMIT)` (others give values
+/// that the caller does not use): `t = v·2¹¹` is exact, its truncation is its floor, and
+/// an odd integer `t` is the tie that rounds down to even (`super::to_fixed_f32`).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn to_fixed8(v: __m256) -> __m256i {
+    let t = _mm256_mul_ps(v, _mm256_set1_ps(WEIGHT_ONE as f32));
+    let k = _mm256_cvttps_epi32(t);
+    let integer = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_EQ_OQ>(_mm256_cvtepi32_ps(k), t));
+    let odd = _mm256_and_si256(k, _mm256_set1_epi32(1));
+    _mm256_sub_epi32(k, _mm256_and_si256(integer, odd))
 }
 
 /// A shuffle index that gives a zero byte.
@@ -214,45 +456,67 @@ const fn gather(k: i8) -> Shuffle {
     out[16 + 4 * k as usize + 2] = 1;
     out
 }
+/// The first two bytes of each 32-bit lane zero-extended to its two 16-bit halves (a
+/// gathered gray pixel's left and right neighbours).
+const WIDEN1: Shuffle = {
+    let mut out = [ZERO; 32];
+    let mut j = 0;
+    while j < 32 {
+        out[j] = (j % 16 / 4 * 4 + j % 4 / 2) as i8;
+        out[j + 1] = ZERO;
+        j += 2;
+    }
+    out
+};
+
 /// [`gather`] for pixels 0-3.
 const GATHER: [Shuffle; 4] = [gather(0), gather(1), gather(2), gather(3)];
 
-/// Blends eight pixels at fixed-point positions `(xf, yf)` whose top-left neighbours are at
-/// offsets `at` (see [`run`]). For one or three channels the result holds pixels 0-3
-/// packed in bytes 0..4·C and pixels 4-7 in bytes 16..16 + 4·C; for four, pixel k in bytes
-/// 4k..4k + 4. One channel takes the arithmetic of `u8::blend` (exact, rounded once, in
-/// 32-bit products), three and four that of `sse2::blend4`, as one pixel at a time does.
+/// Blends eight pixels whose top-left neighbours are at offsets `at`, with weights `wx`
+/// and `wy` (each pixel's (2¹¹ − w, w) pair, see [`prepare`]). For one or three channels
+/// the result holds pixels 0-3 packed in bytes 0..4·C and pixels 4-7 in bytes 16..16 +
+/// 4·C; for four, pixel k in bytes 4k..4k + 4. One channel takes the arithmetic of
+/// `u8::blend` (exact, rounded once, in 32-bit products), three and four that of
+/// `sse2::blend4`, as one pixel at a time does.
 ///
 /// # Safety
 /// The CPU must have AVX2, and `data` must hold `READ_BYTES` bytes at every offset of `at`
-/// and a stride below it. The blends are right when the offsets are those of the positions
-/// and the positions have their four neighbours inside the image.
+/// and a stride below it. The blends are right when the offsets and weights are those of
+/// the positions and the positions have their four neighbours inside the image.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend8<const C: usize>(
+unsafe fn blend8<const C: usize, const GATHER: bool>(
     data: &[u8],
     stride: usize,
     at: &[u32; LANES],
-    xf: &[u32; LANES],
-    yf: &[u32; LANES],
+    wx: &[u32; LANES],
+    wy: &[u32; LANES],
 ) -> __m256i {
-    // SAFETY (every intrinsic below): AVX2 is enabled for this function; the loads go
-    // through `loadu` of arrays of 32 bytes.
-    let x = _mm256_loadu_si256(xf.as_ptr().cast::<__m256i>());
-    let y = _mm256_loadu_si256(yf.as_ptr().cast::<__m256i>());
-    let fraction = _mm256_set1_epi32((WEIGHT_ONE - 1) as i32);
-    let (wx, wy) = (_mm256_and_si256(x, fraction), _mm256_and_si256(y, fraction));
-    let one = _mm256_set1_epi32(WEIGHT_ONE as i32);
-    // (2¹¹ − w, w) as the 16-bit pair of each 32-bit lane, for `pmaddwd`.
-    let pair = |w| _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(one, w));
-    let (wy_left, wy_right) = (_mm256_sub_epi32(one, wy), wy);
-    let (wx, wy) = (pair(wx), pair(wy));
+    // SAFETY: the loads go through `loadu` of arrays of 32 bytes.
+    let (wx, wy) = unsafe {
+        (
+            _mm256_loadu_si256(wx.as_ptr().cast::<__m256i>()),
+            _mm256_loadu_si256(wy.as_ptr().cast::<__m256i>()),
+        )
+    };
     // SAFETY: the caller guarantees the reads at each offset and a stride below it.
     let row = |at: usize| unsafe { _mm_loadu_si128(data.as_ptr().add(at).cast::<__m128i>()) };
     if C == 1 {
-        return gray8(row, at, stride, wx, (wy_left, wy_right));
+        // 2¹¹ − wy and wy in 32-bit lanes, from the pair.
+        let low = _mm256_and_si256(wy, _mm256_set1_epi32(0xffff));
+        let wy = (low, _mm256_srli_epi32::<16>(wy));
+        // SAFETY: AVX2 is enabled here, as `gray8` and `gray8_gathered` need; the reads
+        // are the caller's.
+        return unsafe {
+            if GATHER {
+                gray8_gathered(data, at, stride, wx, wy)
+            } else {
+                gray8(row, at, stride, wx, wy)
+            }
+        };
     }
-    colour8::<C>(row, at, stride, wx, wy)
+    // SAFETY: as for `gray8`.
+    unsafe { colour8::<C>(row, at, stride, wx, wy) }
 }
 
 /// [`blend8`] for one channel, from `row(offset)`, the 16 bytes at `offset` (a pixel's
@@ -285,8 +549,55 @@ unsafe fn gray8(
             _mm256_or_si256(two(2), two(3)),
         )
     };
-    let upper = _mm256_madd_epi16(pairs(0), wx);
-    let lower = _mm256_madd_epi16(pairs(stride), wx);
+    gray_pairs8((pairs(0), pairs(stride)), wx, (wy_left, wy_right))
+}
+
+/// [`gray8`] with each pixel's two rows gathered: four bytes at every offset and a stride
+/// below it, whose first two are the pixel's left and right neighbours.
+///
+/// # Safety
+/// The CPU must have AVX2, and `data` must hold four bytes at every offset of `at` and a
+/// stride below it (below 2³¹, as `blend_run` checks).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn gray8_gathered(
+    data: &[u8],
+    at: &[u32; LANES],
+    stride: usize,
+    wx: __m256i,
+    wy: (__m256i, __m256i),
+) -> __m256i {
+    // SAFETY: `at` is 32 bytes, read unaligned; the gathers read four bytes at each
+    // offset (below 2³¹, so positive as `i32`) from the image and from a stride below it.
+    let rows = unsafe {
+        let offsets = _mm256_loadu_si256(at.as_ptr().cast::<__m256i>());
+        let top = data.as_ptr();
+        (
+            _mm256_i32gather_epi32::<1>(top.cast::<i32>(), offsets),
+            _mm256_i32gather_epi32::<1>(top.add(stride).cast::<i32>(), offsets),
+        )
+    };
+    let widen = load(&WIDEN1);
+    let pairs = (
+        _mm256_shuffle_epi8(rows.0, widen),
+        _mm256_shuffle_epi8(rows.1, widen),
+    );
+    gray_pairs8(pairs, wx, wy)
+}
+
+/// The gray blend of eight pixels from their (left, right) 16-bit pairs, pixel k in lane k,
+/// of the top and bottom rows: `u8::blend`'s arithmetic (the horizontal lerps exact, below
+/// 2¹⁹; the vertical one in 32-bit products, below 2³⁰; rounded once), packed as
+/// [`blend8`] says.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn gray_pairs8(
+    (top, bottom): (__m256i, __m256i),
+    wx: __m256i,
+    (wy_left, wy_right): (__m256i, __m256i),
+) -> __m256i {
+    let upper = _mm256_madd_epi16(top, wx);
+    let lower = _mm256_madd_epi16(bottom, wx);
     let sum = _mm256_add_epi32(
         _mm256_mullo_epi32(upper, wy_left),
         _mm256_mullo_epi32(lower, wy_right),
@@ -409,6 +720,30 @@ mod tests {
         }
     }
 
+    /// [`blend_run`], with both forms of the gray blend (rows loaded, and gathered)
+    /// required to agree to the byte and on how many they took.
+    fn blend_both<const C: usize>(
+        data: &[u8],
+        stride: usize,
+        positions: Positions<'_>,
+        out: &mut [u8],
+    ) -> usize {
+        let done = blend_run::<C>(data, stride, positions, out);
+        if C == 1 {
+            let mut other = out.to_vec();
+            // SAFETY: the tests run only where AVX2 is available.
+            let (loaded, gathered) = unsafe {
+                (
+                    run::<1, false>(data, stride, positions, out),
+                    run::<1, true>(data, stride, positions, &mut other),
+                )
+            };
+            assert_eq!((loaded, gathered), (done, done), "how many");
+            assert_eq!(out, &other[..], "gathered against loaded");
+        }
+        done
+    }
+
     /// Eight at a time are the SSE2 blend's bytes, one at a time, wherever `blend8` takes
     /// them; it declines the groups whose reads would pass the end of the image.
     fn matches_one_at_a_time<const C: usize>() {
@@ -427,7 +762,7 @@ mod tests {
                 yf[k] = (rng.next() % ((h as u64 - 1) << WEIGHT_BITS)) as u32;
             }
             let mut out = [0u8; 32];
-            if blend_run::<C>(&data, stride, &xf, &yf, &mut out) == 0 {
+            if blend_both::<C>(&data, stride, Positions::Fixed(&xf, &yf), &mut out) == 0 {
                 declined += 1;
                 let largest = (0..LANES)
                     .map(|k| {
@@ -481,6 +816,83 @@ mod tests {
         matches_one_at_a_time::<4>();
     }
 
+    /// Float positions and OpenCV's entries blend as their fixed-point positions do
+    /// (converted as `super::fixed_positions` and `super::opencv_to_fixed` convert them);
+    /// a chunk with one position outside is not blended, and the chunks before it are.
+    fn converts_as_the_fixed_point_path<const C: usize>() {
+        let mut rng = Rng(0x0bad_cafe_1234_5678 ^ C as u64);
+        let (w, h) = (41usize, 29usize);
+        let stride = w * C + 5;
+        // A row more than the image, so that no read passes its end.
+        let data: Vec<u8> = (0..stride * (h + 1)).map(|_| rng.next() as u8).collect();
+        let last = ((w - 1) as u32, (h - 1) as u32);
+        let n = 2 * CHUNK + 3 * LANES;
+        for round in 0..40 {
+            // Positions over the image, a third of them on integers and half-integers
+            // (the fixed-point conversion's ties).
+            let coordinate = |rng: &mut Rng, last: u32| {
+                let v = (rng.next() % (u64::from(last) << 11)) as f32 / 2048.0;
+                if rng.next().is_multiple_of(3) {
+                    (v * 2.0).floor() * 0.5
+                } else {
+                    v
+                }
+            };
+            let xs: Vec<f32> = (0..n).map(|_| coordinate(&mut rng, last.0)).collect();
+            let ys: Vec<f32> = (0..n).map(|_| coordinate(&mut rng, last.1)).collect();
+            let (mut xf, mut yf) = (vec![0u32; n], vec![0u32; n]);
+            crate::remap::fixed_positions(&xs, &mut xf);
+            crate::remap::fixed_positions(&ys, &mut yf);
+            let mut want = vec![0u8; n * C];
+            let full = blend_both::<C>(&data, stride, Positions::Fixed(&xf, &yf), &mut want);
+            let mut got = vec![0u8; n * C];
+            let done = blend_both::<C>(&data, stride, Positions::Float(&xs, &ys, last), &mut got);
+            assert_eq!(full, n / LANES * LANES);
+            assert_eq!(
+                (done, &got[..done * C]),
+                (full, &want[..full * C]),
+                "floats"
+            );
+            // OpenCV's entries: integer pairs and 1/32 fractions.
+            let xy: Vec<i16> = (0..n)
+                .flat_map(|_| [rng.next() % last.0 as u64, rng.next() % last.1 as u64])
+                .map(|v| v as i16)
+                .collect();
+            let frac: Vec<u16> = (0..n).map(|_| (rng.next() % 1024) as u16).collect();
+            let inside = crate::remap::opencv_to_fixed(&xy, &frac, (&mut xf, &mut yf), last);
+            assert!(inside);
+            let full = blend_both::<C>(&data, stride, Positions::Fixed(&xf, &yf), &mut want);
+            let cv = Positions::OpenCv(&xy, &frac, last);
+            let done = blend_both::<C>(&data, stride, cv, &mut got);
+            assert_eq!(
+                (done, &got[..done * C]),
+                (full, &want[..full * C]),
+                "entries"
+            );
+            // One position outside in the second chunk: the first chunk only.
+            let (mut xs, mut xy) = (xs, xy);
+            let at = CHUNK + (round % CHUNK);
+            xs[at] = [f32::NAN, -0.25, last.0 as f32, f32::INFINITY][round % 4];
+            xy[2 * at + round % 2] = [-1, i16::MIN, i16::MAX, last.0.max(last.1) as i16][round % 4];
+            let done = blend_both::<C>(&data, stride, Positions::Float(&xs, &ys, last), &mut got);
+            assert_eq!(done, CHUNK, "a float outside, round {round}");
+            let cv = Positions::OpenCv(&xy, &frac, last);
+            let done = blend_both::<C>(&data, stride, cv, &mut got);
+            assert_eq!(done, CHUNK, "an entry outside, round {round}");
+        }
+    }
+
+    #[test]
+    fn float_positions_and_opencv_entries_blend_as_their_fixed_point() {
+        if !available() {
+            eprintln!("no AVX2 on this CPU: skipped");
+            return;
+        }
+        converts_as_the_fixed_point_path::<1>();
+        converts_as_the_fixed_point_path::<3>();
+        converts_as_the_fixed_point_path::<4>();
+    }
+
     #[test]
     fn reads_past_the_image_are_declined() {
         if !available() {
@@ -495,21 +907,39 @@ mod tests {
         );
         let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
         let mut out = [0u8; 32];
-        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out), 0);
+        assert_eq!(
+            blend_run::<3>(&data, w * 3, Positions::Fixed(&xf, &yf), &mut out),
+            0
+        );
         assert_eq!(out, [0u8; 32]);
         // One pixel further up, they do.
         let yf = [last.1 - WEIGHT_ONE; LANES];
-        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out), LANES);
+        assert_eq!(
+            blend_run::<3>(&data, w * 3, Positions::Fixed(&xf, &yf), &mut out),
+            LANES
+        );
         assert!(out[..24].iter().all(|&v| v == 7));
         // Too short an output, or two channels: declined.
-        assert_eq!(blend_run::<3>(&data, w * 3, &xf, &yf, &mut out[..23]), 0);
-        assert_eq!(blend_run::<2>(&data, w * 3, &xf, &yf, &mut out), 0);
+        assert_eq!(
+            blend_run::<3>(&data, w * 3, Positions::Fixed(&xf, &yf), &mut out[..23]),
+            0
+        );
+        assert_eq!(
+            blend_run::<2>(&data, w * 3, Positions::Fixed(&xf, &yf), &mut out),
+            0
+        );
         // One channel needs eight bytes too: its last pixels go one at a time.
         let gray = vec![9u8; w * h];
         let (xf, yf) = ([last.0; LANES], [last.1; LANES]);
-        assert_eq!(blend_run::<1>(&gray, w, &xf, &yf, &mut out), 0);
+        assert_eq!(
+            blend_run::<1>(&gray, w, Positions::Fixed(&xf, &yf), &mut out),
+            0
+        );
         let yf = [last.1 - WEIGHT_ONE; LANES];
-        assert_eq!(blend_run::<1>(&gray, w, &xf, &yf, &mut out), LANES);
+        assert_eq!(
+            blend_run::<1>(&gray, w, Positions::Fixed(&xf, &yf), &mut out),
+            LANES
+        );
         assert!(out[..8].iter().all(|&v| v == 9));
     }
 }

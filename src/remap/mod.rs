@@ -74,6 +74,34 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
     ) -> usize {
         0
     }
+
+    /// [`Sample::blend_run`] from float positions `(xs, ys)`, converted as the fast path
+    /// converts them, as long as every position of a chunk has its four neighbours inside
+    /// `[0, last.0) × [0, last.1)` (`data`'s size less one; false for NaN): the run stops
+    /// before the first chunk with one that does not.
+    #[inline(always)]
+    fn blend_float_run<const C: usize>(
+        _data: &[Self],
+        _stride: usize,
+        (_xs, _ys): (&[f32], &[f32]),
+        _last: (u32, u32),
+        _out: &mut [Self],
+    ) -> usize {
+        0
+    }
+
+    /// [`Sample::blend_float_run`] from OpenCV's fixed-point entries (integer pairs `xy`,
+    /// fractions `frac`, `y·32 + x` in 1/32 px): inside when `0 ≤ int < last`.
+    #[inline(always)]
+    fn blend_opencv_run<const C: usize>(
+        _data: &[Self],
+        _stride: usize,
+        (_xy, _frac): (&[i16], &[u16]),
+        _last: (u32, u32),
+        _out: &mut [Self],
+    ) -> usize {
+        0
+    }
 }
 
 /// [`Sample::blend`] for each of the `C` channels of one pixel (see [`Sample::blend_pixel`]).
@@ -253,7 +281,33 @@ impl Sample for u8 {
         yf: &[u32],
         out: &mut [Self],
     ) -> usize {
-        avx2::blend_run::<C>(data, stride, xf, yf, out)
+        avx2::blend_run::<C>(data, stride, avx2::Positions::Fixed(xf, yf), out)
+    }
+
+    /// As [`Sample::blend_run`], converting the positions in the same registers.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[inline(always)]
+    fn blend_float_run<const C: usize>(
+        data: &[Self],
+        stride: usize,
+        (xs, ys): (&[f32], &[f32]),
+        last: (u32, u32),
+        out: &mut [Self],
+    ) -> usize {
+        avx2::blend_run::<C>(data, stride, avx2::Positions::Float(xs, ys, last), out)
+    }
+
+    /// As [`Sample::blend_run`], converting the entries in the same registers.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[inline(always)]
+    fn blend_opencv_run<const C: usize>(
+        data: &[Self],
+        stride: usize,
+        (xy, frac): (&[i16], &[u16]),
+        last: (u32, u32),
+        out: &mut [Self],
+    ) -> usize {
+        avx2::blend_run::<C>(data, stride, avx2::Positions::OpenCv(xy, frac, last), out)
     }
 }
 
@@ -643,6 +697,13 @@ pub(crate) trait SourcePositions {
     ) -> bool {
         false
     }
+
+    /// OpenCV's fixed-point entries (integer pairs, fractions) of destination pixels
+    /// `u0..u0 + len` of row `v`, for a source that holds them; `None` for the others.
+    #[inline(always)]
+    fn opencv_entries(&self, _v: usize, _u0: usize, _len: usize) -> Option<(&[i16], &[u16])> {
+        None
+    }
 }
 
 /// OpenCV's fixed-point map pair, rows `stride` pixels apart.
@@ -696,6 +757,11 @@ impl SourcePositions for FixedMap<'_> {
             *y = iy as f32 + (f >> 5) as f32 * SCALE;
         }
         (xs, ys)
+    }
+
+    #[inline(always)]
+    fn opencv_entries(&self, v: usize, u0: usize, len: usize) -> Option<(&[i16], &[u16])> {
+        Some(self.slices(v, u0, len))
     }
 
     /// The integer part and the 1/32 fraction shifted to 1/2048: exactly what [`to_fixed`]
@@ -817,30 +883,26 @@ fn rows<S: Sample, const C: usize>(
             for v in v0..(v0 + band).min(height) {
                 let start = v * stride + u0 * C;
                 let out = &mut dst.data[start..start + len * C];
-                if interpolation == Interpolation::Bilinear
-                    && positions.fixed_inside(v, u0, &mut xf[..len], &mut yf[..len], sampler.last)
-                {
-                    sampler.blend_fixed_segment::<C>((&xf[..len], &yf[..len]), out);
+                if interpolation == Interpolation::Bilinear {
+                    let buffers = (&mut xs, &mut ys, &mut xf, &mut yf);
+                    sampler.bilinear_segment::<C>(&mut positions, (v, u0), buffers, out);
                     continue;
                 }
                 let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
                 let pixels = out.chunks_exact_mut(C).zip(px).zip(py);
-                match interpolation {
-                    Interpolation::Bilinear => {
-                        if sampler.all_inside(px, py) {
-                            sampler.bilinear_inside::<C>((px, py), (&mut xf, &mut yf), out);
-                        } else {
-                            pixels.for_each(|((p, &x), &y)| sampler.bilinear::<C>(x, y, p))
-                        }
-                    }
-                    Interpolation::Nearest => {
-                        pixels.for_each(|((p, &x), &y)| sampler.nearest(x, y, p))
-                    }
-                }
+                pixels.for_each(|((p, &x), &y)| sampler.nearest(x, y, p));
             }
         }
     }
 }
+
+/// A segment's buffers of float and fixed-point positions (x, y).
+type Buffers<'b> = (
+    &'b mut [f32; SEGMENT],
+    &'b mut [f32; SEGMENT],
+    &'b mut [u32; SEGMENT],
+    &'b mut [u32; SEGMENT],
+);
 
 /// Reads source pixels with the border rule.
 struct Sampler<'a, S> {
@@ -905,6 +967,44 @@ impl<'a, S: Sample> Sampler<'a, S> {
         match self.pixel(xi, yi) {
             Some(p) => out.copy_from_slice(p),
             None => self.fill_border(out),
+        }
+    }
+
+    /// The bilinear samples of destination pixels `u0..` of row `v` into `out` (a segment
+    /// of at most [`SEGMENT`] pixels): as many as a type blends at a time straight from
+    /// the source's entries or positions (`Sample::blend_opencv_run`, `blend_float_run`),
+    /// the rest from fixed-point positions where all are inside, else one at a time.
+    #[inline(always)]
+    fn bilinear_segment<const C: usize>(
+        &self,
+        positions: &mut impl SourcePositions,
+        (v, u0): (usize, usize),
+        (xs, ys, xf, yf): Buffers<'_>,
+        out: &mut [S],
+    ) {
+        let (data, stride) = (self.src.data, self.src.stride);
+        let len = out.len() / C;
+        let mut done = 0;
+        if let Some(entries) = positions.opencv_entries(v, u0, len) {
+            done = S::blend_opencv_run::<C>(data, stride, entries, self.last, out);
+            let rest = len - done;
+            if rest == 0 {
+                return;
+            }
+            if positions.fixed_inside(v, u0 + done, &mut xf[..rest], &mut yf[..rest], self.last) {
+                return self
+                    .blend_fixed_segment::<C>((&xf[..rest], &yf[..rest]), &mut out[done * C..]);
+            }
+        }
+        let (u0, len, out) = (u0 + done, len - done, &mut out[done * C..]);
+        let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
+        let done = S::blend_float_run::<C>(data, stride, (px, py), self.last, out);
+        let (px, py, out) = (&px[done..], &py[done..], &mut out[done * C..]);
+        if self.all_inside(px, py) {
+            self.bilinear_inside::<C>((px, py), (xf, yf), out);
+        } else {
+            let pixels = out.chunks_exact_mut(C).zip(px).zip(py);
+            pixels.for_each(|((p, &x), &y)| self.bilinear::<C>(x, y, p));
         }
     }
 
