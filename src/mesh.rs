@@ -22,7 +22,8 @@
 use crate::error::{ensure_capacity, Error};
 use crate::maps::OutputCamera;
 use crate::remap::{
-    remap_with, Border, Computed, ImageMut, ImageRef, Interpolation, Sample, SEGMENT,
+    remap_with, Border, ImageMut, ImageRef, Interpolation, Lines, Positions, Sample,
+    SourcePositions, SEGMENT,
 };
 use crate::{Camera, ImageSize, Real};
 
@@ -231,22 +232,15 @@ impl SegmentVertices {
         }
     }
 
-    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the two vertex
-    /// rows around `v` are blended once per vertex column, then stepped along the row.
-    fn row_sources(
-        &mut self,
-        mesh: &Mesh<'_>,
-        v: usize,
-        u0: usize,
-        xs: &mut [f32],
-        ys: &mut [f32],
-    ) {
+    /// The lines of output pixels `u0..u0 + len` of row `v` into `starts` and `steps`:
+    /// the two vertex rows around `v` blended once per vertex column. Returns the first
+    /// vertex column and how many there are (one beyond the last block).
+    fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> (usize, usize) {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
         let scale = 1.0 / step as f32;
         let (row, fv) = (v >> m, (v & (step - 1)) as f32 * scale);
-        let (first_col, last_col) = (u0 >> m, (u0 + xs.len() - 1) >> m);
-        // The vertex columns of the segment, and one beyond its last block.
+        let (first_col, last_col) = (u0 >> m, (u0 + len.max(1) - 1) >> m);
         let columns = last_col + 2 - first_col;
         if self.key != Some((row, first_col)) {
             for (k, col) in (first_col..first_col + columns).enumerate() {
@@ -266,6 +260,22 @@ impl SegmentVertices {
                 ),
             );
         }
+        (first_col, columns)
+    }
+
+    /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the lines of
+    /// the row, stepped along it.
+    fn row_sources(
+        &mut self,
+        mesh: &Mesh<'_>,
+        v: usize,
+        u0: usize,
+        xs: &mut [f32],
+        ys: &mut [f32],
+    ) {
+        let m = mesh.grid().step_log2;
+        let step = 1usize << m;
+        let (first_col, _) = self.lines(mesh, v, u0, xs.len());
         let lines = |axis: usize| (&self.starts[axis][..], &self.steps[axis][..]);
         // Segments start on a block boundary (`SEGMENT` is a multiple of every step up to
         // 2^7); the common steps get blocks of a fixed length, which vectorize without
@@ -288,6 +298,60 @@ impl SegmentVertices {
             fill_block(&mut ys[range], at(1), u & (step - 1));
             u = block_end;
         }
+    }
+}
+
+/// A mesh's source positions for the remap loop, rows from `first` on.
+struct MeshRows<'a, 'm> {
+    mesh: &'a Mesh<'m>,
+    first: usize,
+    vertices: SegmentVertices,
+}
+
+impl SourcePositions for MeshRows<'_, '_> {
+    #[inline(always)]
+    fn segment<'a>(
+        &'a mut self,
+        v: usize,
+        u0: usize,
+        xs: &'a mut [f32],
+        ys: &'a mut [f32],
+    ) -> (&'a [f32], &'a [f32]) {
+        self.vertices
+            .row_sources(self.mesh, self.first + v, u0, xs, ys);
+        (xs, ys)
+    }
+
+    /// The row's lines, for blocks of eight pixels or more (each group of eight then lies
+    /// in one block).
+    #[inline(always)]
+    fn direct(
+        &mut self,
+        v: usize,
+        u0: usize,
+        len: usize,
+        last: (u32, u32),
+    ) -> Option<Positions<'_>> {
+        let step_log2 = self.mesh.grid().step_log2;
+        let offset = u0 & ((1 << step_log2) - 1);
+        if step_log2 < 3 || !offset.is_multiple_of(8) {
+            return None;
+        }
+        let (_, columns) = self.vertices.lines(self.mesh, self.first + v, u0, len);
+        let axis = |a: usize| {
+            (
+                &self.vertices.starts[a][..columns],
+                &self.vertices.steps[a][..columns],
+            )
+        };
+        Some(Positions::Lines(Lines {
+            x: axis(0),
+            y: axis(1),
+            step_log2,
+            offset,
+            len,
+            last,
+        }))
     }
 }
 
@@ -579,10 +643,11 @@ fn remap_mesh_rows<S: Sample>(
     border: Border<S>,
     band: usize,
 ) -> Result<(), Error> {
-    let mut vertices = SegmentVertices::new();
-    let positions = Computed(|v, u0, xs: &mut [f32], ys: &mut [f32]| {
-        vertices.row_sources(mesh, first + v, u0, xs, ys)
-    });
+    let positions = MeshRows {
+        mesh,
+        first,
+        vertices: SegmentVertices::new(),
+    };
     remap_with(src, dst, interpolation, border, band, positions)
 }
 
@@ -665,6 +730,87 @@ mod tests {
                     "step 2^{step_log2}, {threads} threads"
                 );
             }
+        }
+    }
+
+    /// `remap_mesh` (which blends eight pixels at a time from the mesh rows' lines where
+    /// it can) gives the bytes of `remap` through a dense map of the positions that
+    /// `row_sources` computes, inside the image and across its border.
+    #[cfg(feature = "std")]
+    #[test]
+    fn mesh_lines_blend_as_the_positions_they_stand_for() {
+        use crate::remap::{remap, Border, ImageMut, ImageRef, Interpolation};
+        let size = ImageSize::new(333, 97).unwrap();
+        let (w, h) = (size.width() as usize, size.height() as usize);
+        for (k1, channels, step_log2) in [
+            (-0.2, 1, 3),
+            (-0.2, 3, 4),
+            (0.12, 4, 3),
+            (0.12, 1, 5),
+            (-0.2, 3, 2),
+        ] {
+            let camera = Camera::from_hfov(75.0, size, 166.0, 48.0)
+                .unwrap()
+                .with_distortion(crate::Distortion {
+                    k1,
+                    p1: 0.002,
+                    ..crate::Distortion::NONE
+                })
+                .unwrap();
+            let grid = MeshGrid::new(size, step_log2).unwrap();
+            let mut table = vec![0i16; grid.table_len(MeshFormat::TiLdc)];
+            let output = OutputCamera::same_as(&camera);
+            camera
+                .mesh_ti_ldc(&output, size, step_log2, &mut table)
+                .unwrap();
+            let mesh = Mesh::TiLdc(grid, &table);
+            let (mut map_x, mut map_y) = (vec![0f32; w * h], vec![0f32; w * h]);
+            let mut vertices = SegmentVertices::new();
+            for v in 0..h {
+                for u0 in (0..w).step_by(SEGMENT) {
+                    let range = v * w + u0..v * w + (u0 + SEGMENT).min(w);
+                    let (xs, ys) = (&mut map_x[range.clone()], &mut map_y[range]);
+                    vertices.row_sources(&mesh, v, u0, xs, ys);
+                }
+            }
+            let outside = map_x
+                .iter()
+                .zip(&map_y)
+                .filter(|&(&x, &y)| {
+                    !(x >= 0.0 && y >= 0.0 && x < (w - 1) as f32 && y < (h - 1) as f32)
+                })
+                .count();
+            assert_eq!(outside > 0, k1 > 0.0, "k1 {k1}: {outside} outside");
+            let c = channels as usize;
+            let src_data: Vec<u8> = (0..w * h * c).map(|i| ((i * 37) ^ (i / 7)) as u8).collect();
+            let src = ImageRef {
+                data: &src_data,
+                width: size.width(),
+                height: size.height(),
+                stride: w * c,
+                channels,
+            };
+            let run = |by_mesh: bool| {
+                let mut out = vec![0u8; w * h * c];
+                let mut dst = ImageMut {
+                    data: &mut out,
+                    width: size.width(),
+                    height: size.height(),
+                    stride: w * c,
+                    channels,
+                };
+                let (i, b) = (Interpolation::Bilinear, Border::Constant(7));
+                if by_mesh {
+                    remap_mesh(&src, &mesh, &mut dst, i, b).unwrap();
+                } else {
+                    remap(&src, &map_x, &map_y, &mut dst, i, b).unwrap();
+                }
+                out
+            };
+            assert!(
+                run(true) == run(false),
+                "k1 {k1}, {channels} channels, step 2^{step_log2}"
+            );
         }
     }
 

@@ -27,7 +27,7 @@
 //! map in the L2 cache and 15-19 % at 1080p (`benches/README.md`, eighth session).
 
 use std::arch::x86_64::{
-    __m128i, __m256, __m256i, _mm256_add_epi32, _mm256_and_ps, _mm256_and_si256,
+    __m128i, __m256, __m256i, _mm256_add_epi32, _mm256_add_ps, _mm256_and_ps, _mm256_and_si256,
     _mm256_castps_si256, _mm256_castsi128_si256, _mm256_castsi256_si128, _mm256_cmp_ps,
     _mm256_cmpgt_epi32, _mm256_cvtepi32_ps, _mm256_cvtepu16_epi32, _mm256_cvttps_epi32,
     _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256, _mm256_loadu_ps,
@@ -42,7 +42,7 @@ use std::arch::x86_64::{
 
 use std::mem::MaybeUninit;
 
-use super::{WEIGHT_BITS, WEIGHT_ONE};
+use super::{Lines, Positions, WEIGHT_BITS, WEIGHT_ONE};
 
 /// Pixels per call.
 pub(super) const LANES: usize = 8;
@@ -63,33 +63,6 @@ const PREFETCH_AHEAD: usize = 64;
 #[inline]
 pub(super) fn available() -> bool {
     std::is_x86_feature_detected!("avx2")
-}
-
-/// Where the positions of a run come from, all in the fast path's fixed point in the end
-/// (1/2048 px, `super::to_fixed`'s values).
-#[derive(Clone, Copy)]
-pub(super) enum Positions<'a> {
-    /// Fixed-point positions, every one with its four neighbours inside the image.
-    Fixed(&'a [u32], &'a [u32]),
-    /// Float positions (a dense map's, or computed), converted as `to_fixed` converts
-    /// them; a chunk with one whose neighbours are not all inside `[0, last.0) × [0,
-    /// last.1)` (NaN included) is not blended.
-    Float(&'a [f32], &'a [f32], (u32, u32)),
-    /// OpenCV's fixed-point entries (integer pairs `xy`, fractions `y·32 + x` in 1/32 px),
-    /// converted as `super::opencv_to_fixed` converts them; a chunk with an integer part
-    /// outside `[0, last.0) × [0, last.1)` is not blended.
-    OpenCv(&'a [i16], &'a [u16], (u32, u32)),
-}
-
-impl Positions<'_> {
-    /// How many positions there are.
-    fn len(&self) -> usize {
-        match *self {
-            Positions::Fixed(xf, yf) => xf.len().min(yf.len()),
-            Positions::Float(xs, ys, _) => xs.len().min(ys.len()),
-            Positions::OpenCv(xy, frac, _) => (xy.len() / 2).min(frac.len()),
-        }
-    }
 }
 
 /// Blends the first pixels of a run at `positions` of an 8-bit image of `C` (1, 3 or 4)
@@ -152,6 +125,7 @@ struct Chunk {
 ///
 /// # Safety
 /// [`prepare`] must have written them.
+#[inline]
 unsafe fn written(values: &[MaybeUninit<u32>; CHUNK], len: usize) -> &[u32] {
     // SAFETY: `MaybeUninit<u32>` has `u32`'s layout, and the first `len ≤ CHUNK` are
     // initialized (the caller's guarantee).
@@ -319,6 +293,23 @@ unsafe fn prepare<const C: usize>(
         store(&mut chunk.wx, pair(xf));
         store(&mut chunk.wy, pair(yf));
     };
+    // Float positions to fixed point, and whether they are inside `[0, last.0) × [0,
+    // last.1)`: the comparisons of `positions_inside` (false for NaN).
+    let zero = _mm256_setzero_ps();
+    let bounds = |(x, y): (u32, u32)| (_mm256_set1_ps(x as f32), _mm256_set1_ps(y as f32));
+    let float = |x: __m256, y: __m256, (last_x, last_y): (__m256, __m256)| {
+        let ok = _mm256_and_ps(
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(x, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(x, last_x),
+            ),
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(y, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(y, last_y),
+            ),
+        );
+        (to_fixed8(x), to_fixed8(y), _mm256_castps_si256(ok))
+    };
     // SAFETY (the loads below): `first + j + 8 ≤ first + len` positions exist, read
     // unaligned.
     match positions {
@@ -334,9 +325,8 @@ unsafe fn prepare<const C: usize>(
                 write(j, x, y);
             }
         }
-        Positions::Float(xs, ys, (last_x, last_y)) => {
-            let zero = _mm256_setzero_ps();
-            let (last_x, last_y) = (_mm256_set1_ps(last_x as f32), _mm256_set1_ps(last_y as f32));
+        Positions::Float(xs, ys, last) => {
+            let last = bounds(last);
             for j in (0..len).step_by(LANES) {
                 let at = first + j;
                 let (x, y) = unsafe {
@@ -345,19 +335,34 @@ unsafe fn prepare<const C: usize>(
                         _mm256_loadu_ps(ys.as_ptr().add(at)),
                     )
                 };
-                // The comparisons of `positions_inside` (false for NaN).
-                let ok = _mm256_and_ps(
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GE_OQ>(x, zero),
-                        _mm256_cmp_ps::<_CMP_LT_OQ>(x, last_x),
-                    ),
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GE_OQ>(y, zero),
-                        _mm256_cmp_ps::<_CMP_LT_OQ>(y, last_y),
-                    ),
-                );
-                inside = _mm256_and_si256(inside, _mm256_castps_si256(ok));
-                write(j, to_fixed8(x), to_fixed8(y));
+                let (xf, yf, ok) = float(x, y, last);
+                inside = _mm256_and_si256(inside, ok);
+                write(j, xf, yf);
+            }
+        }
+        Positions::Lines(Lines {
+            x,
+            y,
+            step_log2,
+            offset,
+            last,
+            ..
+        }) => {
+            let last = bounds(last);
+            let step = (1usize << step_log2) - 1;
+            let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            // `start + step·t` of block `k`'s line, with `t` in `t0..t0 + 8`.
+            let line = |(starts, steps): (&[f32], &[f32]), k: usize, t: __m256| {
+                let (start, step) = (_mm256_set1_ps(starts[k]), _mm256_set1_ps(steps[k]));
+                _mm256_add_ps(start, _mm256_mul_ps(step, t))
+            };
+            for j in (0..len).step_by(LANES) {
+                let u = offset + first + j;
+                let (k, t0) = (u >> step_log2, u & step);
+                let t = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(t0 as i32), lanes));
+                let (xf, yf, ok) = float(line(x, k, t), line(y, k, t), last);
+                inside = _mm256_and_si256(inside, ok);
+                write(j, xf, yf);
             }
         }
         Positions::OpenCv(xy, frac, (last_x, last_y)) => {

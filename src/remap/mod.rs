@@ -13,6 +13,7 @@ use crate::Real;
 mod avx2;
 #[cfg(feature = "std")]
 mod parallel;
+mod runs;
 #[cfg(all(
     any(target_arch = "x86", target_arch = "x86_64"),
     target_feature = "sse2"
@@ -22,6 +23,7 @@ mod sse2;
 pub(crate) use parallel::in_bands;
 #[cfg(feature = "std")]
 pub use parallel::{remap_fixed_parallel, remap_from_parallel, remap_parallel};
+pub(crate) use runs::{Lines, Positions};
 
 mod sealed {
     pub trait Sealed {}
@@ -75,32 +77,19 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
         0
     }
 
-    /// [`Sample::blend_run`] from float positions `(xs, ys)`, converted as the fast path
-    /// converts them, as long as every position of a chunk has its four neighbours inside
-    /// `[0, last.0) × [0, last.1)` (`data`'s size less one; false for NaN): the run stops
-    /// before the first chunk with one that does not.
+    /// The samples as bytes, where they are bytes (`u8`): the vectorized blends read
+    /// and write those. `None` for the other types.
+    #[doc(hidden)]
     #[inline(always)]
-    fn blend_float_run<const C: usize>(
-        _data: &[Self],
-        _stride: usize,
-        (_xs, _ys): (&[f32], &[f32]),
-        _last: (u32, u32),
-        _out: &mut [Self],
-    ) -> usize {
-        0
+    fn as_bytes(_data: &[Self]) -> Option<&[u8]> {
+        None
     }
 
-    /// [`Sample::blend_float_run`] from OpenCV's fixed-point entries (integer pairs `xy`,
-    /// fractions `frac`, `y·32 + x` in 1/32 px): inside when `0 ≤ int < last`.
+    /// [`Sample::as_bytes`] for the destination.
+    #[doc(hidden)]
     #[inline(always)]
-    fn blend_opencv_run<const C: usize>(
-        _data: &[Self],
-        _stride: usize,
-        (_xy, _frac): (&[i16], &[u16]),
-        _last: (u32, u32),
-        _out: &mut [Self],
-    ) -> usize {
-        0
+    fn as_bytes_mut(_data: &mut [Self]) -> Option<&mut [u8]> {
+        None
     }
 }
 
@@ -281,33 +270,17 @@ impl Sample for u8 {
         yf: &[u32],
         out: &mut [Self],
     ) -> usize {
-        avx2::blend_run::<C>(data, stride, avx2::Positions::Fixed(xf, yf), out)
+        avx2::blend_run::<C>(data, stride, Positions::Fixed(xf, yf), out)
     }
 
-    /// As [`Sample::blend_run`], converting the positions in the same registers.
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
     #[inline(always)]
-    fn blend_float_run<const C: usize>(
-        data: &[Self],
-        stride: usize,
-        (xs, ys): (&[f32], &[f32]),
-        last: (u32, u32),
-        out: &mut [Self],
-    ) -> usize {
-        avx2::blend_run::<C>(data, stride, avx2::Positions::Float(xs, ys, last), out)
+    fn as_bytes(data: &[Self]) -> Option<&[u8]> {
+        Some(data)
     }
 
-    /// As [`Sample::blend_run`], converting the entries in the same registers.
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
     #[inline(always)]
-    fn blend_opencv_run<const C: usize>(
-        data: &[Self],
-        stride: usize,
-        (xy, frac): (&[i16], &[u16]),
-        last: (u32, u32),
-        out: &mut [Self],
-    ) -> usize {
-        avx2::blend_run::<C>(data, stride, avx2::Positions::OpenCv(xy, frac, last), out)
+    fn as_bytes_mut(data: &mut [Self]) -> Option<&mut [u8]> {
+        Some(data)
     }
 }
 
@@ -698,10 +671,18 @@ pub(crate) trait SourcePositions {
         false
     }
 
-    /// OpenCV's fixed-point entries (integer pairs, fractions) of destination pixels
-    /// `u0..u0 + len` of row `v`, for a source that holds them; `None` for the others.
+    /// The positions of destination pixels `u0..u0 + len` of row `v` in the form the
+    /// vectorized blends take straight (OpenCV's entries, a dense map's slices, a mesh
+    /// row's lines), checked there against `last` (see [`Positions`]); `None` for a
+    /// source without one.
     #[inline(always)]
-    fn opencv_entries(&self, _v: usize, _u0: usize, _len: usize) -> Option<(&[i16], &[u16])> {
+    fn direct(
+        &mut self,
+        _v: usize,
+        _u0: usize,
+        _len: usize,
+        _last: (u32, u32),
+    ) -> Option<Positions<'_>> {
         None
     }
 }
@@ -760,8 +741,15 @@ impl SourcePositions for FixedMap<'_> {
     }
 
     #[inline(always)]
-    fn opencv_entries(&self, v: usize, u0: usize, len: usize) -> Option<(&[i16], &[u16])> {
-        Some(self.slices(v, u0, len))
+    fn direct(
+        &mut self,
+        v: usize,
+        u0: usize,
+        len: usize,
+        last: (u32, u32),
+    ) -> Option<Positions<'_>> {
+        let (pairs, fractions) = self.slices(v, u0, len);
+        Some(Positions::OpenCv(pairs, fractions, last))
     }
 
     /// The integer part and the 1/32 fraction shifted to 1/2048: exactly what [`to_fixed`]
@@ -802,22 +790,22 @@ impl SourcePositions for DenseMap<'_> {
         let range = start..start + xs.len();
         (&self.map_x[range.clone()], &self.map_y[range])
     }
-}
 
-/// Positions computed by `F(v, u0, xs, ys)` into the buffers.
-pub(crate) struct Computed<F>(pub F);
-
-impl<F: FnMut(usize, usize, &mut [f32], &mut [f32])> SourcePositions for Computed<F> {
     #[inline(always)]
-    fn segment<'a>(
-        &'a mut self,
+    fn direct(
+        &mut self,
         v: usize,
         u0: usize,
-        xs: &'a mut [f32],
-        ys: &'a mut [f32],
-    ) -> (&'a [f32], &'a [f32]) {
-        (self.0)(v, u0, xs, ys);
-        (xs, ys)
+        len: usize,
+        last: (u32, u32),
+    ) -> Option<Positions<'_>> {
+        let start = v * self.stride + u0;
+        let range = start..start + len;
+        Some(Positions::Float(
+            &self.map_x[range.clone()],
+            &self.map_y[range],
+            last,
+        ))
     }
 }
 
@@ -971,9 +959,9 @@ impl<'a, S: Sample> Sampler<'a, S> {
     }
 
     /// The bilinear samples of destination pixels `u0..` of row `v` into `out` (a segment
-    /// of at most [`SEGMENT`] pixels): as many as a type blends at a time straight from
-    /// the source's entries or positions (`Sample::blend_opencv_run`, `blend_float_run`),
-    /// the rest from fixed-point positions where all are inside, else one at a time.
+    /// of at most [`SEGMENT`] pixels): as many as the vectorized blends take straight from
+    /// the source's own form ([`SourcePositions::direct`]), the rest from fixed-point
+    /// positions where all are inside, else one at a time.
     #[inline(always)]
     fn bilinear_segment<const C: usize>(
         &self,
@@ -984,21 +972,19 @@ impl<'a, S: Sample> Sampler<'a, S> {
     ) {
         let (data, stride) = (self.src.data, self.src.stride);
         let len = out.len() / C;
-        let mut done = 0;
-        if let Some(entries) = positions.opencv_entries(v, u0, len) {
-            done = S::blend_opencv_run::<C>(data, stride, entries, self.last, out);
-            let rest = len - done;
-            if rest == 0 {
-                return;
-            }
-            if positions.fixed_inside(v, u0 + done, &mut xf[..rest], &mut yf[..rest], self.last) {
-                return self
-                    .blend_fixed_segment::<C>((&xf[..rest], &yf[..rest]), &mut out[done * C..]);
-            }
-        }
+        let done = match positions.direct(v, u0, len, self.last) {
+            Some(direct) => runs::blend_run::<S, C>(data, stride, direct, out),
+            None => 0,
+        };
         let (u0, len, out) = (u0 + done, len - done, &mut out[done * C..]);
+        if len == 0 {
+            return;
+        }
+        if positions.fixed_inside(v, u0, &mut xf[..len], &mut yf[..len], self.last) {
+            return self.blend_fixed_segment::<C>((&xf[..len], &yf[..len]), out);
+        }
         let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
-        let done = S::blend_float_run::<C>(data, stride, (px, py), self.last, out);
+        let done = runs::blend_run::<S, C>(data, stride, Positions::Float(px, py, self.last), out);
         let (px, py, out) = (&px[done..], &py[done..], &mut out[done * C..]);
         if self.all_inside(px, py) {
             self.bilinear_inside::<C>((px, py), (xf, yf), out);
