@@ -327,6 +327,8 @@ unsafe fn prepare<const C: usize>(
         }
         Positions::Float(xs, ys, last) => {
             let last = bounds(last);
+            prefetch(xs.as_ptr().wrapping_add(first), len * 4);
+            prefetch(ys.as_ptr().wrapping_add(first), len * 4);
             for j in (0..len).step_by(LANES) {
                 let at = first + j;
                 let (x, y) = unsafe {
@@ -411,6 +413,20 @@ unsafe fn prepare<const C: usize>(
     // SAFETY: `lanes` is 32 bytes, written unaligned.
     unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast::<__m256i>(), largest) };
     lanes.into_iter().max()
+}
+
+/// Asks for the cache lines of the `bytes` at `at` and of as many after them: a map's
+/// entries for the chunk about to be converted and for the next one. The loads of the
+/// conversion come between enough arithmetic that, without it, fewer of the map's misses
+/// were in flight at once than in a loop of loads alone.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn prefetch<T>(at: *const T, bytes: usize) {
+    let at = at.cast::<i8>();
+    for line in (0..2 * bytes).step_by(64) {
+        // A prefetch reads nothing and cannot fault, wherever it points.
+        _mm_prefetch::<_MM_HINT_T0>(at.wrapping_add(line));
+    }
 }
 
 /// `super::to_fixed` of eight positions in `[0, FAST_PATH_LIMIT)` (others give values
