@@ -381,6 +381,8 @@ unsafe fn prepare<const C: usize>(
                 _mm256_set1_epi32(last_x as i32),
                 _mm256_set1_epi32(last_y as i32),
             );
+            prefetch(xy.as_ptr().wrapping_add(2 * first), len * 4);
+            prefetch(frac.as_ptr().wrapping_add(first), len * 2);
             for j in (0..len).step_by(LANES) {
                 let at = first + j;
                 // Eight (x, y) pairs and eight fractions.
