@@ -211,13 +211,26 @@ const SEGMENT_COLUMNS: usize = SEGMENT + 2;
 struct SegmentVertices {
     /// `(vertex row, first vertex column)` of what is decoded, if anything.
     key: Option<(usize, usize)>,
-    /// The x and y of the vertices of the band's top and bottom rows.
+    /// The x and y of the vertices of the band's top row, and from there to the bottom
+    /// row's (`bottom − top`).
     top: [[f32; SEGMENT_COLUMNS]; 2],
-    bottom: [[f32; SEGMENT_COLUMNS]; 2],
+    rise: [[f32; SEGMENT_COLUMNS]; 2],
     /// For the row being filled, x and y: the position at each vertex column (blended
-    /// between the two vertex rows), and the step per pixel from it to the next.
+    /// between the two vertex rows), and (for `row_sources`) the step per pixel from it to
+    /// the next.
     starts: [[f32; SEGMENT_COLUMNS]; 2],
     steps: [[f32; SEGMENT_COLUMNS]; 2],
+}
+
+/// Where a row's lines lie in [`SegmentVertices`], and what made them.
+#[derive(Clone, Copy)]
+struct RowLines {
+    /// The first vertex column, and how many there are (one beyond the last block).
+    first_col: usize,
+    columns: usize,
+    /// The row's place between its vertex rows, and `2^-m`.
+    fv: f32,
+    scale: f32,
 }
 
 impl SegmentVertices {
@@ -226,16 +239,15 @@ impl SegmentVertices {
         SegmentVertices {
             key: None,
             top: zero,
-            bottom: zero,
+            rise: zero,
             starts: zero,
             steps: zero,
         }
     }
 
-    /// The lines of output pixels `u0..u0 + len` of row `v` into `starts` and `steps`:
-    /// the two vertex rows around `v` blended once per vertex column. Returns the first
-    /// vertex column and how many there are (one beyond the last block).
-    fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> (usize, usize) {
+    /// The lines of output pixels `u0..u0 + len` of row `v` into `starts`: the two vertex
+    /// rows around `v` blended once per vertex column.
+    fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> RowLines {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
         let scale = 1.0 / step as f32;
@@ -246,21 +258,39 @@ impl SegmentVertices {
             for (k, col) in (first_col..first_col + columns).enumerate() {
                 let (top, bottom) = (mesh.vertex(col, row), mesh.vertex(col, row + 1));
                 [self.top[0][k], self.top[1][k]] = [top.0, top.1];
-                [self.bottom[0][k], self.bottom[1][k]] = [bottom.0, bottom.1];
+                [self.rise[0][k], self.rise[1][k]] = [bottom.0 - top.0, bottom.1 - top.1];
             }
             self.key = Some((row, first_col));
         }
         for axis in 0..2 {
-            block_lines(
-                (&self.top[axis][..columns], &self.bottom[axis][..columns]),
-                (fv, scale),
-                (
-                    &mut self.starts[axis][..columns],
-                    &mut self.steps[axis][..columns],
-                ),
-            );
+            let (top, rise) = (&self.top[axis][..columns], &self.rise[axis][..columns]);
+            for ((s, &a), &d) in self.starts[axis][..columns].iter_mut().zip(top).zip(rise) {
+                *s = a + d * fv;
+            }
         }
-        (first_col, columns)
+        RowLines {
+            first_col,
+            columns,
+            fv,
+            scale,
+        }
+    }
+
+    /// The step per pixel of each block of a row's lines into `steps`: `(r − l)·scale`
+    /// of its two vertex columns' positions, worked out from the vertices again rather
+    /// than read back from `starts` (reading the values just stored, one element on,
+    /// stalled on the stores: a quarter of the time of the function that did it).
+    fn steps(&mut self, lines: RowLines) {
+        let RowLines {
+            columns, fv, scale, ..
+        } = lines;
+        for axis in 0..2 {
+            let (top, rise) = (&self.top[axis][..columns], &self.rise[axis][..columns]);
+            let blend = |k: usize| top[k] + rise[k] * fv;
+            for (k, d) in self.steps[axis][..columns - 1].iter_mut().enumerate() {
+                *d = (blend(k + 1) - blend(k)) * scale;
+            }
+        }
     }
 
     /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the lines of
@@ -275,7 +305,9 @@ impl SegmentVertices {
     ) {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
-        let (first_col, _) = self.lines(mesh, v, u0, xs.len());
+        let lines = self.lines(mesh, v, u0, xs.len());
+        self.steps(lines);
+        let first_col = lines.first_col;
         let lines = |axis: usize| (&self.starts[axis][..], &self.steps[axis][..]);
         // Segments start on a block boundary (`SEGMENT` is a multiple of every step up to
         // 2^7); the common steps get blocks of a fixed length, which vectorize without
@@ -337,47 +369,17 @@ impl SourcePositions for MeshRows<'_, '_> {
         if step_log2 < 3 || !offset.is_multiple_of(8) {
             return None;
         }
-        let (_, columns) = self.vertices.lines(self.mesh, self.first + v, u0, len);
-        let axis = |a: usize| {
-            (
-                &self.vertices.starts[a][..columns],
-                &self.vertices.steps[a][..columns],
-            )
-        };
+        let lines = self.vertices.lines(self.mesh, self.first + v, u0, len);
+        let starts = |a: usize| &self.vertices.starts[a][..lines.columns];
         Some(Positions::Lines(Lines {
-            x: axis(0),
-            y: axis(1),
+            x: starts(0),
+            y: starts(1),
+            scale: lines.scale,
             step_log2,
             offset,
             len,
             last,
         }))
-    }
-}
-
-/// One coordinate of a row's lines: at each vertex column, the blend of the top and
-/// bottom vertex rows at `fv` (`a + (c − a)·fv`), and the step per pixel to the next
-/// column (`(r − l)·scale`, the last left as it was).
-#[inline(always)]
-fn block_lines(
-    (top, bottom): (&[f32], &[f32]),
-    (fv, scale): (f32, f32),
-    (starts, steps): (&mut [f32], &mut [f32]),
-) {
-    let n = starts
-        .len()
-        .min(steps.len())
-        .min(top.len())
-        .min(bottom.len());
-    let (top, bottom) = (&top[..n], &bottom[..n]);
-    let blend = |k: usize| top[k] + (bottom[k] - top[k]) * fv;
-    for (k, s) in starts[..n].iter_mut().enumerate() {
-        *s = blend(k);
-    }
-    // From the vertices again, not from `starts`: reading back the values just stored,
-    // one element on, stalled on the stores (a quarter of this function's time).
-    for (k, d) in steps[..n - 1].iter_mut().enumerate() {
-        *d = (blend(k + 1) - blend(k)) * scale;
     }
 }
 
