@@ -972,10 +972,12 @@ impl<'a, S: Sample> Sampler<'a, S> {
     ) {
         let (data, stride) = (self.src.data, self.src.stride);
         let len = out.len() / C;
-        let done = match positions.direct(v, u0, len, self.last) {
-            Some(direct) => runs::blend_run::<S, C>(data, stride, direct, out),
-            None => 0,
-        };
+        let direct = positions.direct(v, u0, len, self.last);
+        // A source whose own form was declined declines as floats too (the same positions).
+        let tried = direct.is_some();
+        let done = direct.map_or(0, |direct| {
+            runs::blend_run::<S, C>(data, stride, direct, out)
+        });
         let (u0, len, out) = (u0 + done, len - done, &mut out[done * C..]);
         if len == 0 {
             return;
@@ -984,7 +986,12 @@ impl<'a, S: Sample> Sampler<'a, S> {
             return self.blend_fixed_segment::<C>((&xf[..len], &yf[..len]), out);
         }
         let (px, py) = positions.segment(v, u0, &mut xs[..len], &mut ys[..len]);
-        let done = runs::blend_run::<S, C>(data, stride, Positions::Float(px, py, self.last), out);
+        let done = match tried {
+            false => {
+                runs::blend_run::<S, C>(data, stride, Positions::Float(px, py, self.last), out)
+            }
+            true => 0,
+        };
         let (px, py, out) = (&px[done..], &py[done..], &mut out[done * C..]);
         if self.all_inside(px, py) {
             self.bilinear_inside::<C>((px, py), (xf, yf), out);
