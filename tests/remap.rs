@@ -691,3 +691,181 @@ fn fixed_maps_remap_as_the_float_positions_they_encode_for_every_sample_type() {
         }
     }
 }
+
+/// A map position for a `size`-pixel axis: mostly inside, some on integers and
+/// half-integers, some on the last pixel and just past it, some outside, NaN and infinite.
+fn any_position(rng: &mut SplitMix64, size: u32) -> f32 {
+    let unit = (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+    let last = (size - 1) as f32;
+    match rng.next_u64() % 20 {
+        0 => f32::NAN,
+        1 => [f32::INFINITY, f32::NEG_INFINITY, -0.0, f32::MAX][(rng.next_u64() % 4) as usize],
+        2 => last,
+        3 => last - 1.0 / 4096.0,
+        4 | 5 => (unit * (last + 1.0) * 2.0).floor() * 0.5,
+        6 | 7 => unit * (last + 6.0) - 3.0,
+        _ => unit * last,
+    }
+}
+
+/// A remap of a view into another, with the constant border's value.
+type RemapWith<'f, S> = &'f dyn Fn(&ImageRef<'_, S>, &mut ImageMut<'_, S>, S) -> Result<(), Error>;
+
+/// Remaps `src` (8-bit samples) through `map` as `u8` and as `u16` (the same values): the
+/// first takes the vectorized blends where the CPU has them, the second one pixel at a
+/// time; returns both outputs as 16-bit values.
+fn remap_both(
+    src: (&[u8], u32, u32, usize, u32),
+    map: RemapWith<'_, u8>,
+    map16: RemapWith<'_, u16>,
+    border: u8,
+) -> (Vec<u16>, Vec<u16>) {
+    let (data, w, h, stride, channels) = src;
+    let words: Vec<u16> = data.iter().map(|&v| u16::from(v)).collect();
+    let len = stride * (h as usize - 1) + (w * channels) as usize;
+    let (mut a, mut b) = (vec![0u8; len], vec![0u16; len]);
+    let src8 = ImageRef {
+        data,
+        width: w,
+        height: h,
+        stride,
+        channels,
+    };
+    let src16 = ImageRef {
+        data: &words,
+        width: w,
+        height: h,
+        stride,
+        channels,
+    };
+    let mut dst8 = ImageMut {
+        data: &mut a,
+        width: w,
+        height: h,
+        stride,
+        channels,
+    };
+    let mut dst16 = ImageMut {
+        data: &mut b,
+        width: w,
+        height: h,
+        stride,
+        channels,
+    };
+    map(&src8, &mut dst8, border).unwrap();
+    map16(&src16, &mut dst16, u16::from(border)).unwrap();
+    (a.iter().map(|&v| u16::from(v)).collect(), b)
+}
+
+proptest::proptest! {
+    #![proptest_config(support::config(300))]
+
+    /// 8-bit remaps, which blend eight pixels at a time straight from a float map, OpenCV's
+    /// fixed-point entries or a mesh's lines where the CPU has AVX2, give the bytes of the
+    /// same remap in 16 bits (one pixel at a time, the same fixed-point arithmetic) for
+    /// gray, and stay within one level of it for three and four channels (whose 8-bit blend
+    /// rounds its horizontal sums): through maps with positions anywhere, strided images,
+    /// both borders.
+    #[test]
+    fn vectorized_remaps_blend_as_one_pixel_at_a_time(
+        seed in proptest::prelude::any::<u64>(),
+        w in 1u32..300,
+        h in 2u32..24,
+        pad in 0usize..5,
+        channels in proptest::sample::select(vec![1u32, 3, 4]),
+        replicate in proptest::prelude::any::<bool>(),
+        step_log2 in 2u32..6,
+    ) {
+        use brown_conrady::mesh::{remap_mesh, Mesh, MeshFormat, MeshGrid};
+        use brown_conrady::remap::remap_fixed;
+        let mut rng = SplitMix64::new(seed);
+        let stride = (w * channels) as usize + pad;
+        let data: Vec<u8> = (0..stride * h as usize).map(|_| rng.next_u64() as u8).collect();
+        let n = (w * h) as usize;
+        // A third of the rows with every position inside (the vectorized blends' runs), a
+        // third inside but for some on the last pixel or just before it (which the
+        // blends must leave to the border path, or take), the others anywhere.
+        let kind: Vec<u64> = (0..h).map(|_| rng.next_u64() % 3).collect();
+        let inside = |rng: &mut SplitMix64, size: u32| {
+            (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * (size - 1) as f32
+        };
+        let mut map_x = Vec::with_capacity(n);
+        let mut map_y = Vec::with_capacity(n);
+        let (mut xy, mut frac) = (Vec::with_capacity(2 * n), Vec::with_capacity(n));
+        for &row_kind in &kind {
+            for _ in 0..w {
+                let edge = |rng: &mut SplitMix64, size: u32| {
+                    let last = (size - 1) as f32;
+                    match rng.next_u64() % 16 {
+                        0 => last,
+                        1 => last - 1.0 / 4096.0,
+                        2 => 0.0,
+                        _ => inside(rng, size),
+                    }
+                };
+                let (x, y) = match row_kind {
+                    0 => (inside(&mut rng, w), inside(&mut rng, h)),
+                    1 => (edge(&mut rng, w), edge(&mut rng, h)),
+                    _ => (any_position(&mut rng, w), any_position(&mut rng, h)),
+                };
+                map_x.push(x);
+                map_y.push(y);
+                // OpenCV's entries: the integer parts of the same, or anywhere near.
+                let entry = |v: f32, size: u32, rng: &mut SplitMix64| match v.is_finite() {
+                    true => v.floor().clamp(-3.0, size as f32 + 3.0) as i16,
+                    false => (rng.next_u64() % 8) as i16 - 4,
+                };
+                xy.extend([entry(x, w, &mut rng), entry(y, h, &mut rng)]);
+                frac.push(rng.next_u64() as u16);
+            }
+        }
+        // A mesh whose vertices (1/8 px from their own pixel) land mostly inside.
+        let size = ImageSize::new(w, h).unwrap();
+        let grid = MeshGrid::new(size, step_log2).unwrap();
+        let step = 1i64 << step_log2;
+        let row_len = grid.row_len(MeshFormat::TiLdc);
+        let mut table = vec![0i16; grid.table_len(MeshFormat::TiLdc)];
+        for (i, t) in table.iter_mut().enumerate() {
+            let (row, slot) = (i / row_len, i % row_len);
+            let (at, size) = match slot % 2 {
+                0 => ((slot / 2) as i64 * step, w),
+                _ => (row as i64 * step, h),
+            };
+            let target = match rng.next_u64() % 8 {
+                0 => (rng.next_u64() % (u64::from(size) + 8)) as f64 - 4.0,
+                _ => f64::from(inside(&mut rng, size)),
+            };
+            *t = ((target - at as f64) * 8.0).round().clamp(-32768.0, 32767.0) as i16;
+        }
+        let border8 = |b: u8| if replicate { Border::Replicate } else { Border::Constant(b) };
+        let border16 = |b: u16| if replicate { Border::Replicate } else { Border::Constant(b) };
+        let bilinear = Interpolation::Bilinear;
+        let src = (&data[..], w, h, stride, channels);
+        let mesh = Mesh::TiLdc(grid, &table);
+        let runs = [
+            ("float map", remap_both(
+                src,
+                &|s, d, b| remap(s, &map_x, &map_y, d, bilinear, border8(b)),
+                &|s, d, b| remap(s, &map_x, &map_y, d, bilinear, border16(b)),
+                7,
+            )),
+            ("fixed map", remap_both(
+                src,
+                &|s, d, b| remap_fixed(s, &xy, &frac, d, bilinear, border8(b)),
+                &|s, d, b| remap_fixed(s, &xy, &frac, d, bilinear, border16(b)),
+                7,
+            )),
+            ("mesh", remap_both(
+                src,
+                &|s, d, b| remap_mesh(s, &mesh, d, bilinear, border8(b)),
+                &|s, d, b| remap_mesh(s, &mesh, d, bilinear, border16(b)),
+                7,
+            )),
+        ];
+        for (name, (ours, one)) in runs {
+            let worst = ours.iter().zip(&one).map(|(&a, &b)| a.abs_diff(b)).max().unwrap_or(0);
+            let allowed = if channels == 1 { 0 } else { 1 };
+            proptest::prop_assert!(worst <= allowed, "{name}, {channels} channels: off by {worst}");
+        }
+    }
+}
