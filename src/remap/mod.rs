@@ -62,19 +62,20 @@ pub trait Sample: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug
 
     /// Blends the first pixels of a run at fixed-point positions `(xf, yf)` (1/2048 px,
     /// rounded as the fast path rounds) whose four neighbours are inside `data` (rows
-    /// `stride` samples apart)
-    /// into `out` (`C` samples each), where a type does better than one pixel at a time;
-    /// returns how many it blended (the rest take [`Sample::blend_pixel`]). Each comes out
-    /// exactly as [`Sample::blend_pixel`] would make it.
+    /// `stride` samples apart) into `out` (`C` samples each), where a type does better
+    /// than one pixel at a time: 8-bit samples on x86-64 with AVX2, eight at a time.
+    /// Returns how many it blended (0 for the others; the rest take
+    /// [`Sample::blend_pixel`]). Each comes out exactly as [`Sample::blend_pixel`] would
+    /// make it.
     #[inline(always)]
     fn blend_run<const C: usize>(
-        _data: &[Self],
-        _stride: usize,
-        _xf: &[u32],
-        _yf: &[u32],
-        _out: &mut [Self],
+        data: &[Self],
+        stride: usize,
+        xf: &[u32],
+        yf: &[u32],
+        out: &mut [Self],
     ) -> usize {
-        0
+        runs::blend_run::<Self, C>(data, stride, Positions::Fixed(xf, yf), out)
     }
 
     /// The samples as bytes, where they are bytes (`u8`): the vectorized blends read
@@ -256,21 +257,6 @@ impl Sample for u8 {
             }
         }
         blend_channels::<Self, C>(top, bottom, w, exact, out);
-    }
-
-    /// Eight pixels of one, three or four channels at a time in AVX2 registers where the
-    /// CPU has them (`avx2::blend8`: the same bytes as one pixel at a time), as long as
-    /// their reads stay inside the image.
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    #[inline(always)]
-    fn blend_run<const C: usize>(
-        data: &[Self],
-        stride: usize,
-        xf: &[u32],
-        yf: &[u32],
-        out: &mut [Self],
-    ) -> usize {
-        avx2::blend_run::<C>(data, stride, Positions::Fixed(xf, yf), out)
     }
 
     #[inline(always)]
