@@ -216,8 +216,7 @@ struct SegmentVertices {
     top: [[f32; SEGMENT_COLUMNS]; 2],
     rise: [[f32; SEGMENT_COLUMNS]; 2],
     /// For the row being filled, x and y: the position at each vertex column (blended
-    /// between the two vertex rows), and (for `row_sources`) the step per pixel from it to
-    /// the next.
+    /// between the two vertex rows), and the step per pixel from it to the next.
     starts: [[f32; SEGMENT_COLUMNS]; 2],
     steps: [[f32; SEGMENT_COLUMNS]; 2],
 }
@@ -245,8 +244,8 @@ impl SegmentVertices {
         }
     }
 
-    /// The lines of output pixels `u0..u0 + len` of row `v` into `starts`: the two vertex
-    /// rows around `v` blended once per vertex column.
+    /// The lines of output pixels `u0..u0 + len` of row `v` into `starts` and `steps`:
+    /// the two vertex rows around `v` blended once per vertex column.
     fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> RowLines {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
@@ -268,12 +267,14 @@ impl SegmentVertices {
                 *s = a + d * fv;
             }
         }
-        RowLines {
+        let lines = RowLines {
             first_col,
             columns,
             fv,
             scale,
-        }
+        };
+        self.steps(lines);
+        lines
     }
 
     /// The step per pixel of each block of a row's lines into `steps`: `(r − l)·scale`
@@ -305,9 +306,7 @@ impl SegmentVertices {
     ) {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
-        let lines = self.lines(mesh, v, u0, xs.len());
-        self.steps(lines);
-        let first_col = lines.first_col;
+        let first_col = self.lines(mesh, v, u0, xs.len()).first_col;
         let lines = |axis: usize| (&self.starts[axis][..], &self.steps[axis][..]);
         // Segments start on a block boundary (`SEGMENT` is a multiple of every step up to
         // 2^7); the common steps get blocks of a fixed length, which vectorize without
@@ -369,12 +368,19 @@ impl SourcePositions for MeshRows<'_, '_> {
         if step_log2 < 3 || !offset.is_multiple_of(8) {
             return None;
         }
-        let lines = self.vertices.lines(self.mesh, self.first + v, u0, len);
-        let starts = |a: usize| &self.vertices.starts[a][..lines.columns];
+        let columns = self
+            .vertices
+            .lines(self.mesh, self.first + v, u0, len)
+            .columns;
+        let axis = |a: usize| {
+            (
+                &self.vertices.starts[a][..columns],
+                &self.vertices.steps[a][..columns],
+            )
+        };
         Some(Positions::Lines(Lines {
-            x: starts(0),
-            y: starts(1),
-            scale: lines.scale,
+            x: axis(0),
+            y: axis(1),
             step_log2,
             offset,
             len,

@@ -36,8 +36,8 @@ use std::arch::x86_64::{
     _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
     _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8,
     _mm256_slli_epi32, _mm256_srai_epi32, _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
-    _mm256_sub_ps, _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64, _mm_storeu_si128, _CMP_EQ_OQ,
-    _CMP_GE_OQ, _CMP_LT_OQ, _MM_HINT_T0,
+    _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64, _mm_storeu_si128, _CMP_EQ_OQ, _CMP_GE_OQ,
+    _CMP_LT_OQ, _MM_HINT_T0,
 };
 
 use std::mem::MaybeUninit;
@@ -345,7 +345,6 @@ unsafe fn prepare<const C: usize>(
         Positions::Lines(Lines {
             x,
             y,
-            scale,
             step_log2,
             offset,
             last,
@@ -354,12 +353,9 @@ unsafe fn prepare<const C: usize>(
             let last = bounds(last);
             let step = (1usize << step_log2) - 1;
             let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-            let scale = _mm256_set1_ps(scale);
-            // `s + d·t` of block `k`'s line (`d = (s[k + 1] − s[k])·scale`), with `t` in
-            // `t0..t0 + 8`.
-            let line = |starts: &[f32], k: usize, t: __m256| {
-                let (start, end) = (_mm256_set1_ps(starts[k]), _mm256_set1_ps(starts[k + 1]));
-                let step = _mm256_mul_ps(_mm256_sub_ps(end, start), scale);
+            // `start + step·t` of block `k`'s line, with `t` in `t0..t0 + 8`.
+            let line = |(starts, steps): (&[f32], &[f32]), k: usize, t: __m256| {
+                let (start, step) = (_mm256_set1_ps(starts[k]), _mm256_set1_ps(steps[k]));
                 _mm256_add_ps(start, _mm256_mul_ps(step, t))
             };
             for j in (0..len).step_by(LANES) {

@@ -28,19 +28,16 @@ pub(crate) enum Positions<'a> {
 /// The positions of a run of `len` pixels that crosses blocks of `2^step_log2 ≥ 8` pixels
 /// and starts `offset` pixels into its first block (a multiple of eight): pixel `i` lies in
 /// block `k = (offset + i) >> step_log2`, `t = (offset + i) mod 2^step_log2` pixels into it,
-/// at `s[k] + d·t` with `d = (s[k + 1] − s[k])·scale`, from the positions `s` at the
-/// blocks' edges in x (`x`) and in y (`y`), in `f32` as written (each product rounded, then
-/// the sum: a mesh's `fill_block` with `steps`); then converted and checked as
+/// at `start[k] + step[k]·t` in x (`x`) and in y (`y`), in `f32` as written (the product
+/// rounded, then the sum: a mesh's `fill_block`); then converted and checked as
 /// [`Positions::Float`].
 #[derive(Clone, Copy)]
 #[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), allow(dead_code))]
 pub(crate) struct Lines<'a> {
-    /// The position at each block's left edge, and one past the last block, in x.
-    pub x: &'a [f32],
+    /// Per block, its first position and step per pixel, in x.
+    pub x: (&'a [f32], &'a [f32]),
     /// The same in y.
-    pub y: &'a [f32],
-    /// One over the blocks' length.
-    pub scale: f32,
+    pub y: (&'a [f32], &'a [f32]),
     pub step_log2: u32,
     pub offset: usize,
     pub len: usize,
