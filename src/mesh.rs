@@ -221,17 +221,6 @@ struct SegmentVertices {
     steps: [[f32; SEGMENT_COLUMNS]; 2],
 }
 
-/// Where a row's lines lie in [`SegmentVertices`], and what made them.
-#[derive(Clone, Copy)]
-struct RowLines {
-    /// The first vertex column, and how many there are (one beyond the last block).
-    first_col: usize,
-    columns: usize,
-    /// The row's place between its vertex rows, and `2^-m`.
-    fv: f32,
-    scale: f32,
-}
-
 impl SegmentVertices {
     fn new() -> Self {
         let zero = [[0.0; SEGMENT_COLUMNS]; 2];
@@ -245,8 +234,9 @@ impl SegmentVertices {
     }
 
     /// The lines of output pixels `u0..u0 + len` of row `v` into `starts` and `steps`:
-    /// the two vertex rows around `v` blended once per vertex column.
-    fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> RowLines {
+    /// the two vertex rows around `v` blended once per vertex column. Returns the first
+    /// vertex column and how many there are (one beyond the last block).
+    fn lines(&mut self, mesh: &Mesh<'_>, v: usize, u0: usize, len: usize) -> (usize, usize) {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
         let scale = 1.0 / step as f32;
@@ -263,35 +253,18 @@ impl SegmentVertices {
         }
         for axis in 0..2 {
             let (top, rise) = (&self.top[axis][..columns], &self.rise[axis][..columns]);
-            for ((s, &a), &d) in self.starts[axis][..columns].iter_mut().zip(top).zip(rise) {
-                *s = a + d * fv;
-            }
-        }
-        let lines = RowLines {
-            first_col,
-            columns,
-            fv,
-            scale,
-        };
-        self.steps(lines);
-        lines
-    }
-
-    /// The step per pixel of each block of a row's lines into `steps`: `(r − l)·scale`
-    /// of its two vertex columns' positions, worked out from the vertices again rather
-    /// than read back from `starts` (reading the values just stored, one element on,
-    /// stalled on the stores: a quarter of the time of the function that did it).
-    fn steps(&mut self, lines: RowLines) {
-        let RowLines {
-            columns, fv, scale, ..
-        } = lines;
-        for axis in 0..2 {
-            let (top, rise) = (&self.top[axis][..columns], &self.rise[axis][..columns]);
             let blend = |k: usize| top[k] + rise[k] * fv;
+            for (k, s) in self.starts[axis][..columns].iter_mut().enumerate() {
+                *s = blend(k);
+            }
+            // The steps `(r − l)·scale` from the vertices again rather than read back from
+            // `starts` (reading the values just stored, one element on, stalled on the
+            // stores: a quarter of the time of the function that did it).
             for (k, d) in self.steps[axis][..columns - 1].iter_mut().enumerate() {
                 *d = (blend(k + 1) - blend(k)) * scale;
             }
         }
+        (first_col, columns)
     }
 
     /// The source positions of output pixels `u0..u0 + xs.len()` of row `v`: the lines of
@@ -306,7 +279,7 @@ impl SegmentVertices {
     ) {
         let m = mesh.grid().step_log2;
         let step = 1usize << m;
-        let first_col = self.lines(mesh, v, u0, xs.len()).first_col;
+        let (first_col, _) = self.lines(mesh, v, u0, xs.len());
         let lines = |axis: usize| (&self.starts[axis][..], &self.steps[axis][..]);
         // Segments start on a block boundary (`SEGMENT` is a multiple of every step up to
         // 2^7); the common steps get blocks of a fixed length, which vectorize without
@@ -368,10 +341,7 @@ impl SourcePositions for MeshRows<'_, '_> {
         if step_log2 < 3 || !offset.is_multiple_of(8) {
             return None;
         }
-        let columns = self
-            .vertices
-            .lines(self.mesh, self.first + v, u0, len)
-            .columns;
+        let (_, columns) = self.vertices.lines(self.mesh, self.first + v, u0, len);
         let axis = |a: usize| {
             (
                 &self.vertices.starts[a][..columns],

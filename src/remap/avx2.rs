@@ -96,7 +96,7 @@ pub(super) fn blend_run<const C: usize>(
 /// not affected by Gather Data Sampling, or is but runs without its microcode mitigation
 /// (which makes every gather several times slower, on Intel's cores from Skylake to Tiger
 /// Lake). Read once; elsewhere, or where the kernel does not say, the blends load rows
-/// instead. One channel gathers its pixels' neighbours where this holds: 14-16 % less time
+/// instead. One channel gathers its pixels' neighbours where this holds: 13-16 % less time
 /// for a 1080p gray remap on this project's machine (`benches/README.md`); three and four
 /// channels were slower with gathers and always load.
 fn gathers_are_fast() -> bool {

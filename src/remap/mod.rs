@@ -946,8 +946,10 @@ impl<'a, S: Sample> Sampler<'a, S> {
 
     /// The bilinear samples of destination pixels `u0..` of row `v` into `out` (a segment
     /// of at most [`SEGMENT`] pixels): as many as the vectorized blends take straight from
-    /// the source's own form ([`SourcePositions::direct`]), the rest from fixed-point
-    /// positions where all are inside, else one at a time.
+    /// the source's own form ([`SourcePositions::direct`]), or else as floats; the rest
+    /// (all of them where there are no vectorized blends, and otherwise the pixels past
+    /// the image's last rows that the blends decline, which they would decline again) one
+    /// at a time, from fixed-point positions where all are inside.
     #[inline(always)]
     fn bilinear_segment<const C: usize>(
         &self,
@@ -1006,8 +1008,7 @@ impl<'a, S: Sample> Sampler<'a, S> {
         let len = xs.len().min(ys.len()).min(SEGMENT);
         fixed_positions(xs, &mut xf[..]);
         fixed_positions(ys, &mut yf[..]);
-        let done = S::blend_run::<C>(self.src.data, self.src.stride, &xf[..len], &yf[..len], out);
-        for (i, px) in out.chunks_exact_mut(C).take(len).enumerate().skip(done) {
+        for (i, px) in out.chunks_exact_mut(C).take(len).enumerate() {
             self.blend_fixed_at::<C>((xf[i], yf[i]), (xs[i], ys[i]), px);
         }
     }
@@ -1018,9 +1019,7 @@ impl<'a, S: Sample> Sampler<'a, S> {
     #[inline(always)]
     fn blend_fixed_segment<const C: usize>(&self, (xf, yf): (&[u32], &[u32]), out: &mut [S]) {
         const ONE: f32 = 1.0 / WEIGHT_ONE as f32;
-        let done = S::blend_run::<C>(self.src.data, self.src.stride, xf, yf, out);
-        let rest = out.chunks_exact_mut(C).zip(xf).zip(yf).skip(done);
-        for ((px, &x), &y) in rest {
+        for ((px, &x), &y) in out.chunks_exact_mut(C).zip(xf).zip(yf) {
             let exact = (
                 (x & (WEIGHT_ONE - 1)) as f32 * ONE,
                 (y & (WEIGHT_ONE - 1)) as f32 * ONE,
