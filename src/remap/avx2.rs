@@ -8,7 +8,11 @@
 //! `u8::blend`'s (exact, rounded once). Each pixel's two rows are read as sixteen bytes
 //! from its top-left and bottom-left neighbours (the right neighbours follow at `C`), or,
 //! for one channel where gathers are fast, gathered four bytes a pixel; the offsets are
-//! checked against the image before any is read.
+//! checked against the image before any is read. Where the CPU has AVX-VNNI (Intel from
+//! Alder Lake and Sapphire Rapids, AMD from Zen 5), the colour blends add each
+//! multiply-add's rounding term in the same instruction (`vpdpwssd`): the same bytes, and
+//! 5-11 % less time for a 1080p RGB or RGBA remap on this project's machine
+//! (`benches/README.md`, fourteenth session).
 //!
 //! The offsets and weights of up to 128 pixels are worked out first, in one vectorized
 //! pass straight from the positions as the caller has them (a float map's or a mesh's
@@ -28,11 +32,11 @@
 
 use std::arch::x86_64::{
     __m128i, __m256, __m256i, _mm256_add_epi32, _mm256_add_ps, _mm256_and_ps, _mm256_and_si256,
-    _mm256_castps_si256, _mm256_castsi128_si256, _mm256_castsi256_si128, _mm256_cmp_ps,
-    _mm256_cmpgt_epi32, _mm256_cvtepi32_ps, _mm256_cvtepu16_epi32, _mm256_cvttps_epi32,
-    _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256, _mm256_loadu_ps,
-    _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32, _mm256_movemask_epi8, _mm256_mul_ps,
-    _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
+    _mm256_blend_epi16, _mm256_castps_si256, _mm256_castsi128_si256, _mm256_castsi256_si128,
+    _mm256_cmp_ps, _mm256_cmpgt_epi32, _mm256_cvtepi32_ps, _mm256_cvtepu16_epi32,
+    _mm256_cvttps_epi32, _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256,
+    _mm256_loadu_ps, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32, _mm256_movemask_epi8,
+    _mm256_mul_ps, _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
     _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
     _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8,
     _mm256_slli_epi32, _mm256_srai_epi32, _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
@@ -80,16 +84,26 @@ pub(super) fn blend_run<const C: usize>(
     if !(C == 1 || C == 3 || C == 4) || !available() || i32::try_from(data.len()).is_err() {
         return 0;
     }
-    // SAFETY: AVX2 is available (checked above); `run` reads `data` only at offsets it
+    // SAFETY: AVX2 is available (checked above), and AVX-VNNI where it is asked for;
+    // `run` reads `data` only at offsets it
     // has checked against `data.len()`, the positions only within their slices, and
     // writes `out` only within its length.
+    // With AVX-VNNI, the colour blends use it ([`madd_add`]).
     unsafe {
         if C == 1 && gathers_are_fast() {
-            run::<C, true>(data, stride, positions, out)
+            run::<C, true, false>(data, stride, positions, out)
+        } else if C != 1 && dot_available() {
+            run::<C, false, true>(data, stride, positions, out)
         } else {
-            run::<C, false>(data, stride, positions, out)
+            run::<C, false, false>(data, stride, positions, out)
         }
     }
+}
+
+/// Whether this CPU has AVX-VNNI's 256-bit dot products (detected once by `std`).
+#[inline]
+fn dot_available() -> bool {
+    std::is_x86_feature_detected!("avxvnni")
 }
 
 /// Whether this machine's AVX2 gathers run at full speed: where Linux says the CPU is
@@ -136,12 +150,15 @@ unsafe fn written(values: &[MaybeUninit<u32>; CHUNK], len: usize) -> &[u32] {
 /// ([`prepare`]) and the chunk's largest offset checked against `data` once, then eight
 /// pixels at a time from them.
 ///
+/// `DOT` sums the colour blends with AVX-VNNI ([`madd_add`]); `GATHER` gathers the gray
+/// rows ([`gray8_gathered`]).
+///
 /// # Safety
-/// The CPU must have AVX2; any arguments are safe otherwise: every read of `data` is at
-/// an offset of the chunk, each checked against `data.len()` before the blends of its
-/// chunk.
+/// The CPU must have AVX2, and with `DOT` AVX-VNNI; any arguments are safe otherwise:
+/// every read of `data` is at an offset of the chunk, each checked against `data.len()`
+/// before the blends of its chunk.
 #[target_feature(enable = "avx2")]
-unsafe fn run<const C: usize, const GATHER: bool>(
+unsafe fn run<const C: usize, const GATHER: bool, const DOT: bool>(
     data: &[u8],
     stride: usize,
     positions: Positions<'_>,
@@ -209,7 +226,7 @@ unsafe fn run<const C: usize, const GATHER: bool>(
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
             // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
-            let result = unsafe { blend8::<C, GATHER>(data, stride, at, wx, wy) };
+            let result = unsafe { blend8::<C, GATHER, DOT>(data, stride, at, wx, wy) };
             // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
             // masked stores are microcoded and slow).
             let to = pixels.as_mut_ptr();
@@ -503,12 +520,12 @@ const GATHER: [Shuffle; 4] = [gather(0), gather(1), gather(2), gather(3)];
 /// `sse2::blend4`, as one pixel at a time does.
 ///
 /// # Safety
-/// The CPU must have AVX2, and `data` must hold `READ_BYTES` bytes at every offset of `at`
-/// and a stride below it. The blends are right when the offsets and weights are those of
+/// The CPU must have AVX2, and with `DOT` AVX-VNNI; `data` must hold `READ_BYTES` bytes at
+/// every offset of `at` and a stride below it. The blends are right when the offsets and weights are those of
 /// the positions and the positions have their four neighbours inside the image.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn blend8<const C: usize, const GATHER: bool>(
+unsafe fn blend8<const C: usize, const GATHER: bool, const DOT: bool>(
     data: &[u8],
     stride: usize,
     at: &[u32; LANES],
@@ -538,8 +555,8 @@ unsafe fn blend8<const C: usize, const GATHER: bool>(
             }
         };
     }
-    // SAFETY: as for `gray8`.
-    unsafe { colour8::<C>(row, at, stride, wx, wy) }
+    // SAFETY: as for `gray8`, and the caller's for `DOT`.
+    unsafe { colour8::<C, DOT>(row, at, stride, wx, wy) }
 }
 
 /// [`blend8`] for one channel, from `row(offset)`, the 16 bytes at `offset` (a pixel's
@@ -649,6 +666,34 @@ const fn spread(c: i8) -> Shuffle {
 const SPREAD3: Shuffle = spread(3);
 const SPREAD4: Shuffle = spread(4);
 
+/// `acc + pmaddwd(a, b)`: with `DOT`, in one AVX-VNNI `vpdpwssd`, which adds the pair
+/// products to the accumulator in the same step (the same lanes, since the sums here stay
+/// far from 2³¹, where the two would differ).
+///
+/// # Safety
+/// With `DOT`, the CPU must have AVX-VNNI ([`dot_available`]).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn madd_add<const DOT: bool>(acc: __m256i, a: __m256i, b: __m256i) -> __m256i {
+    if !DOT {
+        return _mm256_add_epi32(_mm256_madd_epi16(a, b), acc);
+    }
+    let mut acc = acc;
+    // SAFETY: the caller guarantees AVX-VNNI; the instruction reads and writes only these
+    // registers (no memory, stack or flags). Written out because the intrinsic would need
+    // `avxvnni` enabled on every function it is inlined through.
+    unsafe {
+        std::arch::asm!(
+            "{{vex}} vpdpwssd {acc}, {a}, {b}",
+            acc = inout(ymm_reg) acc,
+            a = in(ymm_reg) a,
+            b = in(ymm_reg) b,
+            options(pure, nomem, nostack, preserves_flags),
+        );
+    }
+    acc
+}
+
 /// A `pshufb` pattern as a register.
 #[inline]
 #[target_feature(enable = "avx2")]
@@ -665,16 +710,18 @@ fn load(indices: &Shuffle) -> __m256i {
 /// - their top rows (and, in another register, their bottom rows) are spread into 16-bit
 ///   (left, right) pairs per channel and take their horizontal weights in one `pmaddwd`,
 ///   rounded to 2⁷ steps;
-/// - each top and bottom are paired per channel for the vertical `pmaddwd`.
+/// - each top and bottom are paired per channel, in one word blend, for the vertical
+///   `pmaddwd`.
 ///
 /// `wx` and `wy` hold each pixel's (2¹¹ − w, w) pair. The result is laid out as
 /// [`blend8`] says.
 ///
 /// # Safety
-/// The CPU must have AVX2 (`row` is safe to call at `at[k]` and `at[k] + stride`).
+/// The CPU must have AVX2, and with `DOT` AVX-VNNI (`row` is safe to call at `at[k]` and
+/// `at[k] + stride`).
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn colour8<const C: usize>(
+unsafe fn colour8<const C: usize, const DOT: bool>(
     row: impl Fn(usize) -> __m128i,
     at: &[u32; LANES],
     stride: usize,
@@ -688,19 +735,23 @@ unsafe fn colour8<const C: usize>(
         _mm256_set1_epi32(1 << (NARROW_BITS - 1)),
         _mm256_set1_epi32(1 << (SHIFT - 1)),
     );
-    // Rows at `offset_k` and `offset_{k+4}` spread, horizontally weighted and rounded
-    // (each below 2¹⁵).
+    // Rows at `offset_k` and `offset_{k+4}` spread and horizontally weighted, with half
+    // a 2⁷ step added (below 2¹⁹).
     let lerp = |k: usize, below: usize, w: __m256i| {
         let (low, high) = (at[k] as usize + below, at[k + 4] as usize + below);
         let both = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(low)), row(high));
-        let sum = _mm256_madd_epi16(_mm256_shuffle_epi8(both, spread), w);
-        _mm256_srli_epi32::<NARROW_BITS>(_mm256_add_epi32(sum, narrow_half))
+        // SAFETY: the caller's for `DOT`.
+        unsafe { madd_add::<DOT>(narrow_half, _mm256_shuffle_epi8(both, spread), w) }
     };
     // Pixels k and k + 4 (k in 0..4), `wx` and `wy` their weights.
     let two = |k: usize, wx: __m256i, wy: __m256i| {
-        let (top, bottom) = (lerp(k, 0, wx), lerp(k, stride, wx));
-        let pairs = _mm256_or_si256(top, _mm256_slli_epi32::<16>(bottom));
-        _mm256_srli_epi32::<SHIFT>(_mm256_add_epi32(_mm256_madd_epi16(pairs, wy), half))
+        // The rounded top sums (below 2¹⁵) in the low 16 bits of each lane, the bottom's in
+        // the high 16: shifted there from the unrounded sum, whose low bits the blend drops.
+        let top = _mm256_srli_epi32::<NARROW_BITS>(lerp(k, 0, wx));
+        let bottom = _mm256_slli_epi32::<{ 16 - NARROW_BITS }>(lerp(k, stride, wx));
+        let pairs = _mm256_blend_epi16::<0b1010_1010>(top, bottom);
+        // SAFETY: the caller's for `DOT`.
+        _mm256_srli_epi32::<SHIFT>(unsafe { madd_add::<DOT>(half, pairs, wy) })
     };
     // Pixel k's weights in every lane of the low half, k + 4's in the high half.
     macro_rules! pixels {
@@ -743,7 +794,8 @@ mod tests {
         }
     }
 
-    /// [`blend_run`], with both forms of the gray blend (rows loaded, and gathered)
+    /// [`blend_run`], with both forms of the gray blend (rows loaded, and gathered), and
+    /// both of the colour blends (plain AVX2, and with AVX-VNNI where the CPU has it),
     /// required to agree to the byte and on how many they took.
     fn blend_both<const C: usize>(
         data: &[u8],
@@ -752,18 +804,26 @@ mod tests {
         out: &mut [u8],
     ) -> usize {
         let done = blend_run::<C>(data, stride, positions, out);
-        if C == 1 {
-            let mut other = out.to_vec();
-            // SAFETY: the tests run only where AVX2 is available.
-            let (loaded, gathered) = unsafe {
+        let mut other = out.to_vec();
+        // SAFETY: the tests run only where AVX2 is available, and the dot products only
+        // where AVX-VNNI is.
+        let (plain, faster) = unsafe {
+            if C == 1 {
                 (
-                    run::<1, false>(data, stride, positions, out),
-                    run::<1, true>(data, stride, positions, &mut other),
+                    run::<1, false, false>(data, stride, positions, out),
+                    run::<1, true, false>(data, stride, positions, &mut other),
                 )
-            };
-            assert_eq!((loaded, gathered), (done, done), "how many");
-            assert_eq!(out, &other[..], "gathered against loaded");
-        }
+            } else if dot_available() {
+                (
+                    run::<C, false, false>(data, stride, positions, out),
+                    run::<C, false, true>(data, stride, positions, &mut other),
+                )
+            } else {
+                return done;
+            }
+        };
+        assert_eq!((plain, faster), (done, done), "how many");
+        assert_eq!(out, &other[..], "gathered or dot products against plain");
         done
     }
 
