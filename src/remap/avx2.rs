@@ -34,13 +34,13 @@ use std::arch::x86_64::{
     __m128i, __m256, __m256i, _mm256_add_epi32, _mm256_add_ps, _mm256_and_ps, _mm256_and_si256,
     _mm256_blend_epi16, _mm256_castps_si256, _mm256_castsi128_si256, _mm256_castsi256_si128,
     _mm256_cmp_ps, _mm256_cmpgt_epi32, _mm256_cvtepi32_ps, _mm256_cvtepu16_epi32,
-    _mm256_cvttps_epi32, _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256,
+    _mm256_cvtps_epi32, _mm256_extracti128_si256, _mm256_i32gather_epi32, _mm256_inserti128_si256,
     _mm256_loadu_ps, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_max_epu32, _mm256_movemask_epi8,
     _mm256_mul_ps, _mm256_mullo_epi32, _mm256_or_si256, _mm256_packus_epi16, _mm256_packus_epi32,
     _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
     _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_epi32, _mm256_shuffle_epi8,
     _mm256_slli_epi32, _mm256_srai_epi32, _mm256_srli_epi32, _mm256_storeu_si256, _mm256_sub_epi32,
-    _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64, _mm_storeu_si128, _CMP_EQ_OQ, _CMP_GE_OQ,
+    _mm256_sub_ps, _mm_loadu_si128, _mm_prefetch, _mm_storel_epi64, _mm_storeu_si128, _CMP_GE_OQ,
     _CMP_LT_OQ, _MM_HINT_T0,
 };
 
@@ -449,16 +449,16 @@ fn prefetch<T>(at: *const T, bytes: usize) {
 }
 
 /// `super::to_fixed` of eight positions in `[0, FAST_PATH_LIMIT)` (others give values
-/// that the caller does not use): `t = v·2¹¹` is exact, its truncation is its floor, and
-/// an odd integer `t` is the tie that rounds down to even (`super::to_fixed_f32`).
+/// that the caller does not use): `round_ties_even(t − 1/2)` for `t = v·2¹¹`, in `f32`
+/// and one conversion (the rounding mode is always to nearest, ties to even). `t` is exact
+/// (a power-of-two scale), and so is `t − 1/2` below 2²³; above, where the subtraction
+/// rounds too, the two roundings still give `to_fixed`'s value (every `f32` in `[0, 2²⁰)`
+/// checked against `super::to_fixed_f32`, 2026-12-21).
 #[inline]
 #[target_feature(enable = "avx2")]
 fn to_fixed8(v: __m256) -> __m256i {
     let t = _mm256_mul_ps(v, _mm256_set1_ps(WEIGHT_ONE as f32));
-    let k = _mm256_cvttps_epi32(t);
-    let integer = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_EQ_OQ>(_mm256_cvtepi32_ps(k), t));
-    let odd = _mm256_and_si256(k, _mm256_set1_epi32(1));
-    _mm256_sub_epi32(k, _mm256_and_si256(integer, odd))
+    _mm256_cvtps_epi32(_mm256_sub_ps(t, _mm256_set1_ps(0.5)))
 }
 
 /// A shuffle index that gives a zero byte.
