@@ -976,6 +976,38 @@ mod tests {
         converts_as_the_fixed_point_path::<4>();
     }
 
+    /// The vectorized conversion is `to_fixed` on every quarter of a fixed-point unit up to
+    /// 2¹¹ px (the ties among them), on every `f32` in `[2¹¹, 2¹³)` px (where `t − 1/2`
+    /// rounds), and on random positions up to 2²⁰ px.
+    #[test]
+    fn positions_convert_to_fixed_point_as_one_at_a_time() {
+        if !available() {
+            return;
+        }
+        let check = |values: &[f32]| {
+            for group in values.as_chunks::<LANES>().0 {
+                // SAFETY: AVX2 is available (checked above); `group` holds eight values.
+                let fixed = unsafe { to_fixed8(_mm256_loadu_ps(group.as_ptr())) };
+                let mut got = [0u32; LANES];
+                // SAFETY: `got` is 32 bytes, written unaligned.
+                unsafe { _mm256_storeu_si256(got.as_mut_ptr().cast::<__m256i>(), fixed) };
+                assert_eq!(got, group.map(super::super::to_fixed_f32), "{group:?}");
+            }
+        };
+        let quarters: Vec<f32> = (0..1u32 << 24).map(|i| i as f32 / 8192.0).collect();
+        check(&quarters);
+        let rounding: Vec<f32> = (2048f32.to_bits()..8192f32.to_bits())
+            .map(f32::from_bits)
+            .collect();
+        check(&rounding);
+        let mut rng = Rng(0x5eed_f00d_0123_4567);
+        let limit = u64::from(((1u32 << 20) as f32).to_bits());
+        let random: Vec<f32> = (0..1 << 20)
+            .map(|_| f32::from_bits((rng.next() % limit) as u32))
+            .collect();
+        check(&random);
+    }
+
     #[test]
     fn reads_past_the_image_are_declined() {
         if !available() {
