@@ -60,7 +60,10 @@ const READ_BYTES: usize = 16;
 /// the hardware prefetchers do not foresee; 64 pixels (eight groups) ahead took 10-15 %
 /// off the 1080p remap of three and four channels on this project's machine (16, 32, 48,
 /// 64, 96, 128 and 192 tried: 48-96 alike, less and more worse; gray, whose source fits
-/// the L2 cache, is unchanged).
+/// the L2 cache, is unchanged). The two rows below them are prefetched too, for the output
+/// rows that follow: with the source out of the caches (a new frame), 12-26 % less time
+/// for three and four channels through the maps and 9-15 % for gray (fourteenth session,
+/// `benches/README.md`), and no slower with it cached.
 const PREFETCH_AHEAD: usize = 64;
 
 /// Whether this CPU has AVX2 (detected once by `std`, then a load).
@@ -221,10 +224,13 @@ unsafe fn run<const C: usize, const GATHER: bool, const DOT: bool>(
             .zip(out[i * C..(i + len) * C].chunks_exact_mut(LANES * C));
         for (g, (((at, wx), wy), pixels)) in groups.enumerate() {
             // The top and bottom source rows of the pixel `PREFETCH_AHEAD` on, within the
-            // chunk, into the cache (a prefetch reads nothing and cannot fault).
+            // chunk, and the two rows below them (which the next output rows read), into
+            // the cache (a prefetch reads nothing and cannot fault).
             let ahead = offsets[(g * LANES + PREFETCH_AHEAD).min(len - 1)] as usize;
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead).cast::<i8>());
             _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + stride).cast::<i8>());
+            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + 2 * stride).cast::<i8>());
+            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(ahead + 3 * stride).cast::<i8>());
             // SAFETY: every offset of `at` is at most `limit`, so its reads lie in `data`.
             let result = unsafe { blend8::<C, GATHER, DOT>(data, stride, at, wx, wy) };
             // Plain stores of exactly the `8 · C` bytes of the group's pixels (AMD's
