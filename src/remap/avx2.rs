@@ -61,9 +61,9 @@ const READ_BYTES: usize = 16;
 /// off the 1080p remap of three and four channels on this project's machine (16, 32, 48,
 /// 64, 96, 128 and 192 tried: 48-96 alike, less and more worse; gray, whose source fits
 /// the L2 cache, is unchanged). The two rows below them are prefetched too, for the output
-/// rows that follow: with the source out of the caches (a new frame), 12-26 % less time
-/// for three and four channels through the maps and 9-15 % for gray (fourteenth session,
-/// `benches/README.md`), and no slower with it cached.
+/// rows that follow: with the frame and the map out of the caches (as for a new frame),
+/// 10-31 % less time for three and four channels and 9-15 % for gray (fourteenth session,
+/// `benches/README.md`), and no slower with them cached.
 const PREFETCH_AHEAD: usize = 64;
 
 /// Whether this CPU has AVX2 (detected once by `std`, then a load).
