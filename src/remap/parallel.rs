@@ -1,12 +1,14 @@
 //! One remap on several threads (feature `std`): the destination is cut into bands of whole
-//! rows, one per thread (`std::thread::scope`, no pool to keep), and each band is remapped
-//! on its own. Every destination pixel depends only on its own source position, so the
-//! result is the same to the bit as one thread's.
+//! rows, a few per thread, which the threads (`std::thread::scope`, no pool to keep) take
+//! one at a time until none is left, and each band is remapped on its own. Every
+//! destination pixel depends only on its own source position, so the result is the same to
+//! the bit as one thread's.
 
 use super::{
     check_layout, remap_from, Border, ImageMut, ImageRef, Interpolation, Sample, SourceMap,
 };
 use crate::error::Error;
+use std::sync::{Mutex, PoisonError};
 
 /// The threads to use for `requested` (0: one per available core) on `rows` rows.
 fn thread_count(requested: usize, rows: usize) -> usize {
@@ -18,9 +20,14 @@ fn thread_count(requested: usize, rows: usize) -> usize {
     wanted.clamp(1, rows.max(1))
 }
 
-/// Runs `work(first_row, band)` on bands of `dst`'s rows, one thread each (the calling
-/// thread takes the first); band heights are multiples of `align` except the last. The
-/// first error of any band is returned.
+/// Bands per thread: a thread whose core is slower (shared with other work, or an
+/// efficiency core) takes fewer of them, instead of the others waiting for its half.
+const BANDS_PER_THREAD: usize = 4;
+
+/// Runs `work(first_row, band)` on bands of `dst`'s rows, on up to `threads` threads (the
+/// calling thread is one), each taking the next band left until none is; band heights are
+/// multiples of `align` except the last. The first error of any band (in row order) is
+/// returned.
 pub(crate) fn in_bands<S: Sample + Send>(
     dst: &mut ImageMut<'_, S>,
     threads: usize,
@@ -37,8 +44,13 @@ pub(crate) fn in_bands<S: Sample + Send>(
     let (height, stride) = (dst.height as usize, dst.stride);
     let align = align.max(1);
     let threads = thread_count(threads, height.div_ceil(align));
-    let rows = height.div_ceil(threads).div_ceil(align) * align;
-    let mut bands = Vec::with_capacity(threads);
+    let count = if threads == 1 {
+        1
+    } else {
+        threads * BANDS_PER_THREAD
+    };
+    let rows = height.div_ceil(count).div_ceil(align) * align;
+    let mut bands = Vec::with_capacity(count);
     let mut rest: &mut [S] = dst.data;
     for first in (0..height).step_by(rows) {
         let count = rows.min(height - first);
@@ -60,22 +72,37 @@ pub(crate) fn in_bands<S: Sample + Send>(
             },
         ));
     }
-    let work = &work;
-    std::thread::scope(|scope| {
-        let mut bands = bands.into_iter();
-        let own = bands.next();
-        let others: Vec<_> = bands
-            .map(|(first, mut band)| scope.spawn(move || work(first, &mut band)))
-            .collect();
-        let mut result = own.map_or(Ok(()), |(first, mut band)| work(first, &mut band));
-        for handle in others {
-            let band = handle
-                .join()
-                .unwrap_or_else(|_| Err(Error::invalid("threads", "a remap thread panicked")));
-            result = result.and(band);
-        }
-        result
-    })
+    let threads = threads.min(bands.len());
+    let results: Vec<Mutex<Result<(), Error>>> = bands.iter().map(|_| Mutex::new(Ok(()))).collect();
+    let queue = Mutex::new(bands.into_iter().enumerate());
+    // Takes bands until none is left, holding the lock only to take one.
+    let take = || loop {
+        let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+        let Some((index, (first, mut band))) = next else {
+            break;
+        };
+        let outcome = work(first, &mut band);
+        *results[index]
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner) = outcome;
+    };
+    let joined = std::thread::scope(|scope| {
+        let others: Vec<_> = (1..threads).map(|_| scope.spawn(take)).collect();
+        take();
+        // Every thread joined (no short cut), whatever the others did.
+        let panicked = others
+            .into_iter()
+            .map(std::thread::ScopedJoinHandle::join)
+            .filter(Result::is_err)
+            .count();
+        panicked == 0
+    });
+    if !joined {
+        return Err(Error::invalid("threads", "a remap thread panicked"));
+    }
+    results
+        .into_iter()
+        .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
 }
 
 /// [`remap_from`] on `threads` threads (0: one per available core), bit for bit the same
@@ -206,6 +233,49 @@ mod tests {
                     run(Some(threads), fixed) == one,
                     "{threads} threads, fixed {fixed}"
                 );
+            }
+        }
+    }
+
+    /// Every band is worked on once, whatever the threads, and the error returned is the
+    /// one of the first failing band in row order.
+    #[test]
+    fn every_band_is_worked_once_and_the_first_error_is_returned() {
+        let (w, h) = (5usize, 97usize);
+        for threads in [1, 2, 3, 7, 200] {
+            for align in [1, 8] {
+                let mut data = vec![0u8; w * h];
+                let mut dst = ImageMut {
+                    data: &mut data,
+                    width: w as u32,
+                    height: h as u32,
+                    stride: w,
+                    channels: 1,
+                };
+                let result = in_bands(&mut dst, threads, align, |first, band| {
+                    assert!(first % align == 0, "a band at row {first}");
+                    band.data.iter_mut().for_each(|v| *v += 1);
+                    match first {
+                        f if f >= 60 => Err(Error::invalid("late", "a band from row 60 on")),
+                        f if f >= 30 => Err(Error::invalid("early", "a band from row 30 on")),
+                        _ => Ok(()),
+                    }
+                });
+                assert!(
+                    data.iter().all(|&v| v == 1),
+                    "{threads} threads, align {align}"
+                );
+                if threads == 1 {
+                    // One band, from row 0.
+                    assert!(result.is_ok(), "{result:?}");
+                } else {
+                    // Several bands, one of them from a row in 30..60 and one from 60 on.
+                    let message = format!("{:?}", result.unwrap_err());
+                    assert!(
+                        message.contains("early") && !message.contains("late"),
+                        "{threads} threads, align {align}: {message}"
+                    );
+                }
             }
         }
     }
