@@ -87,11 +87,10 @@ pub(super) fn blend_run<const C: usize>(
     if !(C == 1 || C == 3 || C == 4) || !available() || i32::try_from(data.len()).is_err() {
         return 0;
     }
-    // SAFETY: AVX2 is available (checked above), and AVX-VNNI where it is asked for;
-    // `run` reads `data` only at offsets it
-    // has checked against `data.len()`, the positions only within their slices, and
-    // writes `out` only within its length.
     // With AVX-VNNI, the colour blends use it ([`madd_add`]).
+    // SAFETY: AVX2 is available (checked above), and AVX-VNNI where it is asked for; `run`
+    // reads `data` only at offsets it has checked against `data.len()`, the positions only
+    // within their slices, and writes `out` only within its length.
     unsafe {
         if C == 1 && gathers_are_fast() {
             run::<C, true, false>(data, stride, positions, out)
@@ -527,8 +526,9 @@ const GATHER: [Shuffle; 4] = [gather(0), gather(1), gather(2), gather(3)];
 ///
 /// # Safety
 /// The CPU must have AVX2, and with `DOT` AVX-VNNI; `data` must hold `READ_BYTES` bytes at
-/// every offset of `at` and a stride below it. The blends are right when the offsets and weights are those of
-/// the positions and the positions have their four neighbours inside the image.
+/// every offset of `at` and a stride below it. The blends are right when the offsets and
+/// weights are those of the positions and the positions have their four neighbours inside
+/// the image.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn blend8<const C: usize, const GATHER: bool, const DOT: bool>(
