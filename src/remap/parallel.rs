@@ -1,8 +1,6 @@
 //! One remap on several threads (feature `std`): the destination is cut into bands of whole
-//! rows, a few per thread, which the threads take one at a time until none is left, and
-//! each band is remapped on its own. The threads are started and joined within the call
-//! (`std::thread::scope`), or with the feature `parallel` are rayon's pool, kept between
-//! calls. Every
+//! rows, a few per thread, which the threads (`std::thread::scope`, no pool to keep) take
+//! one at a time until none is left, and each band is remapped on its own. Every
 //! destination pixel depends only on its own source position, so the result is the same to
 //! the bit as one thread's.
 
@@ -39,8 +37,8 @@ pub(crate) fn in_bands<S: Sample + Send>(
     in_bands_on(ON_THREADS, dst, threads, align, work)
 }
 
-/// How the bands' takers run: `run(threads, take)` runs `take` on `threads` threads at once
-/// until each returns, and says whether none panicked.
+/// How the bands' takers run: `run(threads, take)` runs `take` on `threads` threads, the
+/// calling one among them, until each returns, and says whether none panicked.
 type Runner = fn(usize, &(dyn Fn() + Sync)) -> bool;
 
 /// The runner of [`in_bands`]: rayon's pool with the feature `parallel`, threads of the
@@ -118,7 +116,7 @@ fn in_bands_on<S: Sample + Send>(
         .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
 }
 
-/// A [`Runner`] on threads started and joined within the call, the calling one among them.
+/// A [`Runner`] on threads started and joined within the call.
 #[cfg_attr(all(feature = "parallel", not(test)), allow(dead_code))]
 fn on_new_threads(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
     std::thread::scope(|scope| {
@@ -135,8 +133,7 @@ fn on_new_threads(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
 }
 
 /// A [`Runner`] on rayon's pool (feature `parallel`): `threads` tasks, which the pool's
-/// threads (kept between calls) take up while the calling thread waits (rayon runs a
-/// scope's body on the pool).
+/// threads (kept between calls) take up.
 #[cfg(feature = "parallel")]
 fn on_pool(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
     if threads == 1 {
