@@ -34,28 +34,6 @@ pub(crate) fn in_bands<S: Sample + Send>(
     align: usize,
     work: impl Fn(usize, &mut ImageMut<'_, S>) -> Result<(), Error> + Sync,
 ) -> Result<(), Error> {
-    in_bands_on(ON_THREADS, dst, threads, align, work)
-}
-
-/// How the bands' takers run: `run(threads, take)` runs `take` on `threads` threads, the
-/// calling one among them, until each returns, and says whether none panicked.
-type Runner = fn(usize, &(dyn Fn() + Sync)) -> bool;
-
-/// The runner of [`in_bands`]: rayon's pool with the feature `parallel`, threads of the
-/// call's own otherwise.
-#[cfg(feature = "parallel")]
-const ON_THREADS: Runner = on_pool;
-#[cfg(not(feature = "parallel"))]
-const ON_THREADS: Runner = on_new_threads;
-
-/// [`in_bands`] with its takers run by `run`.
-fn in_bands_on<S: Sample + Send>(
-    run: Runner,
-    dst: &mut ImageMut<'_, S>,
-    threads: usize,
-    align: usize,
-    work: impl Fn(usize, &mut ImageMut<'_, S>) -> Result<(), Error> + Sync,
-) -> Result<(), Error> {
     check_layout(
         dst.width,
         dst.height,
@@ -108,18 +86,7 @@ fn in_bands_on<S: Sample + Send>(
             .lock()
             .unwrap_or_else(PoisonError::into_inner) = outcome;
     };
-    if !run(threads, &take) {
-        return Err(Error::invalid("threads", "a remap thread panicked"));
-    }
-    results
-        .into_iter()
-        .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
-}
-
-/// A [`Runner`] on threads started and joined within the call.
-#[cfg_attr(all(feature = "parallel", not(test)), allow(dead_code))]
-fn on_new_threads(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
-    std::thread::scope(|scope| {
+    let joined = std::thread::scope(|scope| {
         let others: Vec<_> = (1..threads).map(|_| scope.spawn(take)).collect();
         take();
         // Every thread joined (no short cut), whatever the others did.
@@ -129,27 +96,13 @@ fn on_new_threads(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
             .filter(Result::is_err)
             .count();
         panicked == 0
-    })
-}
-
-/// A [`Runner`] on rayon's pool (feature `parallel`): `threads` tasks, which the pool's
-/// threads (kept between calls) take up.
-#[cfg(feature = "parallel")]
-fn on_pool(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
-    if threads == 1 {
-        // No task to hand to the pool (which would run it on one of its threads).
-        take();
-        return true;
+    });
+    if !joined {
+        return Err(Error::invalid("threads", "a remap thread panicked"));
     }
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        rayon::scope(|scope| {
-            for _ in 1..threads {
-                scope.spawn(|_| take());
-            }
-            take();
-        });
-    }))
-    .is_ok()
+    results
+        .into_iter()
+        .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
 }
 
 /// [`remap_from`] on `threads` threads (0: one per available core), bit for bit the same
@@ -289,15 +242,7 @@ mod tests {
     #[test]
     fn every_band_is_worked_once_and_the_first_error_is_returned() {
         let (w, h) = (5usize, 97usize);
-        let runners: Vec<Runner> = vec![
-            on_new_threads,
-            #[cfg(feature = "parallel")]
-            on_pool,
-        ];
-        for (run, threads) in runners
-            .into_iter()
-            .flat_map(|run| [1, 2, 3, 7, 200].map(|t| (run, t)))
-        {
+        for threads in [1, 2, 3, 7, 200] {
             for align in [1, 8] {
                 let mut data = vec![0u8; w * h];
                 let mut dst = ImageMut {
@@ -307,7 +252,7 @@ mod tests {
                     stride: w,
                     channels: 1,
                 };
-                let result = in_bands_on(run, &mut dst, threads, align, |first, band| {
+                let result = in_bands(&mut dst, threads, align, |first, band| {
                     assert!(first % align == 0, "a band at row {first}");
                     band.data.iter_mut().for_each(|v| *v += 1);
                     match first {
