@@ -1,6 +1,8 @@
 //! One remap on several threads (feature `std`): the destination is cut into bands of whole
-//! rows, a few per thread, which the threads (`std::thread::scope`, no pool to keep) take
-//! one at a time until none is left, and each band is remapped on its own. Every
+//! rows, a few per thread, which the threads take one at a time until none is left, and
+//! each band is remapped on its own. The threads are started and joined within the call
+//! (`std::thread::scope`), or with the feature `parallel` are a rayon pool of the crate's
+//! own, kept between calls. Every
 //! destination pixel depends only on its own source position, so the result is the same to
 //! the bit as one thread's.
 
@@ -29,6 +31,28 @@ const BANDS_PER_THREAD: usize = 4;
 /// multiples of `align` except the last. The first error of any band (in row order) is
 /// returned.
 pub(crate) fn in_bands<S: Sample + Send>(
+    dst: &mut ImageMut<'_, S>,
+    threads: usize,
+    align: usize,
+    work: impl Fn(usize, &mut ImageMut<'_, S>) -> Result<(), Error> + Sync,
+) -> Result<(), Error> {
+    in_bands_on(ON_THREADS, dst, threads, align, work)
+}
+
+/// How the bands' takers run: `run(threads, take)` runs `take` on `threads` threads at once
+/// until each returns, and says whether none panicked.
+type Runner = fn(usize, &(dyn Fn() + Sync)) -> bool;
+
+/// The runner of [`in_bands`]: the crate's rayon pool with the feature `parallel`, threads
+/// of the call's own otherwise.
+#[cfg(feature = "parallel")]
+const ON_THREADS: Runner = on_pool;
+#[cfg(not(feature = "parallel"))]
+const ON_THREADS: Runner = on_new_threads;
+
+/// [`in_bands`] with its takers run by `run`.
+fn in_bands_on<S: Sample + Send>(
+    run: Runner,
     dst: &mut ImageMut<'_, S>,
     threads: usize,
     align: usize,
@@ -86,7 +110,17 @@ pub(crate) fn in_bands<S: Sample + Send>(
             .lock()
             .unwrap_or_else(PoisonError::into_inner) = outcome;
     };
-    let joined = std::thread::scope(|scope| {
+    if !run(threads, &take) {
+        return Err(Error::invalid("threads", "a remap thread panicked"));
+    }
+    results
+        .into_iter()
+        .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
+}
+
+/// A [`Runner`] on threads started and joined within the call, the calling one among them.
+fn on_new_threads(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
+    std::thread::scope(|scope| {
         let others: Vec<_> = (1..threads).map(|_| scope.spawn(take)).collect();
         take();
         // Every thread joined (no short cut), whatever the others did.
@@ -96,13 +130,48 @@ pub(crate) fn in_bands<S: Sample + Send>(
             .filter(Result::is_err)
             .count();
         panicked == 0
-    });
-    if !joined {
-        return Err(Error::invalid("threads", "a remap thread panicked"));
+    })
+}
+
+/// The crate's own rayon pool, one thread per core, started on first use and kept; `None`
+/// where its threads could not be started. Not rayon's global pool, which belongs to the
+/// application (with the global pool started by the remaps, valgrind reported reads of
+/// uninitialised values in the estimator's later network runs; with this one it reports
+/// none: `benches/README.md`).
+#[cfg(feature = "parallel")]
+fn pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("brown-conrady-{i}"))
+            .build()
+            .ok()
+    })
+    .as_ref()
+}
+
+/// A [`Runner`] on the crate's rayon pool (feature `parallel`): `threads` tasks, which the
+/// pool's threads (kept between calls) take up while the calling thread waits (rayon runs
+/// a scope's body on the pool); threads of the call's own where the pool could not start.
+#[cfg(feature = "parallel")]
+fn on_pool(threads: usize, take: &(dyn Fn() + Sync)) -> bool {
+    if threads == 1 {
+        // No task to hand to the pool (which would run it on one of its threads).
+        take();
+        return true;
     }
-    results
-        .into_iter()
-        .try_for_each(|slot| slot.into_inner().unwrap_or_else(PoisonError::into_inner))
+    let Some(pool) = pool() else {
+        return on_new_threads(threads, take);
+    };
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        pool.scope(|scope| {
+            for _ in 1..threads {
+                scope.spawn(|_| take());
+            }
+            take();
+        });
+    }))
+    .is_ok()
 }
 
 /// [`remap_from`] on `threads` threads (0: one per available core), bit for bit the same
@@ -242,7 +311,15 @@ mod tests {
     #[test]
     fn every_band_is_worked_once_and_the_first_error_is_returned() {
         let (w, h) = (5usize, 97usize);
-        for threads in [1, 2, 3, 7, 200] {
+        let runners: Vec<Runner> = vec![
+            on_new_threads,
+            #[cfg(feature = "parallel")]
+            on_pool,
+        ];
+        for (run, threads) in runners
+            .into_iter()
+            .flat_map(|run| [1, 2, 3, 7, 200].map(|t| (run, t)))
+        {
             for align in [1, 8] {
                 let mut data = vec![0u8; w * h];
                 let mut dst = ImageMut {
@@ -252,7 +329,7 @@ mod tests {
                     stride: w,
                     channels: 1,
                 };
-                let result = in_bands(&mut dst, threads, align, |first, band| {
+                let result = in_bands_on(run, &mut dst, threads, align, |first, band| {
                     assert!(first % align == 0, "a band at row {first}");
                     band.data.iter_mut().for_each(|v| *v += 1);
                     match first {
