@@ -384,8 +384,10 @@ typedef struct bc_remap_options {
   double border_value;
   /**
    * Threads to run on: 1 (the default) runs on the calling thread; 0 means one per
-   * available core. The destination is cut into bands of rows, started and joined within
-   * the call; the result is the same to the bit for every count.
+   * available core. The destination is cut into bands of rows, a few per thread, on
+   * threads started and joined within the call (or, for a library built with the
+   * feature `parallel`, a pool of the library's own kept between calls); the result is
+   * the same to the bit for every count.
    */
   uint32_t threads;
 } bc_remap_options;
@@ -750,7 +752,7 @@ enum bc_status bc_remap_u8(const uint8_t *src, uint32_t src_w, uint32_t src_h, s
 
 /**
  * `bc_remap_u8` on `threads` threads (0: one per available core): the destination is cut
- * into bands of rows, one per thread, started and joined within the call; the result is
+ * into bands of rows, a few per thread, as `bc_remap_options.threads` says; the result is
  * the same to the bit as with one thread. `bc_remap` takes the same options and more.
  *
  * @pre

@@ -315,7 +315,7 @@ pub unsafe extern "C" fn bc_remap_u8(
 }
 
 /// `bc_remap_u8` on `threads` threads (0: one per available core): the destination is cut
-/// into bands of rows, one per thread, started and joined within the call; the result is
+/// into bands of rows, a few per thread, as `bc_remap_options.threads` says; the result is
 /// the same to the bit as with one thread. `bc_remap` takes the same options and more.
 ///
 /// # Safety

@@ -84,8 +84,10 @@ pub struct bc_remap_options {
     /// type's units: rounded and saturated for integer images. Must be finite.
     pub border_value: f64,
     /// Threads to run on: 1 (the default) runs on the calling thread; 0 means one per
-    /// available core. The destination is cut into bands of rows, started and joined within
-    /// the call; the result is the same to the bit for every count.
+    /// available core. The destination is cut into bands of rows, a few per thread, on
+    /// threads started and joined within the call (or, for a library built with the
+    /// feature `parallel`, a pool of the library's own kept between calls); the result is
+    /// the same to the bit for every count.
     pub threads: u32,
 }
 

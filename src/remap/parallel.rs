@@ -2,9 +2,8 @@
 //! rows, a few per thread, which the threads take one at a time until none is left, and
 //! each band is remapped on its own. The threads are started and joined within the call
 //! (`std::thread::scope`), or with the feature `parallel` are a rayon pool of the crate's
-//! own, kept between calls. Every
-//! destination pixel depends only on its own source position, so the result is the same to
-//! the bit as one thread's.
+//! own, kept between calls. Every destination pixel depends only on its own source
+//! position, so the result is the same to the bit as one thread's.
 
 use super::{
     check_layout, remap_from, Border, ImageMut, ImageRef, Interpolation, Sample, SourceMap,
