@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma] [--photo NAME] [--corner MIN,MAX] [--pincushion]
+//!     [--network-sigma] [--prior-sigma S] [--photo NAME] [--corner MIN,MAX] [--pincushion]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
@@ -19,16 +19,18 @@
 //! long zoom's, say) of about the same corner displacement; views whose lens then folds
 //! inside the image are skipped.
 //!
-//! `--network-sigma` refines the network's estimate with the network's own standard
+//! `--prior-sigma S` sets the refinement's prior (`RefineOptions::prior_sigma`, a fraction
+//! of the width; default 0.03) for every start. `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
 //! `error_map` example; the folder is created if need be); `--json` reports each image's
 //! outcome, confidence, expected and actual error (and the first estimate's), line
 //! residuals before and after, how far its edges wander (`edge_wobble_px`), lines used,
-//! and true and returned distortion. Each set also reports the best fixed guess: of 20
-//! cameras the same for every image (H-FOV 50°-90° in steps of 10°, centred principal
-//! point, a barrel lens moving the corner by 1-4 % of the width, and with `--corner` beyond
+//! and true and returned distortion, principal point and focal length (pixels). Each set
+//! also reports the best fixed guess: of 20 cameras the same for every image (H-FOV
+//! 50°-90° in steps of 10°, centred principal point, a barrel lens moving the corner by
+//! 1-4 % of the width, and with `--corner` beyond
 //! 4 % also by a quarter, a half and three quarters into its range), the one whose mean
 //! error map scores best, as the baseline a network must beat, and how
 //! far the network reads each image: the range and spread of its corner displacements and
@@ -85,6 +87,8 @@ struct Options {
     corner: (f64, f64),
     /// Pincushion lenses instead of barrel ones (the radial terms' signs turned).
     pincushion: bool,
+    /// The refinement's prior standard deviation (`RefineOptions::prior_sigma`).
+    prior_sigma: f64,
 }
 
 /// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
@@ -112,6 +116,7 @@ fn parse() -> Result<Options, String> {
         photo: None,
         corner: (0.01, 0.05),
         pincushion: false,
+        prior_sigma: RefineOptions::default().prior_sigma,
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -134,6 +139,13 @@ fn parse() -> Result<Options, String> {
             "--dump" => o.dump = Some(args.next().ok_or("--dump needs a directory")?),
             "--json" => o.json = true,
             "--network-sigma" => o.network_sigma = true,
+            "--prior-sigma" => {
+                o.prior_sigma = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .filter(|v: &f64| v.is_finite() && *v > 0.0)
+                    .ok_or("--prior-sigma needs a positive number")?;
+            }
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             "--photo" => {
                 let name = args.next().ok_or("--photo needs a name")?;
@@ -494,6 +506,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                         3,
                         &RefineOptions {
                             parameter_sigma: network_sigma.filter(|_| *start == "network"),
+                            prior_sigma: o.prior_sigma,
                             ..RefineOptions::default()
                         },
                     )
@@ -540,7 +553,10 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     "true_distortion": coefficients(&truth),
                     "true_hfov_deg": truth.hfov_deg(w),
                     "photo": photo,
-                    "distortion": coefficients(&r.camera)}));
+                    "distortion": coefficients(&r.camera),
+                    "true_principal_px": [k.cx, k.cy],
+                    "principal_px": [r.camera.intrinsics().cx, r.camera.intrinsics().cy],
+                    "fx_px": r.camera.intrinsics().fx, "true_fx_px": k.fx}));
             }
             n += 1;
         }

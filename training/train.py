@@ -207,6 +207,19 @@ def corner_powers(hfov, aspect):
     return torch.stack([one, r ** 2, r ** 4, r ** 6, r, r, one, one], dim=1)
 
 
+# With --targets profile the radial terms are regressed as the radial profile they make:
+# the share by which a point at these fractions of the corner's radius moves,
+# d(a) = e1·a² + e2·a⁴ + e3·a⁶ for the corner effects e1-e3. Lenses split one profile
+# among k1, k2 and k3 in many ways (their corner effects are strongly anti-correlated),
+# and it is the profile that bends the lines.
+PROFILE_RADII = (0.5, 0.75, 1.0)
+
+
+def profile_matrix():
+    """M with profile = M · (e1, e2, e3)."""
+    return np.array([[a ** (2 * j) for j in (1, 2, 3)] for a in PROFILE_RADII])
+
+
 class CornerTargets(nn.Module):
     """Regresses the coefficients' effect at the image corner instead of the coefficients:
     the adaptive ranges make k2 and k3 heavy-tailed and FOV-dependent (k3 reaches ±100 at
@@ -214,9 +227,13 @@ class CornerTargets(nn.Module):
     with its own predicted H-FOV, so it outputs the paper's normalized targets
     [hfov, k1, k2, k3, p1, p2, cx/W, cy/H] like the plain model."""
 
-    def __init__(self, net, corner_mean, corner_scale, mean, scale):
+    def __init__(self, net, corner_mean, corner_scale, mean, scale, profile=False):
         super().__init__()
         self.net = net
+        # The corner effects of k1-k3 from the regressed radial profile (identity without
+        # --targets profile).
+        unmix = np.linalg.inv(profile_matrix()) if profile else np.eye(3)
+        self.register_buffer("unmix", torch.tensor(unmix, dtype=torch.float32))
         for name, v in [("corner_mean", corner_mean), ("corner_scale", corner_scale),
                         ("mean", mean), ("scale", scale)]:
             self.register_buffer(name, torch.tensor(v, dtype=torch.float32))
@@ -237,6 +254,7 @@ class CornerTargets(nn.Module):
         if self.training:
             return out
         c = out[:, :N_OUT] * self.corner_scale + self.corner_mean
+        c = torch.cat([c[:, :1], c[:, 1:4] @ self.unmix.T, c[:, 4:]], dim=1)
         # Within the training cameras' H-FOV (30°-150°, with slack): outside it the powers
         # of a tiny field of view turn any corner effect into an enormous coefficient.
         hfov = c[:, 0].clamp(*HFOV_RANGE_RAD)
@@ -251,6 +269,9 @@ class CornerTargets(nn.Module):
         # corner effect c over r(hfov)^p also moves with the H-FOV,
         # d ln r / d hfov = 1 / sin(hfov), so its variance gains (value · p · σ_hfov / sin)².
         sigma_c = torch.exp(out[:, N_OUT:].clamp(*LOG_SIGMA_RANGE)) * self.corner_scale
+        # Through the profile's unmixing as if its three values were independent.
+        radial = torch.sqrt((sigma_c[:, 1:4] ** 2) @ (self.unmix ** 2).T)
+        sigma_c = torch.cat([sigma_c[:, :1], radial, sigma_c[:, 4:]], dim=1)
         exponents = torch.tensor([0.0, 2, 4, 6, 1, 1, 0, 0], device=values.device)
         through_fov = values * exponents * (sigma_c[:, :1] / torch.sin(hfov)[:, None])
         sigma = torch.sqrt((sigma_c / powers) ** 2 + through_fov ** 2)
@@ -302,8 +323,9 @@ def main():
     ap.add_argument("--input", default="192x108",
                     help="WxH of the network input (default 192x108); the pool needs the final "
                          "map, a 32nd of it rounded up, to divide into 2x3")
-    ap.add_argument("--targets", choices=["paper", "corner"], default="corner",
-                    help="regress the paper's coefficients, or their effect at the image corner "
+    ap.add_argument("--targets", choices=["paper", "corner", "profile"], default="corner",
+                    help="regress the paper's coefficients, their effect at the image corner, "
+                         "or (profile) that with k1-k3 as the radial profile they make "
                          "(converted back inside the exported graph)")
     ap.add_argument("--target-clip", type=float, default=0.0,
                     help="clip normalized targets to +-this many standard deviations in the "
@@ -343,6 +365,10 @@ def main():
     if args.targets == "corner":
         aspect = torch.from_numpy(sizes[:, 1] / sizes[:, 0]).double()
         fit = targets * corner_powers(torch.from_numpy(targets[:, 0]), aspect).numpy()
+    if args.targets == "profile":
+        aspect = torch.from_numpy(sizes[:, 1] / sizes[:, 0]).double()
+        fit = targets * corner_powers(torch.from_numpy(targets[:, 0]), aspect).numpy()
+        fit[:, 1:4] = fit[:, 1:4] @ profile_matrix().T
     fit_mean = fit[train].mean(axis=0)
     fit_scale = np.maximum(fit[train].std(axis=0), 1e-6)
     fit_normalized = ((fit - fit_mean) / fit_scale).astype(np.float32)
@@ -354,8 +380,9 @@ def main():
               f"{world} process(es), backbone {args.backbone}", flush=True)
 
     model = DeepBrownConrady(args.backbone, args.uncertainty)
-    if args.targets == "corner":
-        model = CornerTargets(model, fit_mean, fit_scale, mean, scale)
+    if args.targets in ("corner", "profile"):
+        model = CornerTargets(model, fit_mean, fit_scale, mean, scale,
+                              profile=args.targets == "profile")
     model = model.to(device)
     net = nn.parallel.DistributedDataParallel(model) if distributed else model
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=args.weight_decay)
@@ -383,7 +410,7 @@ def main():
         if saved != args.input:
             sys.exit(f"{args.init} was trained with --input {saved}, not {args.input}")
         # The normalization buffers are this data's: everything else comes from the stage.
-        buffers = {"corner_mean", "corner_scale", "mean", "scale"}
+        buffers = {"corner_mean", "corner_scale", "mean", "scale", "unmix"}
         weights = {k: v for k, v in state["model"].items() if k not in buffers}
         missing, unexpected = model.load_state_dict(weights, strict=False)
         if unexpected or set(missing) - buffers:
@@ -397,6 +424,9 @@ def main():
         saved = state.get("args", {}).get("input", "192x108")
         if saved != args.input:
             sys.exit(f"{args.checkpoint} was trained with --input {saved}, not {args.input}")
+        # Checkpoints from before --targets profile have no unmixing (the identity).
+        if "unmix" in model.state_dict():
+            state["model"].setdefault("unmix", model.state_dict()["unmix"])
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
         sched.load_state_dict(state["schedule"])
