@@ -5,7 +5,8 @@
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
 //!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma] [--prior-sigma S] [--photo NAME] [--corner MIN,MAX] [--pincushion]
+//!     [--network-sigma] [--prior-sigma S] [--min-confidence C] [--photo NAME]
+//!     [--corner MIN,MAX] [--pincushion]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
@@ -20,7 +21,9 @@
 //! inside the image are skipped.
 //!
 //! `--prior-sigma S` sets the refinement's prior (`RefineOptions::prior_sigma`, a fraction
-//! of the width; default 0.03) for every start. `--network-sigma` refines the network's estimate with the network's own standard
+//! of the width; default 0.03) for every start, `--min-confidence C` the confidence below
+//! which a refinement keeps its start (`RefineOptions::min_confidence`, default 0.15).
+//! `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
@@ -89,6 +92,8 @@ struct Options {
     pincushion: bool,
     /// The refinement's prior standard deviation (`RefineOptions::prior_sigma`).
     prior_sigma: f64,
+    /// The refinement's `RefineOptions::min_confidence`.
+    min_confidence: f64,
 }
 
 /// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
@@ -117,6 +122,7 @@ fn parse() -> Result<Options, String> {
         corner: (0.01, 0.05),
         pincushion: false,
         prior_sigma: RefineOptions::default().prior_sigma,
+        min_confidence: RefineOptions::default().min_confidence,
     };
     let mut args = std::env::args().skip(1);
     let number = |v: Option<String>, flag: &str| {
@@ -145,6 +151,13 @@ fn parse() -> Result<Options, String> {
                     .and_then(|v| v.parse().ok())
                     .filter(|v: &f64| v.is_finite() && *v > 0.0)
                     .ok_or("--prior-sigma needs a positive number")?;
+            }
+            "--min-confidence" => {
+                o.min_confidence = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .filter(|v: &f64| (0.0..=1.0).contains(v))
+                    .ok_or("--min-confidence needs a number in [0, 1]")?;
             }
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             "--photo" => {
@@ -507,6 +520,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                         &RefineOptions {
                             parameter_sigma: network_sigma.filter(|_| *start == "network"),
                             prior_sigma: o.prior_sigma,
+                            min_confidence: o.min_confidence,
                             ..RefineOptions::default()
                         },
                     )

@@ -321,15 +321,16 @@ fn chessboards_through(
     seeds: core::ops::Range<u64>,
     corner: impl Fn(f64) -> f64,
 ) -> Vec<(DynamicImage, Camera<f64>)> {
-    chessboards_through_lenses(seeds, corner, |lens| lens)
+    chessboards_through_lenses(seeds, corner, |lens| lens, |i| 0.45 + 0.1 * i)
 }
 
 /// [`chessboards_through`], each barrel lens passed through `turn` first (to make it a
-/// pincushion one, say).
+/// pincushion one, say), board `seed` across `coverage(seed % 4)` of the width.
 fn chessboards_through_lenses(
     seeds: core::ops::Range<u64>,
     corner: impl Fn(f64) -> f64,
     turn: impl Fn(Camera<f64>) -> Camera<f64>,
+    coverage: impl Fn(f64) -> f64,
 ) -> Vec<(DynamicImage, Camera<f64>)> {
     use brown_conrady::synth::{barrel_lens, PhotoArtifacts, View};
     let size = ImageSize::new(640, 480).unwrap();
@@ -343,7 +344,7 @@ fn chessboards_through_lenses(
             let i = (seed % 4) as f64;
             let pinhole = Camera::from_hfov(55.0 + 10.0 * i, size, 321.0, 238.5).unwrap();
             let truth = turn(barrel_lens(&pinhole, size, corner(i), seed).unwrap());
-            let board = View::chessboard(truth, size, 0.45 + 0.1 * i, wall.clone(), seed)
+            let board = View::chessboard(truth, size, coverage(i), wall.clone(), seed)
                 .unwrap()
                 .render()
                 .unwrap();
@@ -462,7 +463,12 @@ fn pincushion_lenses_are_straightened_from_no_distortion_and_from_a_barrel_guess
             },
         )
     };
-    let photos = chessboards_through_lenses(12..16, |i| 0.015 + 0.005 * i, pincushion);
+    let photos = chessboards_through_lenses(
+        12..16,
+        |i| 0.015 + 0.005 * i,
+        pincushion,
+        |i| 0.45 + 0.1 * i,
+    );
     let zero = |truth: &Camera<f64>| with(truth, Distortion::NONE);
     let barrel = |truth: &Camera<f64>| {
         with(
@@ -724,4 +730,50 @@ fn mortar_joints_that_wander_are_lines() {
     for (r, _, _) in &views {
         assert!(r.evidence.edge_wobble_px > 0.06, "{:?}", r.evidence);
     }
+}
+
+#[test]
+fn small_chessboards_are_refined_and_say_how_far_they_are() {
+    // Boards across a third of a 640×480 frame through strong barrel lenses (the corners
+    // moved by 6-7.5 % of the width), refined from no distortion (the true focal length, a
+    // centred principal point). Their lines are short and near the middle, where the lens
+    // bends little, so they pin it down only loosely (confidence 0.15-0.3 on some): that
+    // must still take the views most of the way, each saying how far it may be off.
+    let photos = chessboards_through_lenses(0..8, |i| 0.06 + 0.005 * i, |lens| lens, |_| 0.3);
+    let size = ImageSize::new(640, 480).unwrap();
+    let (mut before, mut after) = (0.0, 0.0);
+    for (photo, truth) in &photos {
+        let k = truth.intrinsics();
+        let start = Camera::new(
+            brown_conrady::Intrinsics {
+                cx: 319.5,
+                cy: 239.5,
+                ..*k
+            },
+            Distortion::NONE,
+        )
+        .unwrap();
+        let r = refine_image(&start, photo, &RefineOptions::default()).unwrap();
+        let (first, last) = (
+            worst_line_of(truth, &start, size),
+            worst_line_of(truth, &r.camera, size),
+        );
+        if r.refined() {
+            assert!(
+                last <= 2.0 * r.expected_error,
+                "refined with confidence {:.2} to {last:.4}, expected {:.4}",
+                r.confidence,
+                r.expected_error
+            );
+        }
+        before += first;
+        after += last;
+    }
+    // 0.430 -> 0.145 of the summed worst line errors here (two views refined at
+    // confidence 0.24 and 0.25, from 0.056 and 0.055 to 0.011 and 0.006); 0.239 with
+    // the minimum confidence at 0.3, where they kept no distortion.
+    assert!(
+        after <= 0.45 * before,
+        "summed worst line errors {before:.4} -> {after:.4}"
+    );
 }

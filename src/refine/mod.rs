@@ -167,7 +167,10 @@ pub struct RefineOptions {
     /// Standard deviation of the prior: how far the first estimate may have the image
     /// corners wrong, as a fraction of the width (network estimates are off by about 0.03).
     pub prior_sigma: f64,
-    /// Below this confidence the first estimate is returned.
+    /// Below this confidence the first estimate is returned. The default, 0.15, keeps the
+    /// solutions of small chessboards and few lines, whose reported expected error is large
+    /// and true (`models/README.md`); a refinement that does not straighten the judged
+    /// lines is turned away whatever its confidence ([`RefineOutcome::NoImprovement`]).
     pub min_confidence: f64,
     /// Most Levenberg-Marquardt iterations per round.
     pub max_iterations: u32,
@@ -191,7 +194,7 @@ impl Default for RefineOptions {
             min_lines: 4,
             min_line_length: 0.05,
             prior_sigma: 0.03,
-            min_confidence: 0.3,
+            min_confidence: 0.15,
             max_iterations: 30,
             real_lens_prior: true,
             parameter_sigma: None,
