@@ -362,13 +362,11 @@ def main():
     scale = np.maximum(targets[train].std(axis=0), 1e-6)
     normalized = ((targets - mean) / scale).astype(np.float32)
     fit = targets  # what the network regresses
-    if args.targets == "corner":
+    if args.targets in ("corner", "profile"):
         aspect = torch.from_numpy(sizes[:, 1] / sizes[:, 0]).double()
         fit = targets * corner_powers(torch.from_numpy(targets[:, 0]), aspect).numpy()
-    if args.targets == "profile":
-        aspect = torch.from_numpy(sizes[:, 1] / sizes[:, 0]).double()
-        fit = targets * corner_powers(torch.from_numpy(targets[:, 0]), aspect).numpy()
-        fit[:, 1:4] = fit[:, 1:4] @ profile_matrix().T
+        if args.targets == "profile":
+            fit[:, 1:4] = fit[:, 1:4] @ profile_matrix().T
     fit_mean = fit[train].mean(axis=0)
     fit_scale = np.maximum(fit[train].std(axis=0), 1e-6)
     fit_normalized = ((fit - fit_mean) / fit_scale).astype(np.float32)
