@@ -5,14 +5,16 @@
 //! cargo run --release --example generate -- --out DIR --count N --width W --height H --seed S
 //!     [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F]
 //!     [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S]
-//!     [--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--artifact-share F]
+//!     [--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--board-share F]
+//!     [--artifact-share F]
 //!     [--supersampling N] [--noise SIGMA] [--quiet]
 //! ```
 //!
 //! `--photo-share F` re-images one of the `--photo` files (a random crop, scale and turn)
 //! through the camera instead of rendering a street for that share of the images;
-//! `--artifact-share F` gives that share a camera pipeline's vignetting, noise, thin dark
-//! frame and JPEG.
+//! `--board-share F` shows a planar chessboard at a random pose in front of one of them
+//! instead, for that share; `--artifact-share F` gives that share a camera pipeline's
+//! vignetting, noise, thin dark frame and JPEG.
 //!
 //! `--real-lens-share F` draws that share of the distorted cameras from real lenses (the
 //! lensfun profiles of `brown_conrady::synth::real_lenses`, tangential terms of standard
@@ -54,7 +56,7 @@ struct Options {
 const USAGE: &str = "usage: generate --out DIR --count N --width W --height H --seed S \
 [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F] \
 [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S] \
-[--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--artifact-share F] \
+[--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--board-share F] [--artifact-share F] \
 [--supersampling N] [--noise SIGMA] [--quiet]";
 
 /// The repository's lensfun table (CC BY-SA 3.0), for the program's life.
@@ -113,6 +115,7 @@ fn parse() -> Result<Options, String> {
                 .photos
                 .push(args.next().ok_or("--photo needs a file")?),
             "--photo-share" => c.photo_share = number(f, args.next())?,
+            "--board-share" => c.board_share = number(f, args.next())?,
             "--artifact-share" => c.artifact_share = number(f, args.next())?,
             "--supersampling" => c.render.supersampling = number(f, args.next())?,
             "--noise" => c.render.noise_sigma = number(f, args.next())?,

@@ -321,6 +321,52 @@ fn photo_views_and_artifacts_are_drawn_as_configured() {
 }
 
 #[test]
+fn chessboard_views_are_drawn_as_configured() {
+    let size = ImageSize::new(160, 120).unwrap();
+    let wall = RgbImage::from_fn(120, 90, |x, y| {
+        brown_conrady::image::Rgb([(x * 2) as u8, (y * 2) as u8, 200])
+    });
+    let mut config = DatasetConfig::new(size, 9);
+    config.blur_share = 0.0;
+    let street = config.sample(2, &[]).unwrap();
+    config.board_share = 1.0;
+    assert!(config.sample(2, &[]).is_err(), "a board share needs photos");
+    let walls = [wall];
+    let board = config.sample_with_photos(2, &[], &walls).unwrap();
+    assert_eq!(
+        board.camera, street.camera,
+        "the camera does not depend on the scene"
+    );
+    let again = config.sample_with_photos(2, &[], &walls).unwrap();
+    assert!(again.image == board.image, "deterministic");
+    // The board's squares are black and white, grey (R = G = B); the wall never is
+    // (its blue is 200, its red and green below 240 and different from each other
+    // almost everywhere), and streets have no such large patches of both.
+    let grey = |lo: u8, hi: u8| {
+        board
+            .image
+            .pixels()
+            .filter(|p| {
+                let [r, g, b] = p.0;
+                r.abs_diff(g) < 8 && g.abs_diff(b) < 8 && (lo..=hi).contains(&r)
+            })
+            .count()
+    };
+    let (dark, light) = (grey(0, 60), grey(190, 255));
+    let pixels = size.pixel_count();
+    assert!(
+        dark > pixels / 50 && light > pixels / 50,
+        "dark {dark}, light {light} of {pixels}"
+    );
+    // A photo share does not take the boards' images.
+    config.photo_share = 1.0;
+    let still = config.sample_with_photos(2, &[], &walls).unwrap();
+    assert!(still.image == board.image);
+    config.board_share = -0.1;
+    assert!(config.sample_with_photos(2, &[], &walls).is_err());
+}
+
+#[test]
 fn splits_are_seventy_fifteen_fifteen() {
     let config = DatasetConfig::new(ImageSize::new(64, 48).unwrap(), 3);
     let mut counts = [0u32; 3];

@@ -59,6 +59,11 @@ pub struct DatasetConfig {
     /// Share of images given a camera pipeline's artifacts ([`PhotoArtifacts::random`]:
     /// vignetting, noise, a thin dark frame, JPEG), in `[0, 1]`.
     pub artifact_share: f64,
+    /// Share of images that show a planar chessboard at a random pose across 30-80 % of
+    /// the width ([`View::chessboard`]), in front of one of the photos as a wall, instead
+    /// of a street or a photo view, in `[0, 1]`: the calibration target the refinement
+    /// and the network are judged on. Drawn before [`DatasetConfig::photo_share`].
+    pub board_share: f64,
 }
 
 impl DatasetConfig {
@@ -75,6 +80,7 @@ impl DatasetConfig {
             max_blur_sigma: 1.0,
             photo_share: 0.0,
             artifact_share: 0.0,
+            board_share: 0.0,
         }
     }
 
@@ -112,11 +118,12 @@ impl DatasetConfig {
     }
 
     /// Renders image `index` as [`DatasetConfig::sample`] does, re-imaging one of `photos`
-    /// for a [`DatasetConfig::photo_share`] of the images.
+    /// for a [`DatasetConfig::photo_share`] of the images, and showing a chessboard in
+    /// front of one for a [`DatasetConfig::board_share`].
     ///
     /// # Errors
-    /// As [`DatasetConfig::sample`]; [`Error::InvalidArgument`] for a photo or artifact
-    /// share outside `[0, 1]`, or a positive photo share without photos.
+    /// As [`DatasetConfig::sample`]; [`Error::InvalidArgument`] for a photo, board or
+    /// artifact share outside `[0, 1]`, or a positive photo or board share without photos.
     pub fn sample_with_photos(
         &self,
         index: u64,
@@ -129,15 +136,16 @@ impl DatasetConfig {
         for (name, share) in [
             ("photo_share", self.photo_share),
             ("artifact_share", self.artifact_share),
+            ("board_share", self.board_share),
         ] {
             if !(0.0..=1.0).contains(&share) {
                 return Err(Error::invalid(name, "must be in [0, 1]"));
             }
         }
-        if self.photo_share > 0.0 && photos.is_empty() {
+        if (self.photo_share > 0.0 || self.board_share > 0.0) && photos.is_empty() {
             return Err(Error::invalid(
                 "photos",
-                "a positive photo_share needs photos",
+                "a positive photo_share or board_share needs photos",
             ));
         }
         crate::error::ensure_finite("max_blur_sigma", self.max_blur_sigma)?;
@@ -147,10 +155,17 @@ impl DatasetConfig {
             .next_u64();
         // Only a positive share draws here, so the street-only recipe keeps its streams.
         let mut photo = Rng::stream(self.seed, index, STREAM_PHOTO);
-        // A photo view undistorts the pixels' outer edges too: cameras whose valid domain
-        // ends right at the image's pixel centres show a street instead.
+        // A photo or board view undistorts the pixels' outer edges too: cameras whose valid
+        // domain ends right at the image's pixel centres show a street instead.
         let photo_fits = camera.covers_with_margin(self.size, PHOTO_DOMAIN_SLACK_PX);
-        let mut image = if self.photo_share > 0.0 && photo.unit() < self.photo_share && photo_fits {
+        // Only a positive share draws here too, so recipes without boards keep theirs.
+        let mut board = Rng::stream(self.seed, index, STREAM_BOARD);
+        let mut image = if self.board_share > 0.0 && board.unit() < self.board_share && photo_fits {
+            let wall = photos[board.below(photos.len() as u32) as usize].clone();
+            let coverage = board.uniform_f64(0.3, 0.8);
+            View::chessboard(camera, self.size, coverage, wall, board.inner().next_u64())?
+                .render()?
+        } else if self.photo_share > 0.0 && photo.unit() < self.photo_share && photo_fits {
             let chosen = photos[photo.below(photos.len() as u32) as usize].clone();
             View::photo(camera, self.size, chosen, photo.inner().next_u64())?.render()?
         } else {
@@ -194,6 +209,7 @@ const STREAM_PHOTO: u64 = 6;
 /// Pixels around the image a camera's valid domain must hold for a photo view.
 const PHOTO_DOMAIN_SLACK_PX: u32 = 2;
 const STREAM_ARTIFACTS: u64 = 7;
+const STREAM_BOARD: u64 = 8;
 
 /// One generated image and its label.
 #[derive(Clone, Debug)]
