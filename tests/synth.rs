@@ -286,12 +286,17 @@ fn real_lens_cameras_look_like_real_lenses() {
     assert!(config.camera_of(0).is_err(), "a share needs profiles");
 }
 
+/// A 120×90 test photo: red and green ramps, blue 200 everywhere.
+fn ramp_photo() -> RgbImage {
+    RgbImage::from_fn(120, 90, |x, y| {
+        brown_conrady::image::Rgb([(x * 2) as u8, (y * 2) as u8, 200])
+    })
+}
+
 #[test]
 fn photo_views_and_artifacts_are_drawn_as_configured() {
     let size = ImageSize::new(96, 54).unwrap();
-    let photo = RgbImage::from_fn(120, 90, |x, y| {
-        brown_conrady::image::Rgb([(x * 2) as u8, (y * 2) as u8, 200])
-    });
+    let photo = ramp_photo();
     let mut config = DatasetConfig::new(size, 5);
     let street = config.sample(3, &[]).unwrap();
     config.photo_share = 1.0;
@@ -323,9 +328,7 @@ fn photo_views_and_artifacts_are_drawn_as_configured() {
 #[test]
 fn chessboard_views_are_drawn_as_configured() {
     let size = ImageSize::new(160, 120).unwrap();
-    let wall = RgbImage::from_fn(120, 90, |x, y| {
-        brown_conrady::image::Rgb([(x * 2) as u8, (y * 2) as u8, 200])
-    });
+    let wall = ramp_photo();
     let mut config = DatasetConfig::new(size, 9);
     config.blur_share = 0.0;
     let street = config.sample(2, &[]).unwrap();
