@@ -125,6 +125,15 @@ fn parse() -> Result<Options, String> {
         min_confidence: RefineOptions::default().min_confidence,
     };
     let mut args = std::env::args().skip(1);
+    // A number in (0, 1], or in [0, 1] with `zero`.
+    let fraction = |v: Option<String>, flag: &str, zero: bool| {
+        v.and_then(|v| v.parse::<f64>().ok())
+            .filter(|&v| (v > 0.0 || (zero && v == 0.0)) && v <= 1.0)
+            .ok_or(format!(
+                "{flag} needs a number in {}0, 1]",
+                if zero { "[" } else { "(" }
+            ))
+    };
     let number = |v: Option<String>, flag: &str| {
         v.and_then(|v| v.parse().ok())
             .ok_or(format!("{flag} needs a number"))
@@ -146,18 +155,10 @@ fn parse() -> Result<Options, String> {
             "--json" => o.json = true,
             "--network-sigma" => o.network_sigma = true,
             "--prior-sigma" => {
-                o.prior_sigma = args
-                    .next()
-                    .and_then(|v| v.parse().ok())
-                    .filter(|v: &f64| v.is_finite() && *v > 0.0)
-                    .ok_or("--prior-sigma needs a positive number")?;
+                o.prior_sigma = fraction(args.next(), "--prior-sigma", false)?;
             }
             "--min-confidence" => {
-                o.min_confidence = args
-                    .next()
-                    .and_then(|v| v.parse().ok())
-                    .filter(|v: &f64| (0.0..=1.0).contains(v))
-                    .ok_or("--min-confidence needs a number in [0, 1]")?;
+                o.min_confidence = fraction(args.next(), "--min-confidence", true)?;
             }
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             "--photo" => {
