@@ -11,8 +11,9 @@
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
 //! `siding`, `room`, `pier` or `deck` for `photos-hd`) and runs only the set that holds
-//! it, so that one photograph's own faults can be told from the method's; `--json` names
-//! each image's photograph (`photo`).
+//! it, so that one photograph's own faults can be told from the method's; a comma-separated
+//! list (`--photo bridge,siding,room,pier`) views those photographs of one set, drawn as the
+//! set draws its own. `--json` names each image's photograph (`photo`).
 //!
 //! `--corner MIN,MAX` draws the lenses' corner displacements from `[MIN, MAX)` (fractions
 //! of the width) instead of 1-5 %: `--corner 0.05,0.07` for webcam-like lenses, say.
@@ -84,8 +85,8 @@ struct Options {
     model: Option<String>,
     json: bool,
     network_sigma: bool,
-    /// The one photograph to view (an index into [`PHOTOS`]).
-    photo: Option<usize>,
+    /// The photographs to view (indices into [`PHOTOS`]); empty for the set's own.
+    photo: Vec<usize>,
     /// The range of the lenses' corner displacements, fractions of the width.
     corner: (f64, f64),
     /// Pincushion lenses instead of barrel ones (the radial terms' signs turned).
@@ -118,7 +119,7 @@ fn parse() -> Result<Options, String> {
         model: None,
         json: false,
         network_sigma: false,
-        photo: None,
+        photo: Vec::new(),
         corner: (0.01, 0.05),
         pincushion: false,
         prior_sigma: RefineOptions::default().prior_sigma,
@@ -162,14 +163,16 @@ fn parse() -> Result<Options, String> {
             }
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
             "--photo" => {
-                let name = args.next().ok_or("--photo needs a name")?;
-                let index = PHOTOS
-                    .iter()
-                    .position(|(n, _)| *n == name && *n != "chelsea")
-                    .ok_or(format!(
-                        "unknown photo {name}: brick, rocket, bridge, siding, room, pier or deck"
-                    ))?;
-                o.photo = Some(index);
+                let names = args.next().ok_or("--photo needs a name")?;
+                for name in names.split(',') {
+                    let index = PHOTOS
+                        .iter()
+                        .position(|(n, _)| *n == name && *n != "chelsea")
+                        .ok_or(format!(
+                            "unknown photo {name}: brick, rocket, bridge, siding, room, pier or deck"
+                        ))?;
+                    o.photo.push(index);
+                }
             }
             "--corner" => {
                 let range = args.next().ok_or("--corner needs MIN,MAX")?;
@@ -191,15 +194,18 @@ fn parse() -> Result<Options, String> {
             other => return Err(format!("unknown argument {other}")),
         }
     }
-    if let Some(index) = o.photo {
-        let holder = if index < 2 { "photos" } else { "photos-hd" };
-        if o.sets.iter().any(|set| set != holder) {
-            return Err(format!(
-                "--photo {}: only in --set {holder}",
-                PHOTOS[index].0
-            ));
+    let holder = |index: usize| if index < 2 { "photos" } else { "photos-hd" };
+    if let Some(&first) = o.photo.first() {
+        for &index in &o.photo {
+            if o.sets.iter().any(|set| set != holder(index)) || holder(index) != holder(first) {
+                return Err(format!(
+                    "--photo {}: only in --set {}, with photographs of that set",
+                    PHOTOS[index].0,
+                    holder(index)
+                ));
+            }
         }
-        o.sets = vec![holder.to_string()];
+        o.sets = vec![holder(first).to_string()];
     }
     if o.sets.is_empty() {
         o.sets = ["boards", "photos", "photos-hd", "streets"]
@@ -223,14 +229,14 @@ type Case = (RgbImage, Camera<f64>, &'static str);
 
 /// One image of a set, with its true camera and the name of the photograph it views (or
 /// of the wall behind the board); `None` when the drawn lens cannot hold the image in its
-/// valid domain (the case is skipped and counted). `only` views that photograph instead
-/// of the drawn one; the lens moves the corner by a fraction of the width drawn from
+/// valid domain (the case is skipped and counted). `only`, where not empty, holds the
+/// photographs to draw from instead of the set's own; the lens moves the corner by a fraction of the width drawn from
 /// `corner`.
 fn case(
     set: &str,
     seed: u64,
     photos: &[RgbImage],
-    only: Option<usize>,
+    only: &[usize],
     (corner, pincushion): ((f64, f64), bool),
 ) -> Result<Option<Case>, String> {
     let mut rng = SplitMix64::new(seed);
@@ -279,10 +285,12 @@ fn case(
             PHOTOS[2].0,
         ),
         "photos" | "photos-hd" => {
-            let photo = match set {
-                "photos" => only.unwrap_or((pick * 2.0) as usize % 2),
-                _ => only.unwrap_or(3 + (pick * 5.0) as usize % 5),
+            let own: &[usize] = match set {
+                "photos" => &[0, 1],
+                _ => &[3, 4, 5, 6, 7],
             };
+            let from = if only.is_empty() { own } else { only };
+            let photo = from[(pick * from.len() as f64) as usize % from.len()];
             (
                 View::photo(camera, size, photos[photo].clone(), seed).and_then(|v| v.render()),
                 PHOTOS[photo].0,
@@ -443,7 +451,7 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
         for i in 0..o.count {
             let seed = o.seed.wrapping_mul(1000).wrapping_add(i);
             let Some((image, truth, photo)) =
-                case(set, seed, &photos, o.photo, (o.corner, o.pincushion))?
+                case(set, seed, &photos, &o.photo, (o.corner, o.pincushion))?
             else {
                 skipped += 1;
                 continue;
