@@ -4,13 +4,14 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
-//!     [--set boards|photos|photos-hd|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
+//!     [--set boards|photos|photos-hd|rectified|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
 //!     [--network-sigma] [--prior-sigma S] [--min-confidence C] [--photo NAME]
 //!     [--corner MIN,MAX] [--pincushion]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
-//! `siding`, `room`, `pier` or `deck` for `photos-hd`) and runs only the set that holds
+//! `siding`, `room`, `pier` or `deck` for `photos-hd`; `motorcycle-left` or
+//! `motorcycle-right` for `rectified`) and runs only the set that holds
 //! it, so that one photograph's own faults can be told from the method's; a comma-separated
 //! list (`--photo bridge,siding,room,pier`) views those photographs of one set, drawn as the
 //! set draws its own. `--json` names each image's photograph (`photo`).
@@ -52,6 +53,11 @@
 //!   cables, wooden siding, a room, a pier, a deck; the pier and the siding straightened
 //!   first, their own lenses taken out: `tests/data/README.md`), so that the views shrink
 //!   them;
+//! - `rectified`: the same at 1280×720 from two photographs whose lines are known to be
+//!   straight: the left and right views of a motorcycle in a garage (shelves, boxes, a
+//!   bench), 741×500, rectified by the calibrated stereo rig that took them, so that no
+//!   lens of their own is left (`tests/data/motorcycle-left.png`, `motorcycle-right.png`;
+//!   `tests/data/README.md`);
 //! - `streets`: 1280×720 renders of the procedural city.
 //!
 //! Every image gets vignetting, sensor noise, a 1-3 px dark frame and JPEG compression
@@ -98,8 +104,8 @@ struct Options {
 }
 
 /// The photographs of `tests/data` the sets view: `photos` the first two, `boards` the
-/// third as the wall behind the board, `photos-hd` the last five.
-const PHOTOS: [(&str, &str); 8] = [
+/// third as the wall behind the board, `photos-hd` the next five, `rectified` the last two.
+const PHOTOS: [(&str, &str); 10] = [
     ("brick", "brick.png"),
     ("rocket", "rocket.jpg"),
     ("chelsea", "chelsea.png"),
@@ -108,7 +114,22 @@ const PHOTOS: [(&str, &str); 8] = [
     ("room", "room.jpg"),
     ("pier", "pier.jpg"),
     ("deck", "deck.jpg"),
+    ("motorcycle-left", "motorcycle-left.png"),
+    ("motorcycle-right", "motorcycle-right.png"),
 ];
+
+/// The sets, in the order they run.
+const SETS: [&str; 5] = ["boards", "photos", "photos-hd", "rectified", "streets"];
+
+/// The photographs (indices into [`PHOTOS`]) a set views; none for the others.
+fn set_photos(set: &str) -> &'static [usize] {
+    match set {
+        "photos" => &[0, 1],
+        "photos-hd" => &[3, 4, 5, 6, 7],
+        "rectified" => &[8, 9],
+        _ => &[],
+    }
+}
 
 fn parse() -> Result<Options, String> {
     let mut o = Options {
@@ -145,9 +166,9 @@ fn parse() -> Result<Options, String> {
             "--seed" => o.seed = number(args.next(), "--seed")?,
             "--set" => {
                 let set = args.next().ok_or("--set needs a name")?;
-                if !["boards", "photos", "photos-hd", "streets"].contains(&set.as_str()) {
+                if !SETS.contains(&set.as_str()) {
                     return Err(format!(
-                        "unknown set {set}: boards, photos, photos-hd or streets"
+                        "unknown set {set}: boards, photos, photos-hd, rectified or streets"
                     ));
                 }
                 o.sets.push(set);
@@ -169,7 +190,8 @@ fn parse() -> Result<Options, String> {
                         .iter()
                         .position(|(n, _)| *n == name && *n != "chelsea")
                         .ok_or(format!(
-                            "unknown photo {name}: brick, rocket, bridge, siding, room, pier or deck"
+                            "unknown photo {name}: brick, rocket, bridge, siding, room, pier, deck, \
+                             motorcycle-left or motorcycle-right"
                         ))?;
                     o.photo.push(index);
                 }
@@ -194,7 +216,11 @@ fn parse() -> Result<Options, String> {
             other => return Err(format!("unknown argument {other}")),
         }
     }
-    let holder = |index: usize| if index < 2 { "photos" } else { "photos-hd" };
+    let holder = |index: usize| {
+        SETS.into_iter()
+            .find(|set| set_photos(set).contains(&index))
+            .unwrap_or("photos")
+    };
     if let Some(&first) = o.photo.first() {
         for &index in &o.photo {
             if o.sets.iter().any(|set| set != holder(index)) || holder(index) != holder(first) {
@@ -208,9 +234,7 @@ fn parse() -> Result<Options, String> {
         o.sets = vec![holder(first).to_string()];
     }
     if o.sets.is_empty() {
-        o.sets = ["boards", "photos", "photos-hd", "streets"]
-            .map(String::from)
-            .to_vec();
+        o.sets = SETS.map(String::from).to_vec();
     }
     Ok(o)
 }
@@ -284,12 +308,12 @@ fn case(
                 .and_then(|v| v.render()),
             PHOTOS[2].0,
         ),
-        "photos" | "photos-hd" => {
-            let own: &[usize] = match set {
-                "photos" => &[0, 1],
-                _ => &[3, 4, 5, 6, 7],
+        "photos" | "photos-hd" | "rectified" => {
+            let from = if only.is_empty() {
+                set_photos(set)
+            } else {
+                only
             };
-            let from = if only.is_empty() { own } else { only };
             let photo = from[(pick * from.len() as f64) as usize % from.len()];
             (
                 View::photo(camera, size, photos[photo].clone(), seed).and_then(|v| v.render()),

@@ -777,3 +777,49 @@ fn small_chessboards_are_refined_and_say_how_far_they_are() {
         "summed worst line errors {before:.4} -> {after:.4}"
     );
 }
+
+#[test]
+fn real_photographs_without_a_lens_of_their_own_keep_the_true_camera() {
+    // The two views of a rectified stereo pair (a motorcycle in a garage: shelves, boxes,
+    // a bench; `tests/data/README.md`), whose rig was calibrated and whose lens was taken
+    // out by the rectification, so that the known lens is the only one a view shows: the
+    // cleanest real-photograph test of the refinement we have. Its lines are short and
+    // broken by clutter, and some are not straight in the scene (a loaded shelf sags).
+    // Refined from the true camera, the views must stay within the 3e-3 (the
+    // paper's figure of their mean error map), and any view the lines move must say how
+    // far it may be: within twice its expected error.
+    let size = ImageSize::new(1280, 720).unwrap();
+    let photos = [
+        test_photo("motorcycle-left.png"),
+        test_photo("motorcycle-right.png"),
+    ];
+    let mut sum = vec![0.0; size.pixel_count()];
+    let mut errors = vec![0.0; size.pixel_count()];
+    let mut worst_ratio: f64 = 0.0;
+    let views = 8u64;
+    for seed in 0..views {
+        let i = (seed % 4) as f64;
+        let pinhole = (50.0 + 12.0 * i, 643.5, 356.5);
+        let photo = &photos[(seed % 2) as usize];
+        let (view, truth) = reimaged(photo, pinhole, 0.015 + 0.01 * i, 9300 + seed, seed);
+        let refined = refine_image(&truth, &view, &RefineOptions::default()).unwrap();
+        error_map(&truth, &refined.camera, size, &mut errors).unwrap();
+        brown_conrady::metrics::accumulate(&mut sum, &errors).unwrap();
+        let error = worst_line_of(&truth, &refined.camera, size);
+        eprintln!(
+            "view {seed}: {:?} conf {:.2} expected {:.4} actual {error:.4} lines {}",
+            refined.outcome, refined.confidence, refined.expected_error, refined.evidence.lines
+        );
+        if refined.refined() {
+            worst_ratio = worst_ratio.max(error / refined.expected_error);
+        }
+    }
+    let mean: Vec<f64> = sum.iter().map(|s| s / views as f64).collect();
+    let p = brown_conrady::metrics::line_profiles(&mean, size).unwrap();
+    let worst = p.top.max.max(p.middle.max).max(p.bottom.max);
+    assert!(worst <= 3e-3, "worst line error {worst:.4} of the mean map");
+    assert!(
+        worst_ratio <= 2.0,
+        "a refined view at {worst_ratio:.2} times its expected error"
+    );
+}
