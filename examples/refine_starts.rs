@@ -4,16 +4,16 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example refine_starts -- [--count N] [--seed S]
-//!     [--set boards|photos|photos-hd|rectified|streets]... [--model MODEL.onnx] [--dump DIR] [--json]
-//!     [--network-sigma] [--prior-sigma S] [--min-confidence C] [--photo NAME]
-//!     [--corner MIN,MAX] [--pincushion]
+//!     [--set boards|photos|photos-hd|rectified|streets]... [--model MODEL.onnx]
+//!     [--dump DIR] [--json] [--network-sigma] [--prior-sigma S] [--min-confidence C]
+//!     [--photo NAME[,NAME]...] [--corner MIN,MAX] [--pincushion]
 //! ```
 //!
 //! `--photo NAME` views only one photograph (`brick` or `rocket` for `photos`; `bridge`,
 //! `siding`, `room`, `pier` or `deck` for `photos-hd`; `motorcycle-left` or
-//! `motorcycle-right` for `rectified`) and runs only the set that holds
-//! it, so that one photograph's own faults can be told from the method's; a comma-separated
-//! list (`--photo bridge,siding,room,pier`) views those photographs of one set, drawn as the
+//! `motorcycle-right` for `rectified`) and runs only the set that holds it, so that one
+//! photograph's own faults can be told from the method's; a comma-separated list
+//! (`--photo bridge,siding,room,pier`) views those photographs of one set, drawn as the
 //! set draws its own. `--json` names each image's photograph (`photo`).
 //!
 //! `--corner MIN,MAX` draws the lenses' corner displacements from `[MIN, MAX)` (fractions
@@ -254,8 +254,8 @@ type Case = (RgbImage, Camera<f64>, &'static str);
 /// One image of a set, with its true camera and the name of the photograph it views (or
 /// of the wall behind the board); `None` when the drawn lens cannot hold the image in its
 /// valid domain (the case is skipped and counted). `only`, where not empty, holds the
-/// photographs to draw from instead of the set's own; the lens moves the corner by a fraction of the width drawn from
-/// `corner`.
+/// photographs to draw from instead of the set's own; the lens moves the corner by a
+/// fraction of the width drawn from `corner`.
 fn case(
     set: &str,
     seed: u64,
