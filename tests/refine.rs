@@ -315,13 +315,18 @@ fn chessboard_photos_of(seeds: core::ops::Range<u64>) -> Vec<(DynamicImage, Came
     chessboards_through(seeds, |i| 0.015 + 0.01 * i)
 }
 
+/// The share of the width board `seed` covers in [`chessboard_photos`], for `i = seed % 4`.
+fn usual_coverage(i: f64) -> f64 {
+    0.45 + 0.1 * i
+}
+
 /// Chessboard photos as [`chessboard_photos`] says, with board `seed`'s lens moving the
 /// corner by `corner(seed % 4)` of the width.
 fn chessboards_through(
     seeds: core::ops::Range<u64>,
     corner: impl Fn(f64) -> f64,
 ) -> Vec<(DynamicImage, Camera<f64>)> {
-    chessboards_through_lenses(seeds, corner, |lens| lens, |i| 0.45 + 0.1 * i)
+    chessboards_through_lenses(seeds, corner, |lens| lens, usual_coverage)
 }
 
 /// [`chessboards_through`], each barrel lens passed through `turn` first (to make it a
@@ -463,12 +468,8 @@ fn pincushion_lenses_are_straightened_from_no_distortion_and_from_a_barrel_guess
             },
         )
     };
-    let photos = chessboards_through_lenses(
-        12..16,
-        |i| 0.015 + 0.005 * i,
-        pincushion,
-        |i| 0.45 + 0.1 * i,
-    );
+    let photos =
+        chessboards_through_lenses(12..16, |i| 0.015 + 0.005 * i, pincushion, usual_coverage);
     let zero = |truth: &Camera<f64>| with(truth, Distortion::NONE);
     let barrel = |truth: &Camera<f64>| {
         with(
@@ -793,19 +794,20 @@ fn real_photographs_without_a_lens_of_their_own_keep_the_true_camera() {
         test_photo("motorcycle-left.png"),
         test_photo("motorcycle-right.png"),
     ];
-    let mut sum = vec![0.0; size.pixel_count()];
+    let mut mean = brown_conrady::metrics::MeanMap::new(size);
     let mut errors = vec![0.0; size.pixel_count()];
     let mut worst_ratio: f64 = 0.0;
-    let views = 8u64;
-    for seed in 0..views {
+    for seed in 0..8u64 {
         let i = (seed % 4) as f64;
         let pinhole = (50.0 + 12.0 * i, 643.5, 356.5);
         let photo = &photos[(seed % 2) as usize];
         let (view, truth) = reimaged(photo, pinhole, 0.015 + 0.01 * i, 9300 + seed, seed);
         let refined = refine_image(&truth, &view, &RefineOptions::default()).unwrap();
         error_map(&truth, &refined.camera, size, &mut errors).unwrap();
-        brown_conrady::metrics::accumulate(&mut sum, &errors).unwrap();
-        let error = worst_line_of(&truth, &refined.camera, size);
+        mean.add(&errors).unwrap();
+        let error = brown_conrady::metrics::line_profiles(&errors, size)
+            .unwrap()
+            .worst();
         eprintln!(
             "view {seed}: {:?} conf {:.2} expected {:.4} actual {error:.4} lines {}",
             refined.outcome, refined.confidence, refined.expected_error, refined.evidence.lines
@@ -814,9 +816,7 @@ fn real_photographs_without_a_lens_of_their_own_keep_the_true_camera() {
             worst_ratio = worst_ratio.max(error / refined.expected_error);
         }
     }
-    let mean: Vec<f64> = sum.iter().map(|s| s / views as f64).collect();
-    let p = brown_conrady::metrics::line_profiles(&mean, size).unwrap();
-    let worst = p.top.max.max(p.middle.max).max(p.bottom.max);
+    let worst = mean.line_profiles().unwrap().worst();
     assert!(worst <= 3e-3, "worst line error {worst:.4} of the mean map");
     assert!(
         worst_ratio <= 2.0,
