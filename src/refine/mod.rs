@@ -9,9 +9,8 @@
 //!    planks, mortar joints, window bars; not hair, whiskers or wires).
 //! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
 //!    of corner displacements, and the one whose undistorted curves form the longest
-//!    straight lines wins, their lengths measured in the image and their tolerances grown
-//!    with the candidate's enlargement (unless the first estimate straightens more, or,
-//!    for a real lens, the first estimate without its tangential terms).
+//!    straight lines wins (unless the first estimate straightens more, or, for a real lens,
+//!    the first estimate without its tangential terms).
 //! 3. The curves are undistorted with the current camera, cut into straight pieces whose
 //!    points lie within a tolerance of a line, and pieces on one line are joined across
 //!    gaps (a chessboard row broken at every corner is one line); lines long enough are
@@ -744,13 +743,8 @@ fn evidence_start(
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let voted = search::best_division(curves, initial, size, rule);
     let division = search::brown_from_division(voted.lambda, initial, size);
-    let distorted: Vec<DVec2> = curves.iter().flatten().copied().collect();
-    let mut ideal = vec![DVec2::ZERO; distorted.len()];
-    let mut score = |camera: &Camera<f64>| {
-        // Points that cannot be undistorted come back as NaN.
-        let _ = camera.undistort_pixels(&distorted, &mut ideal, &SOLVE_CRITERIA);
-        search::support_at_image_scale(curves, &ideal, rule, diagonal)
-    };
+    let score =
+        |camera: &Camera<f64>| search::support(&straight_segments(curves, camera, rule), diagonal);
     let mut best = (*initial, score(initial));
     for candidate in [lens_like, division]
         .into_iter()
@@ -758,7 +752,7 @@ fn evidence_start(
         .filter(|c| c.covers_with_margin(size, margin))
     {
         let support = score(&candidate);
-        if search::beats(support, best.1) {
+        if support > best.1 {
             best = (candidate, support);
         }
     }

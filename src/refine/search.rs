@@ -2,12 +2,10 @@
 //! `x_u = x_d / (1 + λ r_d²)` (in the first estimate's normalized coordinates, so only its
 //! focal length and principal point are used) is tried over a grid of corner displacements,
 //! each candidate's undistorted edge curves are cut into straight pieces and joined into
-//! lines (with tolerances that grow as the candidate enlarges the image, since it enlarges
-//! the edges' noise too), and the candidate whose lines are longest in the image wins: a
-//! distortion-aware vote in the spirit of Alemán-Flores, Alvarez, Gomez and Santana-Cedrés
-//! ("Automatic Lens Distortion Correction Using One-Parameter Division Models", IPOL
-//! 2014). The winner is converted to Brown-Conrady k1, k2, k3 by least squares over the
-//! image.
+//! lines, and the candidate whose lines are longest wins: a distortion-aware vote in the
+//! spirit of Alemán-Flores, Alvarez, Gomez and Santana-Cedrés ("Automatic Lens Distortion
+//! Correction Using One-Parameter Division Models", IPOL 2014). The winner is converted to
+//! Brown-Conrady k1, k2, k3 by least squares over the image.
 //!
 //! The division model is used for the vote because it undistorts in closed form and is
 //! one-to-one for every barrel candidate, so no candidate needs the iterative inverse or a
@@ -30,10 +28,6 @@ const FINE_STEP: f64 = 0.002;
 const POINT_STRIDE: usize = 3;
 /// Grid of distorted points the Brown-Conrady fit runs over, per side.
 const FIT_GRID: usize = 24;
-/// Supports within this fraction of each other are a tie: lines that every candidate
-/// finds alike (pieces too short to show a lens) have the same extent in the image through
-/// each, to rounding.
-const SUPPORT_TIE: f64 = 1e-9;
 
 /// A candidate of the search and its support.
 #[derive(Clone, Copy, Debug)]
@@ -42,76 +36,14 @@ pub(crate) struct Candidate {
     pub corner_fraction: f64,
     /// The division parameter in normalized units.
     pub lambda: f64,
-    /// Σ (line extent in the image / diagonal)² over the lines it straightens, cut at the
-    /// image's scale ([`support_at_image_scale`]).
+    /// Σ (line length / diagonal)² over the lines it straightens.
     pub support: f64,
 }
 
 /// The support of a set of lines: long lines count for much more than the pieces they
-/// would break into under a wrong camera. Each line counts by its extent in the image,
-/// which is the same whichever camera finds it.
+/// would break into under a wrong camera.
 pub(crate) fn support(lines: &[Segment], diagonal: f64) -> f64 {
-    lines
-        .iter()
-        .map(|l| (l.image_length_px / diagonal).powi(2))
-        .sum()
-}
-
-/// Whether `support` beats `best`'s: by more than a tie, so that of candidates the lines
-/// cannot tell apart, the first considered stands.
-pub(crate) fn beats(support: f64, best: f64) -> bool {
-    support > best + SUPPORT_TIE * best.abs()
-}
-
-/// The [`support`] of the lines of `curves` whose points, flattened in order, undistort to
-/// `ideal`, cut at the image's own scale: a candidate that undistorts the image larger (a
-/// stronger barrel) stretches the edges' noise with it, so the rule's tolerance and
-/// lengths are stretched by the same factor ([`spread_ratio`]). Measured after
-/// undistortion and cut with the same tolerance for every candidate, the support grew with
-/// the candidate's barrel on real photographs, and the vote ran to the top of its grid
-/// (`models/README.md`).
-pub(crate) fn support_at_image_scale(
-    curves: &[Vec<DVec2>],
-    ideal: &[DVec2],
-    rule: &SegmentRule,
-    diagonal: f64,
-) -> f64 {
-    let scale = spread_ratio(curves.iter().flatten().copied().zip(ideal.iter().copied()));
-    let rule = SegmentRule {
-        tolerance_px: rule.tolerance_px * scale,
-        min_piece_px: rule.min_piece_px * scale,
-        max_gap_px: rule.max_gap_px * scale,
-        min_length_px: rule.min_length_px * scale,
-        ..*rule
-    };
-    support(&lines_of(curves, ideal, &rule), diagonal)
-}
-
-/// The root-mean-square distance of the undistorted points from their centroid over the
-/// distorted points' from theirs (pairs with an undistorted point that is not a number
-/// left out); 1 when there are none.
-fn spread_ratio(pairs: impl Iterator<Item = (DVec2, DVec2)> + Clone) -> f64 {
-    let finite = pairs.filter(|(_, u)| u.is_finite());
-    let (mut n, mut sum_d, mut sum_u) = (0.0, DVec2::ZERO, DVec2::ZERO);
-    for (d, u) in finite.clone() {
-        n += 1.0;
-        sum_d += d;
-        sum_u += u;
-    }
-    if n < 2.0 {
-        return 1.0;
-    }
-    let (mean_d, mean_u) = (sum_d / n, sum_u / n);
-    let (mut spread_d, mut spread_u) = (0.0, 0.0);
-    for (d, u) in finite {
-        spread_d += (d - mean_d).length_squared();
-        spread_u += (u - mean_u).length_squared();
-    }
-    if spread_d > 0.0 {
-        (spread_u / spread_d).sqrt()
-    } else {
-        1.0
-    }
+    lines.iter().map(|l| (l.length_px / diagonal).powi(2)).sum()
 }
 
 /// The division-model candidate whose lines have the most support, with the first
@@ -159,7 +91,7 @@ pub(crate) fn best_division(
         Candidate {
             corner_fraction: fraction,
             lambda,
-            support: support_at_image_scale(&curves, &ideal, rule, diagonal),
+            support: support(&lines_of(&curves, &ideal, rule), diagonal),
         }
     };
     let steps = ((COARSE_TO - COARSE_FROM) / COARSE_STEP).round() as usize;
@@ -175,7 +107,7 @@ pub(crate) fn best_division(
         }
         tried.push(fraction);
         let c = try_fraction(fraction);
-        if beats(c.support, best.support) {
+        if c.support > best.support {
             *best = c;
         }
     };
@@ -315,47 +247,5 @@ mod tests {
             (best.corner_fraction - want).abs() < 0.004,
             "found {best:?}, truth {want}"
         );
-    }
-
-    #[test]
-    fn short_straight_edges_do_not_vote_for_a_lens() {
-        // A pinhole view of a cluttered scene: short straight edges everywhere (shelves,
-        // boxes, a bench), each too short to show a lens, wandering by a few tenths of a
-        // pixel. The vote must not read a lens into them: measured after undistortion, a
-        // stronger barrel stretched every edge near the border, and the vote ran to the
-        // top of its grid on such photographs.
-        let size = ImageSize::new(640, 480).unwrap();
-        let pinhole = Camera::from_hfov(70.0, size, 319.5, 239.5).unwrap();
-        let mut state = 0x2545_f491_u64;
-        let mut noise = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.4
-        };
-        let mut curves = Vec::new();
-        for j in 0..9 {
-            for i in 0..12 {
-                let from = DVec2::new(15.0 + 52.0 * f64::from(i), 15.0 + 54.0 * f64::from(j));
-                let along = if (i + j) % 2 == 0 { DVec2::X } else { DVec2::Y };
-                let normal = along.perp();
-                curves.push(
-                    (0..45)
-                        .map(|u| from + along * f64::from(u) + normal * noise())
-                        .collect(),
-                );
-            }
-        }
-        let rule = SegmentRule {
-            tolerance_px: 0.7,
-            min_points: 8,
-            min_piece_px: 10.0,
-            max_gap_px: 40.0,
-            min_length_px: 40.0,
-            max_points: 64,
-            max_segments: 1000,
-        };
-        let best = best_division(&curves, &pinhole, size, &rule);
-        assert!(best.corner_fraction.abs() <= 0.01, "found {best:?}");
     }
 }
