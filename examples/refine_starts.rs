@@ -542,7 +542,6 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
             }
             for (start, first) in STARTS.iter().zip([zero, truth, network]) {
                 let tally = tallies.entry(start).or_default();
-                eprintln!("VIEW {set} {i} {start} {:.4}", corner(&truth));
                 let r: Refinement = if first.image_in_domain(s) {
                     refine_u8(
                         &first,

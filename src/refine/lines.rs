@@ -226,7 +226,7 @@ fn join_pass(mut pieces: Vec<Piece>, tolerance_px: f64, max_gap_px: f64) -> Vec<
 }
 
 /// The extent of `points` along `line`, from its centroid.
-pub(crate) fn extent(line: &Line, points: &[DVec2]) -> (f64, f64) {
+fn extent(line: &Line, points: &[DVec2]) -> (f64, f64) {
     let t = line.normal.perp();
     points
         .iter()

@@ -44,7 +44,6 @@
 //! Layer: std (feature `refine`). Uses the core, [`crate::parameters`] and the private gray
 //! conversion; the estimator (`estimator`, feature `onnx`) calls it.
 
-mod arcs;
 mod chains;
 mod edges;
 mod focal;
@@ -518,60 +517,16 @@ pub(crate) fn refine_gray(
     result.evidence.rms_after_px = judge.rms(&solution.camera).unwrap_or(f64::NAN);
     result.confidence = (1.0 - solution.posterior_ratio).clamp(0.0, 1.0);
     let plausible = solution.u.iter().all(|v| v.abs() <= MAX_PRIOR_SIGMAS);
-    let pool_rule = SegmentRule {
-        tolerance_px: (0.004 * diagonal).max(search_rule.tolerance_px),
-        max_segments: 400,
-        ..search_rule
-    };
-    let corner = initial.intrinsics().fx.max(0.0).recip() * 0.0
-        + size
-            .corner_pixels()
-            .iter()
-            .map(|&c| initial.to_normalized(c).length())
-            .fold(1e-6, f64::max);
-    let pool: Vec<segments::Segment> = arcs::line_fits(
-        &curves,
-        initial,
-        &pool_rule,
-        (-0.08, 0.25),
-        EDGE_NOISE_PX,
-        0.5 * search_rule.tolerance_px,
-        corner,
-        w,
-    )
-    .into_iter()
-    .map(|(_, _, l)| l)
-    .collect();
-    let gain = arcs::pool_gain(
-        &pool,
-        initial,
-        &solution.camera,
-        EDGE_NOISE_PX * tolerance_scale,
-        4.0,
-    );
-    if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-        eprintln!(
-            "POOL lines {} gain {gain:.2} rms {:.4}",
-            pool.len(),
-            result.evidence.rms_after_px / result.evidence.rms_before_px
-        );
-    }
-    let pool_threshold: Option<f64> = std::env::var("BC_POOL").ok().map(|v| v.parse().unwrap());
-    let not_better = match pool_threshold {
-        Some(t) => !(gain >= t),
-        None => {
-            result
-                .evidence
-                .rms_after_px
-                .partial_cmp(&(MIN_IMPROVEMENT * result.evidence.rms_before_px))
-                != Some(core::cmp::Ordering::Less)
-        }
-    };
     result.outcome = if result.confidence < options.min_confidence {
         RefineOutcome::WeakEvidence
     } else if !plausible {
         RefineOutcome::Inconsistent
-    } else if not_better {
+    } else if result
+        .evidence
+        .rms_after_px
+        .partial_cmp(&(MIN_IMPROVEMENT * result.evidence.rms_before_px))
+        != Some(core::cmp::Ordering::Less)
+    {
         RefineOutcome::NoImprovement
     } else {
         RefineOutcome::Refined
@@ -788,9 +743,6 @@ fn evidence_start(
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let voted = search::best_division(curves, initial, size, rule);
     let division = search::brown_from_division(voted.lambda, initial, size);
-    if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-        eprintln!("VOTE {:.4} {:.5}", voted.corner_fraction, voted.support);
-    }
     let score =
         |camera: &Camera<f64>| search::support(&straight_segments(curves, camera, rule), diagonal);
     let mut best = (*initial, score(initial));

@@ -88,94 +88,21 @@ pub(crate) fn best_division(
                 DVec2::NAN
             };
         }
-        let c = Candidate {
+        Candidate {
             corner_fraction: fraction,
             lambda,
             support: support(&lines_of(&curves, &ideal, rule), diagonal),
-        };
-        if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-            let lines = lines_of(&curves, &ideal, rule);
-            let img: f64 = lines
-                .iter()
-                .map(|l| (l.image_length_px / diagonal).powi(2))
-                .sum();
-            eprintln!("CAND {:.4} {:.5} {:.5}", c.corner_fraction, c.support, img);
         }
-        c
     };
-    if let Ok(v) = std::env::var("BC_ARC") {
-        let parts: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
-        let (tol, kernel, min_gain) = (parts[0], parts[1], parts[2]);
-        let pool = SegmentRule {
-            tolerance_px: (0.004 * diagonal).max(rule.tolerance_px),
-            max_segments: 400,
-            ..*rule
-        };
-        let l = super::arcs::line_lambdas(
-            &curves,
-            first,
-            &pool,
-            (-0.08, 0.25),
-            0.5,
-            tol * rule.tolerance_px,
-            corner,
-            w,
-        );
-        let (fraction, gain) = super::arcs::consensus(&l, (COARSE_FROM, COARSE_TO), kernel);
-        if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-            eprintln!("ARC lines {} best {fraction:.4} gain {gain:.2}", l.len());
-        }
-        if gain >= min_gain {
-            return try_fraction(fraction);
-        }
-    }
-    let mut band = (f64::NEG_INFINITY, f64::INFINITY);
-    if let Ok(v) = std::env::var("BC_GATE") {
-        let parts: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
-        let pool = SegmentRule {
-            tolerance_px: (0.004 * diagonal).max(rule.tolerance_px),
-            max_segments: 400,
-            ..*rule
-        };
-        let l = super::arcs::line_lambdas(
-            &curves,
-            first,
-            &pool,
-            (-0.08, 0.25),
-            0.5,
-            0.5 * rule.tolerance_px,
-            corner,
-            w,
-        );
-        let (fraction, gain) = super::arcs::consensus(&l, (COARSE_FROM, COARSE_TO), 0.01);
-        let gain = gain / std::env::var("BC_POOLS").map_or(1.0, |v| v.split(',').count() as f64);
-        if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-            eprintln!("ARC lines {} best {fraction:.4} gain {gain:.2}", l.len());
-        }
-        if gain < parts[0] {
-            return Candidate {
-                corner_fraction: 0.0,
-                lambda: f64::NAN,
-                support: 0.0,
-            };
-        }
-        band = (fraction + parts[1], fraction + parts[2]);
-    }
-    let in_band = |f: f64| f >= band.0 - 1e-12 && f <= band.1 + 1e-12;
     let steps = ((COARSE_TO - COARSE_FROM) / COARSE_STEP).round() as usize;
     let fine = (COARSE_STEP / FINE_STEP).round() as i64;
     // Each fraction once: the coarse steps pass through zero, and the fine ones through
     // the best coarse one (a fraction tried again would score the same and not win).
     let mut tried = Vec::with_capacity(steps + 2 * fine as usize + 2);
-    let start = if in_band(0.0) {
-        0.0
-    } else {
-        (band.0 / FINE_STEP).ceil() * FINE_STEP
-    };
-    let mut best = try_fraction(start);
-    tried.push(start);
+    let mut best = try_fraction(0.0);
+    tried.push(0.0);
     let mut consider = |fraction: f64, best: &mut Candidate| {
-        if tried.contains(&fraction) || !in_band(fraction) {
+        if tried.contains(&fraction) {
             return;
         }
         tried.push(fraction);
@@ -190,44 +117,6 @@ pub(crate) fn best_division(
     let centre = best.corner_fraction;
     for i in -fine..=fine {
         consider(centre + i as f64 * FINE_STEP, &mut best);
-    }
-    if let Ok(v) = std::env::var("BC_TOP") {
-        let parts: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
-        if best.corner_fraction >= parts[1] - 1e-9 {
-            let pool = SegmentRule {
-                tolerance_px: (0.004 * diagonal).max(rule.tolerance_px),
-                max_segments: 400,
-                ..*rule
-            };
-            let l = super::arcs::line_lambdas(
-                &curves,
-                first,
-                &pool,
-                (-0.08, 0.25),
-                0.5,
-                0.5 * rule.tolerance_px,
-                corner,
-                w,
-            );
-            let (fraction, gain) = super::arcs::consensus(&l, (COARSE_FROM, COARSE_TO), 0.01);
-            if std::env::var_os("BC_DEBUG_VOTE").is_some() {
-                eprintln!(
-                    "TOP vote {:.4} arc {fraction:.4} gain {gain:.2}",
-                    best.corner_fraction
-                );
-            }
-            return if gain >= parts[0] {
-                try_fraction(fraction + parts[2])
-            } else if parts.get(3).copied().unwrap_or(0.0) > 0.0 {
-                best
-            } else {
-                Candidate {
-                    corner_fraction: 0.0,
-                    lambda: f64::NAN,
-                    support: 0.0,
-                }
-            };
-        }
     }
     best
 }

@@ -8,7 +8,7 @@ use core::cmp::Ordering;
 
 use glam::DVec2;
 
-use super::lines::{extent, join_collinear, Piece};
+use super::lines::{join_collinear, Piece};
 use crate::Camera;
 
 /// A straight line of the scene as the edges show it: its distorted edge points, pixels.
@@ -17,9 +17,6 @@ pub(crate) struct Segment {
     pub points: Vec<DVec2>,
     /// End-to-end length after undistortion, pixels.
     pub length_px: f64,
-    /// The distorted points' extent along their own line, pixels: the same for every
-    /// camera that finds this line.
-    pub image_length_px: f64,
 }
 
 /// Pieces join a line when the line holds them within this multiple of the cutting
@@ -92,11 +89,9 @@ pub(crate) fn lines_of(curves: &[Vec<DVec2>], ideal: &[DVec2], rule: &SegmentRul
         .filter(|line| line.length_px >= rule.min_length_px)
         .map(|line| {
             let step = line.points.len().div_ceil(rule.max_points).max(1);
-            let (lo, hi) = extent(&fit_line(&line.points), &line.points);
             Segment {
                 points: line.points.iter().step_by(step).copied().collect(),
                 length_px: line.length_px,
-                image_length_px: hi - lo,
             }
         })
         .collect();

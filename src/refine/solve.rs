@@ -624,7 +624,6 @@ mod tests {
                 segments.push(Segment {
                     points,
                     length_px: (b - a).length(),
-                    image_length_px: (b - a).length(),
                 });
             }
         }
