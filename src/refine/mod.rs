@@ -7,10 +7,11 @@
 //!    a flip of contrast does not break them; the two sides of thin ridges are chained
 //!    apart, and their curves kept only when long and nearly straight (the gaps between
 //!    planks, mortar joints, window bars; not hair, whiskers or wires).
-//! 2. A start from the evidence alone: a one-parameter division model is tried over a grid
-//!    of corner displacements, and the one whose undistorted curves form the longest
-//!    straight lines wins (unless the first estimate straightens more, or, for a real lens,
-//!    the first estimate without its tangential terms).
+//! 2. A start from the evidence alone, a one-parameter division model: where the image's
+//!    lines, each straightened by its own division model, agree on one, a little more than
+//!    it; otherwise the model, over a grid of corner displacements, whose undistorted curves
+//!    form the longest straight lines. It is kept unless the first estimate straightens
+//!    more (or, for a real lens, the first estimate without its tangential terms).
 //! 3. The curves are undistorted with the current camera, cut into straight pieces whose
 //!    points lie within a tolerance of a line, and pieces on one line are joined across
 //!    gaps (a chessboard row broken at every corner is one line); lines long enough are
@@ -45,6 +46,7 @@
 //! conversion; the estimator (`estimator`, feature `onnx`) calls it.
 
 mod chains;
+mod consensus;
 mod edges;
 mod focal;
 mod frame;
@@ -144,6 +146,18 @@ const TANGENTIAL_PRIOR_SHARE: f64 = 0.3;
 const MIN_IMPROVEMENT: f64 = 0.99;
 /// The cutting tolerance of the judging evidence, pixels.
 const JUDGE_TOLERANCE_PX: f64 = 0.5;
+/// The gain (log-likelihood over no distortion, [`consensus::Reading`]) from which the
+/// lens the lines agree on replaces the vote's. Where it was 3 or more, the reading was
+/// within 0.002-0.012 of the width of the truth on average (tuning seeds of
+/// `refine_starts`; `models/README.md`); the vote overshoots, and on cluttered photographs
+/// runs to the top of its grid.
+const MIN_CONSENSUS_GAIN: f64 = 3.0;
+/// The solve starts this far (fraction of the width) above the lens the lines agree on:
+/// it converges better from a start a little stronger than the lens than from the lens
+/// itself (the vote's overshoot did better than an accurate start, `models/README.md`).
+/// 0.03 was chosen on the tuning seeds of `refine_starts` (0.01, 0.02 and 0.03 tried:
+/// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
+const START_ABOVE_CONSENSUS: f64 = 0.03;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
 /// counts as determined by the lines.
 const DETERMINED_SD: f64 = 0.5;
@@ -730,8 +744,10 @@ fn noise_scale(lines: &Problem<'_>, camera: &Camera<f64>) -> f64 {
 
 /// The camera to start the solve from and to centre its prior on, whichever straightens
 /// most of the lines: the first estimate, `lens_like` (the first estimate without its
-/// tangential terms, for a real lens), or the Brown-Conrady fit of the division model the
-/// lines vote for ([`search`]), which has no tangential terms.
+/// tangential terms, for a real lens), or the Brown-Conrady fit of a division model, which
+/// has no tangential terms. That model is the one the lines vote for ([`search`]), unless
+/// the lines agree on their own lenses ([`consensus`]): then it is a little stronger than
+/// what they agree on.
 fn evidence_start(
     curves: &[Vec<DVec2>],
     initial: &Camera<f64>,
@@ -741,8 +757,17 @@ fn evidence_start(
     rule: &SegmentRule,
 ) -> Camera<f64> {
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
-    let voted = search::best_division(curves, initial, size, rule);
-    let division = search::brown_from_division(voted.lambda, initial, size);
+    let reading = consensus::read(curves, initial, size, rule);
+    let lambda = if reading.gain >= MIN_CONSENSUS_GAIN {
+        search::division_at(
+            reading.corner_fraction + START_ABOVE_CONSENSUS,
+            initial,
+            size,
+        )
+    } else {
+        search::best_division(curves, initial, size, rule).lambda
+    };
+    let division = search::brown_from_division(lambda, initial, size);
     let score =
         |camera: &Camera<f64>| search::support(&straight_segments(curves, camera, rule), diagonal);
     let mut best = (*initial, score(initial));

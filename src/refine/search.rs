@@ -18,8 +18,8 @@ use crate::{Camera, Distortion, ImageSize};
 
 /// Corner displacements tried, as fractions of the width (positive: barrel, the corner
 /// moves out when undistorted).
-const COARSE_FROM: f64 = -0.04;
-const COARSE_TO: f64 = 0.12;
+pub(crate) const COARSE_FROM: f64 = -0.04;
+pub(crate) const COARSE_TO: f64 = 0.12;
 const COARSE_STEP: f64 = 0.01;
 /// The fine search around the best coarse candidate.
 const FINE_STEP: f64 = 0.002;
@@ -73,13 +73,7 @@ pub(crate) fn best_division(
         .collect();
     let mut ideal = vec![DVec2::ZERO; normalized.len()];
     let mut try_fraction = |fraction: f64| {
-        // The corner at normalized radius `corner` moves out by `fraction · w` pixels.
-        let undistorted = corner + fraction * w / k.fx.max(k.fy);
-        let lambda = if undistorted > 0.0 {
-            (corner / undistorted - 1.0) / (corner * corner)
-        } else {
-            f64::NAN
-        };
+        let lambda = division_lambda(fraction, corner, w / k.fx.max(k.fy));
         for (o, x) in ideal.iter_mut().zip(&normalized) {
             let scale = 1.0 + lambda * x.length_squared();
             *o = if scale > 0.0 {
@@ -119,6 +113,28 @@ pub(crate) fn best_division(
         consider(centre + i as f64 * FINE_STEP, &mut best);
     }
     best
+}
+
+/// The division parameter that moves the corner at normalized radius `corner` out by
+/// `fraction` of the width when undistorted, `width_over_focal` being the width in focal
+/// lengths; not a number when no division model does.
+pub(crate) fn division_lambda(fraction: f64, corner: f64, width_over_focal: f64) -> f64 {
+    let undistorted = corner + fraction * width_over_focal;
+    if undistorted > 0.0 {
+        (corner / undistorted - 1.0) / (corner * corner)
+    } else {
+        f64::NAN
+    }
+}
+
+/// [`division_lambda`] for `fraction` with `first`'s focal length and principal point.
+pub(crate) fn division_at(fraction: f64, first: &Camera<f64>, size: ImageSize) -> f64 {
+    let k = first.intrinsics();
+    division_lambda(
+        fraction,
+        farthest_corner_radius(first, size),
+        f64::from(size.width()) / k.fx.max(k.fy),
+    )
 }
 
 /// The Brown-Conrady camera (k1, k2, k3; the first estimate's intrinsics, no tangential
@@ -166,7 +182,7 @@ pub(crate) fn brown_from_division(
 }
 
 /// The normalized radius of the image corner farthest from the principal point.
-fn farthest_corner_radius(camera: &Camera<f64>, size: ImageSize) -> f64 {
+pub(crate) fn farthest_corner_radius(camera: &Camera<f64>, size: ImageSize) -> f64 {
     size.corner_pixels()
         .iter()
         .map(|&c| camera.to_normalized(c).length())

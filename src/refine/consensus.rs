@@ -1,0 +1,277 @@
+//! Each line's own lens, and the lens most lines agree on: the image's lines are cut as they
+//! stand (through no camera, with a tolerance loose enough to keep a bent line whole), each
+//! gets the one-parameter division model that makes it straightest, and the division
+//! models are pooled by a robust likelihood. In the spirit of Bukhari and Dailey
+//! ("Automatic Radial Distortion Estimation from a Single Image", JMIV 2013), who fit
+//! each arc's circle; the line is straightened directly here, which needs no circle fit.
+//!
+//! Unlike the vote ([`super::search`]), no candidate cuts the evidence it is judged by,
+//! and the support does not grow with a candidate's barrel. Its gain over no distortion
+//! says whether the lines agree: on chessboards and streets they do, on cluttered
+//! photographs they mostly do not (`models/README.md`, "Each line's own division
+//! parameter").
+
+use glam::DVec2;
+
+use super::search::{division_lambda, farthest_corner_radius, COARSE_FROM, COARSE_TO};
+use super::segments::{lines_of, Moments, SegmentRule};
+use crate::{Camera, ImageSize};
+
+/// The tolerance the image's lines are cut with, as a fraction of the diagonal: a border
+/// line of a lens with a corner displacement of 5 % bends by about this much over a third
+/// of the image.
+const CUT_FRACTION: f64 = 0.004;
+/// Most lines read (the longest).
+const MAX_LINES: usize = 400;
+/// The corner displacements (fractions of the width) a line's own lens is sought over:
+/// wider than the consensus's range, so that a line's best lens at its end is known to lie
+/// beyond it.
+const LINE_RANGE: (f64, f64) = (-0.08, 0.25);
+/// Golden-section steps per line: the range shrinks to 0.618⁴⁰ of itself.
+const LINE_STEPS: usize = 40;
+/// A line counts when its own lens leaves its points within this share of the cutting
+/// tolerance (RMS): corners, curves of the scene and edges that wander are no lines.
+const STRAIGHT_SHARE: f64 = 0.5;
+/// Edge noise, pixels, for each line's uncertainty.
+const EDGE_NOISE_PX: f64 = super::EDGE_NOISE_PX;
+/// How far apart two lines' lenses may be and still agree, beyond their uncertainties
+/// (fraction of the width): real lenses are not exactly division models.
+const KERNEL: f64 = 0.01;
+/// The share of lines the pooling expects to be straight in the scene.
+const INLIER_SHARE: f64 = 0.5;
+/// Steps of the consensus's grid over [`COARSE_FROM`, `COARSE_TO`].
+const GRID: usize = 400;
+
+/// What the lines agree on.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reading {
+    /// The corner displacement, as a fraction of the width (positive: barrel).
+    pub corner_fraction: f64,
+    /// The pooled log-likelihood over no distortion: 0 when the lines agree on none.
+    pub gain: f64,
+}
+
+/// The lens the lines of `curves` agree on, with `first`'s focal length and principal
+/// point; `rule` cuts the lines (its tolerance loosened to [`CUT_FRACTION`]).
+pub(crate) fn read(
+    curves: &[Vec<DVec2>],
+    first: &Camera<f64>,
+    size: ImageSize,
+    rule: &SegmentRule,
+) -> Reading {
+    let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
+    let cut = SegmentRule {
+        tolerance_px: (CUT_FRACTION * diagonal).max(rule.tolerance_px),
+        max_segments: MAX_LINES,
+        ..*rule
+    };
+    let flat: Vec<DVec2> = curves.iter().flatten().copied().collect();
+    let corner = farthest_corner_radius(first, size);
+    let lines: Vec<(f64, f64)> = lines_of(curves, &flat, &cut)
+        .iter()
+        .filter_map(|line| {
+            own_lens(
+                &line.points,
+                first,
+                size,
+                corner,
+                STRAIGHT_SHARE * rule.tolerance_px,
+            )
+        })
+        .collect();
+    pool(&lines)
+}
+
+/// The corner displacement whose division model makes `points` straightest, and its
+/// standard deviation; `None` when no lens in [`LINE_RANGE`] makes them straight within
+/// `tolerance_px`, or the best lies at its end.
+fn own_lens(
+    points: &[DVec2],
+    first: &Camera<f64>,
+    size: ImageSize,
+    corner: f64,
+    tolerance_px: f64,
+) -> Option<(f64, f64)> {
+    let k = first.intrinsics();
+    let f = k.fx.max(k.fy);
+    let normalized: Vec<DVec2> = points.iter().map(|&p| first.to_normalized(p)).collect();
+    let mut ideal = Vec::with_capacity(points.len());
+    let n = points.len() as f64;
+    // Σ of the squared distances of the undistorted points from their line, in pixels of
+    // the image (the undistorted ones shrunk by the line's mean enlargement).
+    let mut cost = |fraction: f64| -> f64 {
+        let lambda = division_lambda(fraction, corner, f64::from(size.width()) / f);
+        ideal.clear();
+        let mut enlargement = 0.0;
+        for x in &normalized {
+            let scale = 1.0 + lambda * x.length_squared();
+            if !scale.is_finite() || scale <= 0.0 {
+                return f64::INFINITY;
+            }
+            ideal.push(*x * (f / scale));
+            enlargement += 1.0 / scale;
+        }
+        let rms = Moments::of(&ideal).rms_residual() * n / enlargement;
+        rms * rms * n
+    };
+    let golden = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = LINE_RANGE;
+    let (mut c, mut d) = (b - golden * (b - a), a + golden * (b - a));
+    let (mut fc, mut fd) = (cost(c), cost(d));
+    for _ in 0..LINE_STEPS {
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - golden * (b - a);
+            fc = cost(c);
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + golden * (b - a);
+            fd = cost(d);
+        }
+    }
+    let best = 0.5 * (a + b);
+    let at_best = cost(best);
+    let h = 1e-3 * (LINE_RANGE.1 - LINE_RANGE.0);
+    let rms = (at_best / n).sqrt();
+    if !rms.is_finite()
+        || rms > tolerance_px
+        || best <= LINE_RANGE.0 + 2.0 * h
+        || best >= LINE_RANGE.1 - 2.0 * h
+    {
+        return None;
+    }
+    // The cost is Σ r² with r of noise σ: var = 2σ² / its second derivative.
+    let curvature = (cost(best + h) - 2.0 * at_best + cost(best - h)) / (h * h);
+    (curvature > 0.0).then(|| {
+        (
+            best,
+            (2.0 * EDGE_NOISE_PX * EDGE_NOISE_PX / curvature).sqrt(),
+        )
+    })
+}
+
+/// The corner displacement of most agreement among the lines' own (displacement,
+/// deviation): a mixture of [`INLIER_SHARE`] normal agreement and uniform disagreement
+/// over the grid's range, maximized on [`GRID`] steps.
+fn pool(lines: &[(f64, f64)]) -> Reading {
+    let width = COARSE_TO - COARSE_FROM;
+    let outlier = (1.0 - INLIER_SHARE) / width;
+    let score = |fraction: f64| -> f64 {
+        lines
+            .iter()
+            .map(|&(own, sd)| {
+                let variance = sd * sd + KERNEL * KERNEL;
+                let density = (-(fraction - own).powi(2) / (2.0 * variance)).exp()
+                    / (2.0 * core::f64::consts::PI * variance).sqrt();
+                (INLIER_SHARE * density / outlier).ln_1p()
+            })
+            .sum()
+    };
+    let none = score(0.0);
+    let mut best = Reading {
+        corner_fraction: 0.0,
+        gain: 0.0,
+    };
+    for i in 0..=GRID {
+        let fraction = COARSE_FROM + width * i as f64 / GRID as f64;
+        let gain = score(fraction) - none;
+        if gain > best.gain {
+            best = Reading {
+                corner_fraction: fraction,
+                gain,
+            };
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Distortion;
+
+    fn rule() -> SegmentRule {
+        SegmentRule {
+            tolerance_px: 0.7,
+            min_points: 8,
+            min_piece_px: 10.0,
+            max_gap_px: 40.0,
+            min_length_px: 40.0,
+            max_points: 64,
+            max_segments: 1000,
+        }
+    }
+
+    /// A grid of long scene lines seen through `camera`.
+    fn lines_through(camera: &Camera<f64>) -> Vec<Vec<DVec2>> {
+        let mut curves = Vec::new();
+        for j in 0..6 {
+            let y = 30.0 + 84.0 * f64::from(j);
+            curves.push(
+                (0..560)
+                    .map(|u| camera.distort_pixel(DVec2::new(40.0 + f64::from(u), y)))
+                    .collect(),
+            );
+        }
+        for i in 0..7 {
+            let x = 30.0 + 96.0 * f64::from(i);
+            curves.push(
+                (0..400)
+                    .map(|u| camera.distort_pixel(DVec2::new(x, 40.0 + f64::from(u))))
+                    .collect(),
+            );
+        }
+        curves
+    }
+
+    #[test]
+    fn long_lines_agree_on_the_lens_they_are_seen_through() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 319.5, 239.5).unwrap();
+        let truth = pinhole
+            .with_distortion(Distortion {
+                k1: -0.08,
+                k2: 0.02,
+                ..Distortion::NONE
+            })
+            .unwrap();
+        let reading = read(&lines_through(&truth), &pinhole, size, &rule());
+        let want = crate::synth::corner_displacement(&truth, size).unwrap() / 640.0;
+        // The reading is a division model, which bends the border a little differently
+        // from this Brown-Conrady lens (0.0508 read for 0.0464 when written).
+        assert!(
+            (reading.corner_fraction - want).abs() < 0.006,
+            "read {reading:?}, truth {want}"
+        );
+        assert!(reading.gain > 3.0, "{reading:?}");
+    }
+
+    #[test]
+    fn straight_lines_agree_on_no_lens() {
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 319.5, 239.5).unwrap();
+        let reading = read(&lines_through(&pinhole), &pinhole, size, &rule());
+        assert!(reading.corner_fraction.abs() <= 0.002, "{reading:?}");
+    }
+
+    #[test]
+    fn curves_that_no_lens_straightens_carry_no_reading() {
+        // Circles about the image (wheels, plates): each arc has a division model that
+        // makes it straight only far outside the range, or none.
+        let size = ImageSize::new(640, 480).unwrap();
+        let pinhole = Camera::from_hfov(80.0, size, 319.5, 239.5).unwrap();
+        let curves: Vec<Vec<DVec2>> = (0..6)
+            .map(|i| {
+                let centre = DVec2::new(100.0 + 90.0 * f64::from(i), 240.0);
+                (0..200)
+                    .map(|u| {
+                        let a = f64::from(u) / 200.0 * core::f64::consts::PI;
+                        centre + 40.0 * DVec2::new(a.cos(), a.sin())
+                    })
+                    .collect()
+            })
+            .collect();
+        let reading = read(&curves, &pinhole, size, &rule());
+        assert_eq!(reading.gain, 0.0, "{reading:?}");
+    }
+}
