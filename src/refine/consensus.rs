@@ -17,9 +17,9 @@ use super::search::{division_lambda, farthest_corner_radius, COARSE_FROM, COARSE
 use super::segments::{lines_of, Moments, SegmentRule};
 use crate::{Camera, ImageSize};
 
-/// The tolerance the image's lines are cut with, as a fraction of the diagonal: a border
-/// line of a lens with a corner displacement of 5 % bends by about this much over a third
-/// of the image.
+/// The tolerance the image's lines are cut with, as a fraction of the diagonal (3.2 px at
+/// 640×480, 5.9 px at 1280×720): loose, so that a line the lens bends stays in a few long
+/// pieces (the one value tried).
 const CUT_FRACTION: f64 = 0.004;
 /// Most lines read (the longest).
 const MAX_LINES: usize = 400;

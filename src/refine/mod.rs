@@ -155,7 +155,7 @@ const MIN_CONSENSUS_GAIN: f64 = 3.0;
 /// The solve starts this far (fraction of the width) above the lens the lines agree on:
 /// it converges better from a start a little stronger than the lens than from the lens
 /// itself (the vote's overshoot did better than an accurate start, `models/README.md`).
-/// 0.03 was chosen on the tuning seeds of `refine_starts` (0.01, 0.02 and 0.03 tried:
+/// 0.03 was chosen on tuning seed 1 of `refine_starts` (0.01, 0.02 and 0.03 tried:
 /// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
 const START_ABOVE_CONSENSUS: f64 = 0.03;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
