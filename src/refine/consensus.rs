@@ -187,20 +187,9 @@ fn pool(lines: &[(f64, f64)]) -> Reading {
 
 #[cfg(test)]
 mod tests {
+    use super::super::search::test_rule;
     use super::*;
     use crate::Distortion;
-
-    fn rule() -> SegmentRule {
-        SegmentRule {
-            tolerance_px: 0.7,
-            min_points: 8,
-            min_piece_px: 10.0,
-            max_gap_px: 40.0,
-            min_length_px: 40.0,
-            max_points: 64,
-            max_segments: 1000,
-        }
-    }
 
     /// A grid of long scene lines seen through `camera`.
     fn lines_through(camera: &Camera<f64>) -> Vec<Vec<DVec2>> {
@@ -235,7 +224,7 @@ mod tests {
                 ..Distortion::NONE
             })
             .unwrap();
-        let reading = read(&lines_through(&truth), &pinhole, size, &rule());
+        let reading = read(&lines_through(&truth), &pinhole, size, &test_rule());
         let want = crate::synth::corner_displacement(&truth, size).unwrap() / 640.0;
         // The reading is a division model, which bends the border a little differently
         // from this Brown-Conrady lens (0.0508 read for 0.0464 when written).
@@ -250,7 +239,7 @@ mod tests {
     fn straight_lines_agree_on_no_lens() {
         let size = ImageSize::new(640, 480).unwrap();
         let pinhole = Camera::from_hfov(80.0, size, 319.5, 239.5).unwrap();
-        let reading = read(&lines_through(&pinhole), &pinhole, size, &rule());
+        let reading = read(&lines_through(&pinhole), &pinhole, size, &test_rule());
         assert!(reading.corner_fraction.abs() <= 0.002, "{reading:?}");
     }
 
@@ -271,7 +260,7 @@ mod tests {
                     .collect()
             })
             .collect();
-        let reading = read(&curves, &pinhole, size, &rule());
+        let reading = read(&curves, &pinhole, size, &test_rule());
         assert_eq!(reading.gain, 0.0, "{reading:?}");
     }
 }

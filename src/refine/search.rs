@@ -189,6 +189,20 @@ pub(crate) fn farthest_corner_radius(camera: &Camera<f64>, size: ImageSize) -> f
         .fold(1e-6, f64::max)
 }
 
+/// A cutting rule for 640×480 test scenes of clean edges.
+#[cfg(test)]
+pub(crate) fn test_rule() -> SegmentRule {
+    SegmentRule {
+        tolerance_px: 0.7,
+        min_points: 8,
+        min_piece_px: 10.0,
+        max_gap_px: 40.0,
+        min_length_px: 40.0,
+        max_points: 64,
+        max_segments: 1000,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,16 +262,7 @@ mod tests {
                 curves.push(piece(from, DVec2::Y));
             }
         }
-        let rule = SegmentRule {
-            tolerance_px: 0.7,
-            min_points: 8,
-            min_piece_px: 10.0,
-            max_gap_px: 40.0,
-            min_length_px: 40.0,
-            max_points: 64,
-            max_segments: 1000,
-        };
-        let best = best_division(&curves, &pinhole, size, &rule);
+        let best = best_division(&curves, &pinhole, size, &test_rule());
         let want = crate::synth::corner_displacement(&truth, size).unwrap() / 640.0;
         assert!(
             (best.corner_fraction - want).abs() < 0.004,
