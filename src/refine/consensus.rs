@@ -29,8 +29,9 @@ const MAX_LINES: usize = 400;
 const LINE_RANGE: (f64, f64) = (-0.08, 0.25);
 /// Golden-section steps per line: the range shrinks to 0.618⁴⁰ of itself.
 const LINE_STEPS: usize = 40;
-/// A line counts when its own lens leaves its points within this share of the cutting
-/// tolerance (RMS): corners, curves of the scene and edges that wander are no lines.
+/// A line counts when its own lens leaves its points within this share (RMS) of the
+/// tolerance of the rule [`read`] is given, before that rule is loosened to cut: corners,
+/// curves of the scene and edges that wander are no lines.
 const STRAIGHT_SHARE: f64 = 0.5;
 /// Edge noise, pixels, for each line's uncertainty.
 const EDGE_NOISE_PX: f64 = super::EDGE_NOISE_PX;
@@ -52,7 +53,8 @@ pub(crate) struct Reading {
 }
 
 /// The lens the lines of `curves` agree on, with `first`'s focal length and principal
-/// point; `rule` cuts the lines (its tolerance loosened to [`CUT_FRACTION`]).
+/// point; `rule` cuts the lines (its tolerance loosened to [`CUT_FRACTION`]) and, with its
+/// own tolerance, says which are straight under their own lens ([`STRAIGHT_SHARE`]).
 pub(crate) fn read(
     curves: &[Vec<DVec2>],
     first: &Camera<f64>,
@@ -66,44 +68,48 @@ pub(crate) fn read(
         ..*rule
     };
     let flat: Vec<DVec2> = curves.iter().flatten().copied().collect();
-    let corner = farthest_corner_radius(first, size);
+    let k = first.intrinsics();
+    let focal = k.fx.max(k.fy);
+    let lens = Lens {
+        focal,
+        corner: farthest_corner_radius(first, size),
+        width_over_focal: f64::from(size.width()) / focal,
+    };
+    let mut normalized = Vec::new();
     let lines: Vec<(f64, f64)> = lines_of(curves, &flat, &cut)
         .iter()
         .filter_map(|line| {
-            own_lens(
-                &line.points,
-                first,
-                size,
-                corner,
-                STRAIGHT_SHARE * rule.tolerance_px,
-            )
+            normalized.clear();
+            normalized.extend(line.points.iter().map(|&p| first.to_normalized(p)));
+            own_lens(&normalized, lens, STRAIGHT_SHARE * rule.tolerance_px)
         })
         .collect();
     pool(&lines)
 }
 
-/// The corner displacement whose division model makes `points` straightest, and its
-/// standard deviation; `None` when no lens in [`LINE_RANGE`] makes them straight within
-/// `tolerance_px`, or the best lies at its end.
-fn own_lens(
-    points: &[DVec2],
-    first: &Camera<f64>,
-    size: ImageSize,
+/// What a line's division models are measured with: the focal length (pixels), the
+/// normalized radius of the farthest corner and the width in focal lengths.
+#[derive(Clone, Copy)]
+struct Lens {
+    focal: f64,
     corner: f64,
-    tolerance_px: f64,
-) -> Option<(f64, f64)> {
-    let k = first.intrinsics();
-    let f = k.fx.max(k.fy);
-    let normalized: Vec<DVec2> = points.iter().map(|&p| first.to_normalized(p)).collect();
-    let mut ideal = Vec::with_capacity(points.len());
-    let n = points.len() as f64;
+    width_over_focal: f64,
+}
+
+/// The corner displacement whose division model makes the `normalized` points of a line
+/// straightest, and its standard deviation; `None` when no lens in [`LINE_RANGE`] makes
+/// them straight within `tolerance_px`, or the best lies at its end.
+fn own_lens(normalized: &[DVec2], lens: Lens, tolerance_px: f64) -> Option<(f64, f64)> {
+    let f = lens.focal;
+    let mut ideal = Vec::with_capacity(normalized.len());
+    let n = normalized.len() as f64;
     // Σ of the squared distances of the undistorted points from their line, in pixels of
     // the image (the undistorted ones shrunk by the line's mean enlargement).
     let mut cost = |fraction: f64| -> f64 {
-        let lambda = division_lambda(fraction, corner, f64::from(size.width()) / f);
+        let lambda = division_lambda(fraction, lens.corner, lens.width_over_focal);
         ideal.clear();
         let mut enlargement = 0.0;
-        for x in &normalized {
+        for x in normalized {
             let scale = 1.0 + lambda * x.length_squared();
             if !scale.is_finite() || scale <= 0.0 {
                 return f64::INFINITY;
