@@ -20,8 +20,13 @@ use crate::gray::{luma_from_image, luma_from_u8};
 use crate::parameters::{
     CameraParameters, ParameterNormalization, PARAMETER_COUNT, PARAMETER_NAMES,
 };
-use crate::refine::{refine_gray, RefineOptions, Refinement};
+use crate::refine::{read_lens_gray, refine_gray, LensReading, RefineOptions, Refinement};
 use crate::{Camera, Error, ImageSize};
+
+mod lens_head;
+
+use lens_head::LensHead;
+pub use lens_head::SHIPPED_HEAD;
 
 /// The model shipped with the crate (see `models/README.md`).
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/dbc-compact.onnx");
@@ -66,6 +71,9 @@ pub struct Estimate {
     /// for the H-FOV, fractions of the size for the principal point), for models that
     /// predict one ([`ModelInfo::uncertainty`]); `None` otherwise.
     pub sigma: Option<[f64; PARAMETER_COUNT]>,
+    /// What the photo's lines said about the lens, for an estimator with a lens head
+    /// ([`Estimator::has_lens_head`]), which read k1, k2 and k3 from it; `None` otherwise.
+    pub lens: Option<LensReading>,
 }
 
 /// A network prediction and its plumb-line refinement.
@@ -92,6 +100,7 @@ type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn Typ
 pub struct Estimator {
     plan: Arc<Plan>,
     info: ModelInfo,
+    head: Option<LensHead>,
 }
 
 impl core::fmt::Debug for Estimator {
@@ -107,12 +116,31 @@ const fn invalid_model(reason: &'static str) -> Error {
 }
 
 impl Estimator {
-    /// The model built into the crate.
+    /// The model built into the crate, with its lens head ([`SHIPPED_HEAD`]).
     ///
     /// # Errors
     /// None expected; as [`Estimator::from_bytes`].
     pub fn shipped() -> Result<Estimator, Error> {
-        Estimator::from_bytes(SHIPPED_MODEL)
+        Estimator::from_bytes(SHIPPED_MODEL)?.with_lens_head(SHIPPED_HEAD)
+    }
+
+    /// This estimator with a lens head (an ONNX file's bytes, as `training/train_head.py`
+    /// writes them for this model): each estimate then reads the photo's lines
+    /// ([`crate::refine::read_lens_u8`]) and the head replaces the network's k1, k2 and k3
+    /// (and their sigmas) with what the lines and the network say together.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] for a corrupt head, one made for another model (its
+    /// `target_mean` and `target_scale`), or a model without a sigma output.
+    pub fn with_lens_head(mut self, bytes: &[u8]) -> Result<Estimator, Error> {
+        self.head = Some(LensHead::from_bytes(bytes, &self.info)?);
+        Ok(self)
+    }
+
+    /// Whether estimates read the photo's lines through a lens head.
+    #[must_use]
+    pub fn has_lens_head(&self) -> bool {
+        self.head.is_some()
     }
 
     /// Loads a model file.
@@ -171,6 +199,7 @@ impl Estimator {
         Ok(Estimator {
             plan: Arc::new(plan),
             info,
+            head: None,
         })
     }
 
@@ -254,7 +283,7 @@ impl Estimator {
         self.estimate_gray(&gray, size)
     }
 
-    /// Runs the network on a prepared input: `image` is the model's
+    /// Runs the network (without its lens head) on a prepared input: `image` is the model's
     /// `input_height × input_width` gray samples in `[0, 1]` (see [`preprocess`]), `size`
     /// the photo's size divided by the model's `size_scale`. Returns the raw (normalized)
     /// outputs.
@@ -303,32 +332,27 @@ impl Estimator {
                 Tensor::from(size_input).into()
             ))
             .map_err(|_| invalid_model("the network failed to run"))?;
-        let read = |slot: usize| -> Result<[f32; PARAMETER_COUNT], Error> {
-            let view = outputs[slot]
-                .to_array_view::<f32>()
-                .map_err(|_| invalid_model("the output is not f32"))?;
-            let mut out = [0f32; PARAMETER_COUNT];
-            for (value, got) in out.iter_mut().zip(view.iter()) {
-                *value = *got;
-            }
-            Ok(out)
-        };
         let sigma = if outputs.len() > 1 {
-            Some(read(1)?)
+            Some(output_row(&outputs, 1)?)
         } else {
             None
         };
-        Ok((read(0)?, sigma))
+        Ok((output_row(&outputs, 0)?, sigma))
     }
 
     /// The estimate from a luma plane (`f32` grey levels in `[0, 255]`).
     pub(crate) fn estimate_gray(&self, gray: &[f32], size: ImageSize) -> Result<Estimate, Error> {
         let input = network_input(gray, size, &self.info);
         let s = self.info.size_scale;
-        let (raw, raw_sigma) = self.run_network_with_sigma(
-            &input,
-            [size.width() as f32 / s[0], size.height() as f32 / s[1]],
-        )?;
+        let size_input = [size.width() as f32 / s[0], size.height() as f32 / s[1]];
+        let (mut raw, mut raw_sigma) = self.run_network_with_sigma(&input, size_input)?;
+        let mut lens = None;
+        if let (Some(head), Some(sigma)) = (&self.head, raw_sigma) {
+            let reading = read_lens_gray(gray, size)?;
+            let (params, sigma) = head.run(raw, sigma, size_input, reading.features())?;
+            (raw, raw_sigma) = (params, Some(sigma));
+            lens = Some(reading);
+        }
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
         let scale = self.info.normalization.scale;
@@ -349,6 +373,7 @@ impl Estimator {
             parameters,
             distortion_scale,
             sigma,
+            lens,
         })
     }
 }
@@ -596,6 +621,18 @@ fn check_declared_inputs(
 }
 
 /// `[1.0, 2.5e-3, ...]` (a JSON list of numbers) into numbers; `None` if malformed.
+/// Output `slot` of a run, a `[1, 8]` row.
+fn output_row(outputs: &TVec<TValue>, slot: usize) -> Result<[f32; PARAMETER_COUNT], Error> {
+    let view = outputs[slot]
+        .to_array_view::<f32>()
+        .map_err(|_| invalid_model("an output is not f32"))?;
+    let mut out = [0f32; PARAMETER_COUNT];
+    for (value, got) in out.iter_mut().zip(view.iter()) {
+        *value = *got;
+    }
+    Ok(out)
+}
+
 fn parse_number_list(text: &str) -> Option<Vec<f64>> {
     let inner = text.trim().strip_prefix('[')?.strip_suffix(']')?;
     inner

@@ -61,6 +61,25 @@ pub(crate) fn read(
     size: ImageSize,
     rule: &SegmentRule,
 ) -> Reading {
+    pool(&own_lenses(curves, first, size, rule).lenses)
+}
+
+/// The lines of an image and their own lenses.
+pub(crate) struct OwnLenses {
+    /// Lines cut (at most [`MAX_LINES`]).
+    pub cut: usize,
+    /// The (corner displacement, standard deviation) of each line straight under its own
+    /// lens.
+    pub lenses: Vec<(f64, f64)>,
+}
+
+/// Each line of `curves` (cut as [`read`] says) with its own lens, where it has one.
+pub(crate) fn own_lenses(
+    curves: &[Vec<DVec2>],
+    first: &Camera<f64>,
+    size: ImageSize,
+    rule: &SegmentRule,
+) -> OwnLenses {
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let cut = SegmentRule {
         tolerance_px: (CUT_FRACTION * diagonal).max(rule.tolerance_px),
@@ -76,7 +95,8 @@ pub(crate) fn read(
         width_over_focal: f64::from(size.width()) / focal,
     };
     let mut normalized = Vec::new();
-    let lines: Vec<(f64, f64)> = lines_of(curves, &flat, &cut)
+    let lines = lines_of(curves, &flat, &cut);
+    let lenses = lines
         .iter()
         .filter_map(|line| {
             normalized.clear();
@@ -84,7 +104,10 @@ pub(crate) fn read(
             own_lens(&normalized, lens, STRAIGHT_SHARE * rule.tolerance_px)
         })
         .collect();
-    pool(&lines)
+    OwnLenses {
+        cut: lines.len(),
+        lenses,
+    }
 }
 
 /// What a line's division models are measured with: the focal length (pixels), the
@@ -157,30 +180,17 @@ fn own_lens(normalized: &[DVec2], lens: Lens, tolerance_px: f64) -> Option<(f64,
 }
 
 /// The corner displacement of most agreement among the lines' own (displacement,
-/// deviation): a mixture of [`INLIER_SHARE`] normal agreement and uniform disagreement
-/// over the grid's range, maximized on [`GRID`] steps.
-fn pool(lines: &[(f64, f64)]) -> Reading {
+/// deviation): the maximum of [`gain`] on [`GRID`] steps.
+pub(crate) fn pool(lines: &[(f64, f64)]) -> Reading {
     let width = COARSE_TO - COARSE_FROM;
-    let outlier = (1.0 - INLIER_SHARE) / width;
-    let score = |fraction: f64| -> f64 {
-        lines
-            .iter()
-            .map(|&(own, sd)| {
-                let variance = sd * sd + KERNEL * KERNEL;
-                let density = (-(fraction - own).powi(2) / (2.0 * variance)).exp()
-                    / (2.0 * core::f64::consts::PI * variance).sqrt();
-                (INLIER_SHARE * density / outlier).ln_1p()
-            })
-            .sum()
-    };
-    let none = score(0.0);
+    let none = score(lines, 0.0);
     let mut best = Reading {
         corner_fraction: 0.0,
         gain: 0.0,
     };
     for i in 0..=GRID {
         let fraction = COARSE_FROM + width * i as f64 / GRID as f64;
-        let gain = score(fraction) - none;
+        let gain = score(lines, fraction) - none;
         if gain > best.gain {
             best = Reading {
                 corner_fraction: fraction,
@@ -189,6 +199,28 @@ fn pool(lines: &[(f64, f64)]) -> Reading {
         }
     }
     best
+}
+
+/// How much better the lines' own (displacement, deviation) agree on the corner
+/// displacement `fraction` than on none (a log-likelihood ratio, see [`score`]).
+pub(crate) fn gain(lines: &[(f64, f64)], fraction: f64) -> f64 {
+    score(lines, fraction) - score(lines, 0.0)
+}
+
+/// The log-likelihood (up to a constant) of the corner displacement `fraction` given the
+/// lines' own (displacement, deviation): a mixture of [`INLIER_SHARE`] normal agreement
+/// and uniform disagreement over the consensus's range.
+fn score(lines: &[(f64, f64)], fraction: f64) -> f64 {
+    let outlier = (1.0 - INLIER_SHARE) / (COARSE_TO - COARSE_FROM);
+    lines
+        .iter()
+        .map(|&(own, sd)| {
+            let variance = sd * sd + KERNEL * KERNEL;
+            let density = (-(fraction - own).powi(2) / (2.0 * variance)).exp()
+                / (2.0 * core::f64::consts::PI * variance).sqrt();
+            (INLIER_SHARE * density / outlier).ln_1p()
+        })
+        .sum()
 }
 
 #[cfg(test)]

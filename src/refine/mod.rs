@@ -51,12 +51,18 @@ mod edges;
 mod focal;
 mod frame;
 mod lines;
+mod reading;
 mod search;
 mod segments;
 mod solve;
 mod wobble;
 
 use glam::DVec2;
+
+pub(crate) use reading::read_lens_gray;
+#[cfg(feature = "image")]
+pub use reading::read_lens_image;
+pub use reading::{read_lens_u8, LensReading, LENS_FEATURES, NOMINAL_HFOV_DEG, READING_FRACTIONS};
 
 #[cfg(feature = "image")]
 use crate::gray::luma_from_image;
@@ -393,18 +399,11 @@ pub(crate) fn refine_gray(
             "the image must lie in the camera's valid domain",
         ));
     }
-    let threshold = options.edge_threshold as f32;
-    let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
-    let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);
-    edges.retain(|p| !frame.near(p.x, p.y));
-    let ridges = edges.split_thin_ridges(THIN_RIDGE_PX);
-    let mut curves = curves_of(&edges, threshold);
-    curves.extend(
-        curves_of(&ridges, threshold)
-            .into_iter()
-            .filter(|curve| long_and_nearly_straight(curve, size)),
-    );
-    let edge_wobble_px = wobble::edge_wobble_px(&curves, size);
+    let Curves {
+        curves,
+        edge_wobble_px,
+        search_rule,
+    } = image_curves(gray, size, options);
     let tolerance_scale = wobble::tolerance_scale(edge_wobble_px);
     let mut result = Refinement {
         camera: *initial,
@@ -437,16 +436,7 @@ pub(crate) fn refine_gray(
         .map(|f| (f * w).round() as u32)
         .find(|&m| initial.covers_with_margin(size, m))
         .unwrap_or(0);
-    let mut rule = SegmentRule {
-        tolerance_px: SEARCH_TOLERANCE_PX * tolerance_scale,
-        min_points: MIN_CURVE_POINTS,
-        min_piece_px: MIN_PIECE_FRACTION * diagonal,
-        max_gap_px: MAX_GAP_FRACTION * diagonal,
-        min_length_px: options.min_line_length * diagonal,
-        max_points: MAX_SEGMENT_POINTS,
-        max_segments: MAX_SEGMENTS,
-    };
-    let search_rule = rule;
+    let mut rule = search_rule;
     let judge_rule = SegmentRule {
         tolerance_px: JUDGE_TOLERANCE_PX * tolerance_scale,
         ..search_rule
@@ -565,6 +555,47 @@ pub(crate) fn refine_gray(
         }
     }
     Ok(result)
+}
+
+/// An image's edge curves and the rule its lines are cut by.
+struct Curves {
+    curves: Vec<Vec<DVec2>>,
+    /// [`LineEvidence::edge_wobble_px`].
+    edge_wobble_px: f64,
+    /// Cuts curves into straight pieces with the search's tolerance (widened for edges
+    /// that wander).
+    search_rule: SegmentRule,
+}
+
+/// The edge curves of a luma plane, off its frame (step 1 of the module's list).
+fn image_curves(gray: &[f32], size: ImageSize, options: &RefineOptions) -> Curves {
+    let threshold = options.edge_threshold as f32;
+    let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
+    let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);
+    edges.retain(|p| !frame.near(p.x, p.y));
+    let ridges = edges.split_thin_ridges(THIN_RIDGE_PX);
+    let mut curves = curves_of(&edges, threshold);
+    curves.extend(
+        curves_of(&ridges, threshold)
+            .into_iter()
+            .filter(|curve| long_and_nearly_straight(curve, size)),
+    );
+    let edge_wobble_px = wobble::edge_wobble_px(&curves, size);
+    let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
+    let search_rule = SegmentRule {
+        tolerance_px: SEARCH_TOLERANCE_PX * wobble::tolerance_scale(edge_wobble_px),
+        min_points: MIN_CURVE_POINTS,
+        min_piece_px: MIN_PIECE_FRACTION * diagonal,
+        max_gap_px: MAX_GAP_FRACTION * diagonal,
+        min_length_px: options.min_line_length * diagonal,
+        max_points: MAX_SEGMENT_POINTS,
+        max_segments: MAX_SEGMENTS,
+    };
+    Curves {
+        curves,
+        edge_wobble_px,
+        search_rule,
+    }
 }
 
 /// The curves of `edges` (chained by [`chains::chain_edges`], strong enough somewhere to
