@@ -93,6 +93,9 @@ impl RefinedEstimate {
     }
 }
 
+/// The lens head's normalized outputs and sigmas.
+pub type LensHeadOutput = ([f32; PARAMETER_COUNT], [f32; PARAMETER_COUNT]);
+
 type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn TypedOp>>>;
 
 /// A loaded network. `Send + Sync`: threads share one estimator.
@@ -141,6 +144,36 @@ impl Estimator {
     #[must_use]
     pub fn has_lens_head(&self) -> bool {
         self.head.is_some()
+    }
+
+    /// Runs the lens head alone: the network's normalized outputs and sigmas (as
+    /// [`Estimator::run_network_with_sigma`] gives them), the same `size` input, and a
+    /// reading's [`LensReading::features`]. Returns the head's normalized outputs and
+    /// sigmas, or `None` for an estimator without a head.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for a value that is not finite; [`Error::InvalidModel`]
+    /// when the head fails.
+    pub fn run_lens_head(
+        &self,
+        params: [f32; PARAMETER_COUNT],
+        sigma: [f32; PARAMETER_COUNT],
+        size: [f32; 2],
+        lens: [f32; crate::refine::LENS_FEATURES],
+    ) -> Result<Option<LensHeadOutput>, Error> {
+        if !params
+            .iter()
+            .chain(&sigma)
+            .chain(&size)
+            .chain(&lens)
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::invalid("lens head input", "must be finite"));
+        }
+        self.head
+            .as_ref()
+            .map(|head| head.run(params, sigma, size, lens))
+            .transpose()
     }
 
     /// Loads a model file.
@@ -350,6 +383,9 @@ impl Estimator {
         if let (Some(head), Some(sigma)) = (&self.head, raw_sigma) {
             let reading = read_lens_gray(gray, size)?;
             let (params, sigma) = head.run(raw, sigma, size_input, reading.features())?;
+            if !params.iter().chain(&sigma).all(|v| v.is_finite()) {
+                return Err(invalid_model("the lens head predicted a non-finite value"));
+            }
             (raw, raw_sigma) = (params, Some(sigma));
             lens = Some(reading);
         }

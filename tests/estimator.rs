@@ -348,3 +348,99 @@ fn refinement_lowers_the_line_error_of_the_network_on_generated_streets() {
         "worst row, mean: network {network:?}, refined {with_lines:?}"
     );
 }
+
+#[test]
+fn tract_agrees_with_pytorch_on_the_shipped_lens_head() {
+    // The fixed input of training/train_head.py::check_input.
+    let estimator = Estimator::shipped().unwrap();
+    assert!(estimator.has_lens_head());
+    let params = core::array::from_fn(|i| 0.1 * i as f32 - 0.3);
+    let sigma = core::array::from_fn(|i| 0.5 + 0.1 * i as f32);
+    let lens = core::array::from_fn(|i| ((i * 7) % 11) as f32 / 10.0 - 0.5);
+    let (got, got_sigma) = estimator
+        .run_lens_head(params, sigma, [2.0 / 3.0; 2], lens)
+        .unwrap()
+        .unwrap();
+    let check =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/dbc-lens-head.check.json");
+    for (got, key) in [(got, "output"), (got_sigma, "sigma")] {
+        let want = pytorch_output(&check, key).unwrap();
+        assert_eq!(want.len(), 8);
+        for (g, w) in got.iter().zip(&want) {
+            assert!(
+                (g - w).abs() <= 1e-4 * w.abs().max(1.0),
+                "{key}: tract {got:?} vs torch {want:?}"
+            );
+        }
+    }
+    // Without a head there is nothing to run; a value that is not finite is an error.
+    let plain = Estimator::from_bytes(SHIPPED_MODEL).unwrap();
+    assert!(!plain.has_lens_head());
+    assert_eq!(plain.run_lens_head(params, sigma, [0.5; 2], lens), Ok(None));
+    let mut bad = lens;
+    bad[3] = f32::NAN;
+    assert!(matches!(
+        estimator.run_lens_head(params, sigma, [0.5; 2], bad),
+        Err(Error::InvalidArgument { .. })
+    ));
+}
+
+#[test]
+fn a_lens_head_fits_only_the_model_it_was_made_for() {
+    let head = brown_conrady::estimator::SHIPPED_HEAD;
+    for model in ["tiny-sigma.onnx", "tiny.onnx"] {
+        let other = Estimator::from_path(models_dir().join(model)).unwrap();
+        assert!(
+            matches!(other.with_lens_head(head), Err(Error::InvalidModel { .. })),
+            "{model}"
+        );
+    }
+    let base = || Estimator::from_bytes(SHIPPED_MODEL).unwrap();
+    assert!(matches!(
+        base().with_lens_head(&head[..head.len() / 2]),
+        Err(Error::InvalidModel { .. })
+    ));
+    assert!(matches!(
+        base().with_lens_head(b"not onnx"),
+        Err(Error::InvalidModel { .. })
+    ));
+}
+
+#[test]
+fn the_lens_head_reads_the_lens_the_network_misses() {
+    // Test-split streets of a seed neither the network nor the head saw, through real
+    // lenses, at a photo's size: the corner displacement of each estimate against the
+    // truth's, with the head and without it.
+    let with_head = Estimator::shipped().unwrap();
+    let without = Estimator::from_bytes(SHIPPED_MODEL).unwrap();
+    let size = ImageSize::new(640, 480).unwrap();
+    let mut config = DatasetConfig::new(size, 98);
+    config.cameras.real_lens_share = 1.0;
+    config.cameras.hfov_deg = [40.0, 120.0];
+    config.cameras.real_lenses = parse_profiles(include_str!("../training/lensfun.tsv"))
+        .unwrap()
+        .leak();
+    let corner = |camera: &Camera<f64>| {
+        brown_conrady::synth::corner_displacement(camera, size).unwrap() / 640.0
+    };
+    let (mut head_error, mut network_error, mut count) = (0.0, 0.0, 0);
+    for i in (0..400)
+        .filter(|&i| config.split_of(i) == Split::Test)
+        .take(24)
+    {
+        let sample = config.sample(i, &[]).unwrap();
+        let pixels = sample.image.as_raw();
+        let head = with_head.estimate_u8(pixels, 640, 480, 640 * 3, 3).unwrap();
+        let network = without.estimate_u8(pixels, 640, 480, 640 * 3, 3).unwrap();
+        assert!(head.lens.is_some() && network.lens.is_none());
+        let truth = corner(&sample.camera);
+        head_error += (corner(&head.camera) - truth).abs();
+        network_error += (corner(&network.camera) - truth).abs();
+        count += 1;
+    }
+    let (head, network) = (head_error / count as f64, network_error / count as f64);
+    assert!(
+        head < 0.7 * network,
+        "mean corner error: with the head {head:.4}, network alone {network:.4}"
+    );
+}

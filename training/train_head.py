@@ -207,6 +207,22 @@ def export(model, args, mean, scale):
         p.key, p.value = k, v
     onnx.save(m, args.out)
     print(f"wrote {args.out} ({os.path.getsize(args.out)} bytes)")
+    # PyTorch's outputs on a fixed input, for tests/estimator.rs to check tract against.
+    params, sigma, size, lens = check_input()
+    with torch.no_grad():
+        out, sd = model(params, sigma, size, lens)
+    check = os.path.splitext(args.out)[0] + ".check.json"
+    with open(check, "w") as f:
+        json.dump({"output": out[0].tolist(), "sigma": sd[0].tolist()}, f)
+    print(f"wrote {check}")
+
+
+def check_input():
+    """The fixed input of the check file (as `tests/estimator.rs` builds it): params
+    0.1·i − 0.3, sigma 0.5 + 0.1·i, size (2/3, 2/3), lens ((7·i) mod 11)/10 − 0.5."""
+    i8 = torch.arange(8, dtype=torch.float32)[None]
+    lens = ((torch.arange(LENS_FEATURES)[None] * 7) % 11).float() / 10 - 0.5
+    return 0.1 * i8 - 0.3, 0.5 + 0.1 * i8, torch.full((1, 2), 2.0 / 3.0), lens
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use tract_onnx::prelude::*;
 
-use super::{invalid_model, output_row, parse_number_list, ModelInfo, Plan};
+use super::{invalid_model, output_row, parse_number_list, LensHeadOutput, ModelInfo, Plan};
 use crate::parameters::PARAMETER_COUNT;
 use crate::refine::LENS_FEATURES;
 use crate::Error;
@@ -110,7 +110,7 @@ impl LensHead {
         sigma: [f32; PARAMETER_COUNT],
         size: [f32; 2],
         lens: [f32; LENS_FEATURES],
-    ) -> Result<([f32; PARAMETER_COUNT], [f32; PARAMETER_COUNT]), Error> {
+    ) -> Result<LensHeadOutput, Error> {
         let row = |v: &[f32]| -> Result<TValue, Error> {
             tract_ndarray::Array2::from_shape_vec((1, v.len()), v.to_vec())
                 .map(|a| Tensor::from(a).into())
