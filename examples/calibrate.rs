@@ -20,7 +20,11 @@
 //! long edges wander about straight, pixels), `determined_parameters`, and
 //! `network`: the network's own camera (same keys) with its `distortion_scale`, and, for a
 //! model that predicts its uncertainty, `sigma`: one standard deviation of each of
-//! `hfov_deg`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (pixels).
+//! `hfov_deg`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (pixels); with the built-in model,
+//! whose lens head reads k1-k3 from the photo's lines, `lens_reading`: the `lines` cut,
+//! the `straight_lines` among them, the `corner_fraction` they agree on (a fraction of
+//! the width, positive for barrel) and the `gain` of that agreement over none (0 when
+//! they agree on none, above about 3 when they clearly agree).
 
 use std::process::ExitCode;
 
@@ -143,6 +147,14 @@ fn run(o: &Options) -> Result<(), String> {
         network["distortion_scale"] = json!(estimate.distortion_scale);
         if let Some(sigma) = estimate.sigma {
             network["sigma"] = sigma_json(&sigma, size);
+        }
+        if let Some(lens) = &estimate.lens {
+            network["lens_reading"] = json!({
+                "lines": lens.lines,
+                "straight_lines": lens.straight_lines,
+                "corner_fraction": lens.corner_fraction,
+                "gain": lens.gain,
+            });
         }
         match &refinement {
             Some(r) => {

@@ -381,7 +381,10 @@ impl Estimator {
         let (mut raw, mut raw_sigma) = self.run_network_with_sigma(&input, size_input)?;
         let mut lens = None;
         if let (Some(head), Some(sigma)) = (&self.head, raw_sigma) {
-            let reading = read_lens_gray(gray, size)?;
+            let reading = match reading_plane(gray, size) {
+                Some((plane, smaller)) => read_lens_gray(&plane, smaller)?,
+                None => read_lens_gray(gray, size)?,
+            };
             let (params, sigma) = head.run(raw, sigma, size_input, reading.features())?;
             if !params.iter().chain(&sigma).all(|v| v.is_finite()) {
                 return Err(invalid_model("the lens head predicted a non-finite value"));
@@ -457,24 +460,63 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     } else {
         (0, 0, ow, oh)
     };
+    // Each pass rounded to 8 bits as PIL's are.
+    let plane = box_resize(gray, (w, h), (cw, ch), |v| v.round().clamp(0.0, 255.0));
+    let mut out = vec![LETTERBOX_PAD; ow * oh];
+    for (y, row) in plane.chunks_exact(cw).enumerate() {
+        for (x, v) in row.iter().enumerate() {
+            out[(y0 + y) * ow + x0 + x] = v / 255.0;
+        }
+    }
+    out
+}
+
+/// A `from` (width, height) plane box-filtered to `to` ([`box_weights`]), rows first,
+/// then columns, each pass's samples passed through `level`.
+fn box_resize(
+    gray: &[f32],
+    from: (usize, usize),
+    to: (usize, usize),
+    level: impl Fn(f32) -> f32,
+) -> Vec<f32> {
+    let ((w, h), (cw, ch)) = (from, to);
     let horizontal = box_weights(w, cw);
     let vertical = box_weights(h, ch);
-    // Rows first, then columns, each pass rounded to 8 bits as PIL's are.
-    let level = |v: f32| v.round().clamp(0.0, 255.0);
     let mut rows = vec![0f32; cw * h];
     for y in 0..h {
         for (x, taps) in horizontal.iter().enumerate() {
             rows[y * cw + x] = level(taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum());
         }
     }
-    let mut out = vec![LETTERBOX_PAD; ow * oh];
+    let mut out = vec![0f32; cw * ch];
     for (y, taps) in vertical.iter().enumerate() {
         for x in 0..cw {
-            let v: f32 = taps.iter().map(|&(i, wt)| wt * rows[i * cw + x]).sum();
-            out[(y0 + y) * ow + x0 + x] = level(v) / 255.0;
+            out[y * cw + x] = level(taps.iter().map(|&(i, wt)| wt * rows[i * cw + x]).sum());
         }
     }
     out
+}
+
+/// The longest side, pixels, at which a photo's lines are read for the lens head: the
+/// largest of the head's training images. A larger photo is box-filtered down to it
+/// first, which keeps the reading (a corner displacement in fractions of the width) and
+/// costs a fraction of the time.
+const READING_MAX_SIDE: u32 = 1280;
+
+/// A luma plane larger than [`READING_MAX_SIDE`] box-filtered down to it (aspect kept),
+/// with its size; `None` for one no larger.
+fn reading_plane(gray: &[f32], size: ImageSize) -> Option<(Vec<f32>, ImageSize)> {
+    let (w, h) = (size.width(), size.height());
+    let longest = w.max(h);
+    if longest <= READING_MAX_SIDE {
+        return None;
+    }
+    let scale = f64::from(READING_MAX_SIDE) / f64::from(longest);
+    let side = |v: u32| ((f64::from(v) * scale).round() as u32).max(1);
+    let smaller = ImageSize::new(side(w), side(h)).ok()?;
+    let (cw, ch) = (smaller.width() as usize, smaller.height() as usize);
+    let out = box_resize(gray, (w as usize, h as usize), (cw, ch), |v| v);
+    Some((out, smaller))
 }
 
 /// For each output sample of a `from → to` resize, the input samples its box takes and
