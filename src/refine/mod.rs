@@ -59,6 +59,7 @@ mod wobble;
 
 use glam::DVec2;
 
+#[cfg(feature = "onnx")]
 pub(crate) use reading::read_lens_gray;
 #[cfg(feature = "image")]
 pub use reading::read_lens_image;
