@@ -6,7 +6,9 @@
 //! one output `[1, 8]` of normalized [`CameraParameters`], and metadata: `input_width`,
 //! `input_height`, `size_scale`, `output_order`, `target_mean`, `target_scale`. The
 //! training recipe in `training/` writes such files; one is built into the crate
-//! ([`Estimator::shipped`]).
+//! ([`Estimator::shipped`]), with a lens head: a second, small network that reads k1-k3
+//! from what the photo's own lines say (`estimator/lens_head.rs`,
+//! [`Estimator::with_lens_head`]).
 //!
 //! Layer: std (feature `onnx`), the top. Uses the core, [`crate::parameters`],
 //! [`crate::refine`] and tract.
@@ -110,6 +112,7 @@ impl core::fmt::Debug for Estimator {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Estimator")
             .field("info", &self.info)
+            .field("lens_head", &self.head.is_some())
             .finish_non_exhaustive()
     }
 }
