@@ -38,7 +38,7 @@ python3 training/train.py \
 # The lens head (models/dbc-lens-head.onnx): photo-sized images of the same mix with
 # chessboards, the network's prediction and the lines' reading of each
 # (examples/lens_features), then training/train_head.py (about 7 minutes of generation,
-# 3 of reading and 1 of training on 2 cores).
+# 80 s of reading and 10 s of training on 2 cores).
 cargo build --release --features onnx --example lens_features
 dataset_head() { # DIR COUNT WIDTH HEIGHT SEED PHOTO_SHARE BOARD_SHARE [--shard i/n]
     [ -f "$data/$1/lens.jsonl" ] && return
