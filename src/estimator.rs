@@ -22,7 +22,10 @@ use crate::gray::{luma_from_image, luma_from_u8};
 use crate::parameters::{
     CameraParameters, ParameterNormalization, PARAMETER_COUNT, PARAMETER_NAMES,
 };
-use crate::refine::{read_lens_gray, refine_gray, LensReading, RefineOptions, Refinement};
+use crate::refine::{
+    image_curves, read_lens_curves, read_lens_gray, refine_curves, refine_gray, LensReading,
+    RefineOptions, Refinement,
+};
 use crate::{Camera, Error, ImageSize};
 
 mod lens_head;
@@ -289,6 +292,21 @@ impl Estimator {
         size: ImageSize,
         options: &RefineOptions,
     ) -> Result<RefinedEstimate, Error> {
+        // The reading and the refinement find the same curves where the photo is read at
+        // its own size and the options find curves as the reading's defaults do: then once.
+        if self.has_lens_head()
+            && options.finds_curves_like(&RefineOptions::default())
+            && reading_plane(gray, size).is_none()
+        {
+            options.validate()?;
+            let curves = image_curves(gray, size, options);
+            let network = self.estimate_reading(gray, size, || read_lens_curves(&curves, size))?;
+            let refinement = refine_curves(&network.camera, &curves, size, options)?;
+            return Ok(RefinedEstimate {
+                network,
+                refinement,
+            });
+        }
         let network = self.estimate_gray(gray, size)?;
         let refinement = refine_gray(&network.camera, gray, size, options)?;
         Ok(RefinedEstimate {
@@ -378,16 +396,26 @@ impl Estimator {
 
     /// The estimate from a luma plane (`f32` grey levels in `[0, 255]`).
     pub(crate) fn estimate_gray(&self, gray: &[f32], size: ImageSize) -> Result<Estimate, Error> {
+        self.estimate_reading(gray, size, || match reading_plane(gray, size) {
+            Some((plane, smaller)) => read_lens_gray(&plane, smaller),
+            None => read_lens_gray(gray, size),
+        })
+    }
+
+    /// [`Estimator::estimate_gray`], with the lines' reading (for a lens head) from `read`.
+    fn estimate_reading(
+        &self,
+        gray: &[f32],
+        size: ImageSize,
+        read: impl FnOnce() -> Result<LensReading, Error>,
+    ) -> Result<Estimate, Error> {
         let input = network_input(gray, size, &self.info);
         let s = self.info.size_scale;
         let size_input = [size.width() as f32 / s[0], size.height() as f32 / s[1]];
         let (mut raw, mut raw_sigma) = self.run_network_with_sigma(&input, size_input)?;
         let mut lens = None;
         if let (Some(head), Some(sigma)) = (&self.head, raw_sigma) {
-            let reading = match reading_plane(gray, size) {
-                Some((plane, smaller)) => read_lens_gray(&plane, smaller)?,
-                None => read_lens_gray(gray, size)?,
-            };
+            let reading = read()?;
             let (params, sigma) = head.run(raw, sigma, size_input, reading.features())?;
             if !params.iter().chain(&sigma).all(|v| v.is_finite()) {
                 return Err(invalid_model("the lens head predicted a non-finite value"));

@@ -59,10 +59,10 @@ mod wobble;
 
 use glam::DVec2;
 
-#[cfg(feature = "onnx")]
-pub(crate) use reading::read_lens_gray;
 #[cfg(feature = "image")]
 pub use reading::read_lens_image;
+#[cfg(feature = "onnx")]
+pub(crate) use reading::{read_lens_curves, read_lens_gray};
 pub use reading::{read_lens_u8, LensReading, LENS_FEATURES, NOMINAL_HFOV_DEG, READING_FRACTIONS};
 
 #[cfg(feature = "image")]
@@ -224,7 +224,17 @@ impl Default for RefineOptions {
 }
 
 impl RefineOptions {
-    fn validate(&self) -> Result<(), Error> {
+    /// Whether `other` finds the same curves in an image ([`image_curves`] reads only the
+    /// edge settings and the shortest line).
+    #[cfg(feature = "onnx")]
+    pub(crate) fn finds_curves_like(&self, other: &RefineOptions) -> bool {
+        self.edge_sigma == other.edge_sigma
+            && self.edge_threshold == other.edge_threshold
+            && self.min_line_length == other.min_line_length
+    }
+
+    /// Every setting within its documented range.
+    pub(crate) fn validate(&self) -> Result<(), Error> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if !positive(self.edge_sigma) || self.edge_sigma > 10.0 {
             return Err(Error::invalid("edge_sigma", "must be in (0, 10]"));
@@ -393,6 +403,12 @@ pub(crate) fn refine_gray(
     size: ImageSize,
     options: &RefineOptions,
 ) -> Result<Refinement, Error> {
+    check(initial, size, options)?;
+    refine_curves(initial, &image_curves(gray, size, options), size, options)
+}
+
+/// The errors of [`refine_gray`] that come before any work.
+fn check(initial: &Camera<f64>, size: ImageSize, options: &RefineOptions) -> Result<(), Error> {
     options.validate()?;
     if !initial.image_in_domain(size) {
         return Err(Error::invalid(
@@ -400,11 +416,23 @@ pub(crate) fn refine_gray(
             "the image must lie in the camera's valid domain",
         ));
     }
+    Ok(())
+}
+
+/// [`refine_gray`] from the image's curves, found with `options` ([`image_curves`]).
+pub(crate) fn refine_curves(
+    initial: &Camera<f64>,
+    curves: &Curves,
+    size: ImageSize,
+    options: &RefineOptions,
+) -> Result<Refinement, Error> {
+    check(initial, size, options)?;
     let Curves {
         curves,
         edge_wobble_px,
         search_rule,
-    } = image_curves(gray, size, options);
+    } = curves;
+    let (edge_wobble_px, search_rule) = (*edge_wobble_px, *search_rule);
     let tolerance_scale = wobble::tolerance_scale(edge_wobble_px);
     let mut result = Refinement {
         camera: *initial,
@@ -451,11 +479,11 @@ pub(crate) fn refine_gray(
     // the first estimate knows (tangential terms, k3). The solution that makes the lines
     // straighter wins.
     let lens_like = options.real_lens_prior.then(|| without_tangential(initial));
-    let voted = evidence_start(&curves, initial, lens_like, size, margin, &search_rule);
+    let voted = evidence_start(curves, initial, lens_like, size, margin, &search_rule);
     let mut attempts = Vec::with_capacity(2);
     for centre in core::iter::once(voted).chain((voted != *initial).then_some(*initial)) {
         let attempt = cut_and_solve(
-            &curves,
+            curves,
             &centre,
             size,
             margin,
@@ -484,8 +512,8 @@ pub(crate) fn refine_gray(
     // The lines straight through the chosen solution, when already worked out for this.
     let mut solution_lines = None;
     if let [(_, one, _), (_, other, _)] = attempts.as_slice() {
-        let one_lines = straight_segments(&curves, &one.camera, &judge_rule);
-        let other_lines = straight_segments(&curves, &other.camera, &judge_rule);
+        let one_lines = straight_segments(curves, &one.camera, &judge_rule);
+        let other_lines = straight_segments(curves, &other.camera, &judge_rule);
         let mut judging = one_lines.clone();
         judging.extend_from_slice(&other_lines);
         let judges: Vec<_> = core::iter::once(*initial)
@@ -513,9 +541,9 @@ pub(crate) fn refine_gray(
     result.evidence.lines = segments.len();
     result.evidence.points = problem.points();
     // Both cameras are judged on the same lines: those either of them makes straight.
-    let mut judging = straight_segments(&curves, initial, &judge_rule);
+    let mut judging = straight_segments(curves, initial, &judge_rule);
     judging.extend(
-        solution_lines.unwrap_or_else(|| straight_segments(&curves, &solution.camera, &judge_rule)),
+        solution_lines.unwrap_or_else(|| straight_segments(curves, &solution.camera, &judge_rule)),
     );
     let judge = self::problem(&judging, size, margin, &prior, sigma);
     result.evidence.rms_before_px = judge.rms(initial).unwrap_or(f64::NAN);
@@ -559,7 +587,7 @@ pub(crate) fn refine_gray(
 }
 
 /// An image's edge curves and the rule its lines are cut by.
-struct Curves {
+pub(crate) struct Curves {
     curves: Vec<Vec<DVec2>>,
     /// [`LineEvidence::edge_wobble_px`].
     edge_wobble_px: f64,
@@ -568,8 +596,9 @@ struct Curves {
     search_rule: SegmentRule,
 }
 
-/// The edge curves of a luma plane, off its frame (step 1 of the module's list).
-fn image_curves(gray: &[f32], size: ImageSize, options: &RefineOptions) -> Curves {
+/// The edge curves of a luma plane, off its frame (step 1 of the module's list), for
+/// `options` that passed [`RefineOptions::validate`].
+pub(crate) fn image_curves(gray: &[f32], size: ImageSize, options: &RefineOptions) -> Curves {
     let threshold = options.edge_threshold as f32;
     let mut edges = edges::detect_edges(gray, size, options.edge_sigma as f32, 0.5 * threshold);
     let frame = frame::FrameMask::find(gray, size, options.edge_sigma as f32);

@@ -93,14 +93,15 @@ pub fn read_lens_image(image: &image::DynamicImage) -> Result<LensReading, Error
 
 /// [`read_lens_u8`] on a luma plane (grey levels in `[0, 255]`, row-major).
 pub(crate) fn read_lens_gray(gray: &[f32], size: ImageSize) -> Result<LensReading, Error> {
+    read_lens_curves(&image_curves(gray, size, &RefineOptions::default()), size)
+}
+
+/// [`read_lens_u8`] from an image's curves, found with the default options (or options
+/// that find the same, [`RefineOptions::finds_curves_like`]).
+pub(crate) fn read_lens_curves(curves: &Curves, size: ImageSize) -> Result<LensReading, Error> {
     let (w, h) = (f64::from(size.width()), f64::from(size.height()));
     let pinhole = Camera::from_hfov(NOMINAL_HFOV_DEG, size, 0.5 * (w - 1.0), 0.5 * (h - 1.0))?;
-    let Curves {
-        curves,
-        search_rule,
-        ..
-    } = image_curves(gray, size, &RefineOptions::default());
-    let own = own_lenses(&curves, &pinhole, size, &search_rule);
+    let own = own_lenses(&curves.curves, &pinhole, size, &curves.search_rule);
     let pooled = consensus::pool(&own.lenses);
     Ok(LensReading {
         lines: own.cut,
