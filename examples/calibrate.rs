@@ -21,7 +21,9 @@
 //! `network`: the network's own camera (same keys) with its `distortion_scale`, and, for a
 //! model that predicts its uncertainty, `sigma`: one standard deviation of each of
 //! `hfov_deg`, `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy` (pixels); with the built-in model,
-//! whose lens head reads k1-k3 from the photo's lines, `lens_reading`: the `lines` cut,
+//! whose lens head reads k1-k3 from the photo's lines, `expected_error` (the error to
+//! expect of its distortion at the image corners, a fraction of the width) and
+//! `lens_reading`: the `lines` cut,
 //! the `straight_lines` among them, the `corner_fraction` they agree on (a fraction of
 //! the width, positive for barrel) and the `gain` of that agreement over none (0 when
 //! they agree on none, above about 3 when they clearly agree).
@@ -147,6 +149,9 @@ fn run(o: &Options) -> Result<(), String> {
         network["distortion_scale"] = json!(estimate.distortion_scale);
         if let Some(sigma) = estimate.sigma {
             network["sigma"] = sigma_json(&sigma, size);
+        }
+        if let Some(error) = estimate.expected_error {
+            network["expected_error"] = json!(error);
         }
         if let Some(lens) = &estimate.lens {
             network["lens_reading"] = json!({

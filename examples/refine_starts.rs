@@ -30,7 +30,9 @@
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
 //! image (`SET-I.png`) with its true camera beside it (`SET-I.json`, the camera file of the
 //! `error_map` example; the folder is created if need be); `--json` reports each image's
-//! outcome, confidence, expected and actual error (and the first estimate's), line
+//! outcome, confidence, expected and actual error (and the first estimate's actual
+//! error; for the network's start, with the lens head, its own expected error,
+//! `first_expected_error`), line
 //! residuals before and after, how far its edges wander (`edge_wobble_px`), lines used,
 //! and true and returned distortion, principal point and focal length (pixels). Each set
 //! also reports the best fixed guess: of 20 cameras the same for every image (H-FOV
@@ -593,6 +595,11 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                     "outcome": r.outcome.name(), "confidence": r.confidence,
                     "expected_error": r.expected_error, "worst_line_error": actual,
                     "first_worst_line_error": first_error,
+                    "first_expected_error": if *start == "network" {
+                        json!(estimate.expected_error)
+                    } else {
+                        json!(null)
+                    },
                     "rms_before_px": r.evidence.rms_before_px,
                     "rms_after_px": r.evidence.rms_after_px,
                     "edge_wobble_px": r.evidence.edge_wobble_px,

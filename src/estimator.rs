@@ -79,6 +79,11 @@ pub struct Estimate {
     /// What the photo's lines said about the lens, for an estimator with a lens head
     /// ([`Estimator::has_lens_head`]), which read k1, k2 and k3 from it; `None` otherwise.
     pub lens: Option<LensReading>,
+    /// The error to expect of the distortion at the image corners, as a fraction of the
+    /// width (the unit of [`crate::refine::Refinement::expected_error`]): the lens head's
+    /// standard deviation of the corner's displacement. `None` without a head. How well it
+    /// predicts the actual error is measured in `models/README.md`.
+    pub expected_error: Option<f64>,
 }
 
 /// A network prediction and its plumb-line refinement.
@@ -98,8 +103,17 @@ impl RefinedEstimate {
     }
 }
 
-/// The lens head's normalized outputs and sigmas.
-pub type LensHeadOutput = ([f32; PARAMETER_COUNT], [f32; PARAMETER_COUNT]);
+/// What a lens head gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LensHeadOutput {
+    /// The normalized parameters (the network's, with k1-k3 replaced).
+    pub params: [f32; PARAMETER_COUNT],
+    /// Their normalized standard deviations.
+    pub sigma: [f32; PARAMETER_COUNT],
+    /// The standard deviation of the radial profile: of the share by which a point at
+    /// 0.5, 0.75 and 1 of the corner's radius (the half-diagonal) moves.
+    pub profile_sigma: [f32; lens_head::PROFILE_POINTS],
+}
 
 type Plan = SimplePlan<TypedFact, Box<dyn TypedOp>, Graph<TypedFact, Box<dyn TypedOp>>>;
 
@@ -154,8 +168,8 @@ impl Estimator {
 
     /// Runs the lens head alone: the network's normalized outputs and sigmas (as
     /// [`Estimator::run_network_with_sigma`] gives them), the same `size` input, and a
-    /// reading's [`LensReading::features`]. Returns the head's normalized outputs and
-    /// sigmas, or `None` for an estimator without a head.
+    /// reading's [`LensReading::features`]. Returns what the head gives, or `None` for an
+    /// estimator without a head.
     ///
     /// # Errors
     /// [`Error::InvalidArgument`] for a value that is not finite; [`Error::InvalidModel`]
@@ -413,15 +427,19 @@ impl Estimator {
         let s = self.info.size_scale;
         let size_input = [size.width() as f32 / s[0], size.height() as f32 / s[1]];
         let (mut raw, mut raw_sigma) = self.run_network_with_sigma(&input, size_input)?;
-        let mut lens = None;
+        let (mut lens, mut expected_error) = (None, None);
         if let (Some(head), Some(sigma)) = (&self.head, raw_sigma) {
             let reading = read()?;
-            let (params, sigma) = head.run(raw, sigma, size_input, reading.features())?;
-            if !params.iter().chain(&sigma).all(|v| v.is_finite()) {
+            let out = head.run(raw, sigma, size_input, reading.features())?;
+            let corner_sigma = f64::from(out.profile_sigma[lens_head::PROFILE_POINTS - 1]);
+            let finite = out.params.iter().chain(&out.sigma).all(|v| v.is_finite());
+            if !(finite && corner_sigma.is_finite() && corner_sigma > 0.0) {
                 return Err(invalid_model("the lens head predicted a non-finite value"));
             }
-            (raw, raw_sigma) = (params, Some(sigma));
+            (raw, raw_sigma) = (out.params, Some(out.sigma));
             lens = Some(reading);
+            let (w, h) = (f64::from(size.width()), f64::from(size.height()));
+            expected_error = Some(corner_sigma * 0.5 * w.hypot(h) / w);
         }
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
@@ -444,6 +462,7 @@ impl Estimator {
             distortion_scale,
             sigma,
             lens,
+            expected_error,
         })
     }
 }
@@ -730,12 +749,12 @@ fn check_declared_inputs(
 }
 
 /// `[1.0, 2.5e-3, ...]` (a JSON list of numbers) into numbers; `None` if malformed.
-/// Output `slot` of a run, a `[1, 8]` row.
-fn output_row(outputs: &TVec<TValue>, slot: usize) -> Result<[f32; PARAMETER_COUNT], Error> {
+/// Output `slot` of a run, a `[1, N]` row.
+fn output_row<const N: usize>(outputs: &TVec<TValue>, slot: usize) -> Result<[f32; N], Error> {
     let view = outputs[slot]
         .to_array_view::<f32>()
         .map_err(|_| invalid_model("an output is not f32"))?;
-    let mut out = [0f32; PARAMETER_COUNT];
+    let mut out = [0f32; N];
     for (value, got) in out.iter_mut().zip(view.iter()) {
         *value = *got;
     }

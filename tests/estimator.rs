@@ -357,15 +357,19 @@ fn tract_agrees_with_pytorch_on_the_shipped_lens_head() {
     let params = core::array::from_fn(|i| 0.1 * i as f32 - 0.3);
     let sigma = core::array::from_fn(|i| 0.5 + 0.1 * i as f32);
     let lens = core::array::from_fn(|i| ((i * 7) % 11) as f32 / 10.0 - 0.5);
-    let (got, got_sigma) = estimator
+    let got = estimator
         .run_lens_head(params, sigma, [2.0 / 3.0; 2], lens)
         .unwrap()
         .unwrap();
     let check =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/dbc-lens-head.check.json");
-    for (got, key) in [(got, "output"), (got_sigma, "sigma")] {
+    for (got, key) in [
+        (&got.params[..], "output"),
+        (&got.sigma[..], "sigma"),
+        (&got.profile_sigma[..], "profile_sigma"),
+    ] {
         let want = pytorch_output(&check, key).unwrap();
-        assert_eq!(want.len(), 8);
+        assert_eq!(want.len(), got.len());
         for (g, w) in got.iter().zip(&want) {
             assert!(
                 (g - w).abs() <= 1e-4 * w.abs().max(1.0),
@@ -433,6 +437,7 @@ fn the_lens_head_reads_the_lens_the_network_misses() {
         let head = with_head.estimate_u8(pixels, 640, 480, 640 * 3, 3).unwrap();
         let network = without.estimate_u8(pixels, 640, 480, 640 * 3, 3).unwrap();
         assert!(head.lens.is_some() && network.lens.is_none());
+        assert!(head.expected_error.is_some_and(|e| e > 0.0) && network.expected_error.is_none());
         let truth = corner(&sample.camera);
         head_error += (corner(&head.camera) - truth).abs();
         network_error += (corner(&network.camera) - truth).abs();

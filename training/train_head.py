@@ -12,7 +12,8 @@ regresses the radial profile (how far a point at 0.5, 0.75 and 1 of the corner's
 moves, as a share of its radius), which is what bends lines and what the same lens gives
 whatever the focal length it is written with, then converts it back with the main
 network's H-FOV. A second output is the standard deviation of each parameter (Gaussian
-negative log-likelihood with the means held fixed, as train.py).
+negative log-likelihood with the means held fixed, as train.py), a third that of each of
+the three profile values.
 """
 
 import argparse
@@ -106,7 +107,10 @@ class LensHead(nn.Module):
         through_fov = k * exponents * (s[:, :1] / torch.sin(hfov)[:, None])
         sd_k = torch.sqrt((sd_effects / powers[:, 1:4]) ** 2 + through_fov ** 2)
         sds = torch.cat([s[:, :1], sd_k, s[:, 4:]], dim=1)
-        return (values - self.mean) / self.scale, sds / self.scale
+        # The profile's own standard deviations (shares of each radius): sd_profile[:, 2]
+        # is that of the corner's displacement, which the estimator reports as its
+        # expected error.
+        return (values - self.mean) / self.scale, sds / self.scale, sd_profile
 
 
 def profile_of(targets, size):
@@ -195,7 +199,7 @@ def export(model, args, mean, scale):
     example = (torch.zeros(1, 8), torch.ones(1, 8), torch.ones(1, 2),
                torch.zeros(1, LENS_FEATURES))
     torch.onnx.export(model, example, args.out, input_names=["params", "sigma", "size", "lens"],
-                      output_names=["params", "sigma"], opset_version=17, dynamo=False)
+                      output_names=["params", "sigma", "profile_sigma"], opset_version=17, dynamo=False)
     m = onnx.load(args.out)
     meta = {"reading": READING, "lens_features": str(LENS_FEATURES),
             "target_mean": json.dumps(list(map(float, mean))),
@@ -210,10 +214,11 @@ def export(model, args, mean, scale):
     # PyTorch's outputs on a fixed input, for tests/estimator.rs to check tract against.
     params, sigma, size, lens = check_input()
     with torch.no_grad():
-        out, sd = model(params, sigma, size, lens)
+        out, sd, profile_sd = model(params, sigma, size, lens)
     check = os.path.splitext(args.out)[0] + ".check.json"
     with open(check, "w") as f:
-        json.dump({"output": out[0].tolist(), "sigma": sd[0].tolist()}, f)
+        json.dump({"output": out[0].tolist(), "sigma": sd[0].tolist(),
+                   "profile_sigma": profile_sd[0].tolist()}, f)
     print(f"wrote {check}")
 
 

@@ -6,8 +6,10 @@
 //!
 //! A head is an ONNX file with four inputs, `params` and `sigma` (`[1, 8]`, the main
 //! network's normalized outputs), `size` (`[1, 2]`, as the main network's) and `lens`
-//! (`[1, LENS_FEATURES]`, [`crate::refine::LensReading::features`]), two outputs `params`
-//! and `sigma` of the same form, and metadata: `reading` (`lines-v1`), `lens_features`,
+//! (`[1, LENS_FEATURES]`, [`crate::refine::LensReading::features`]), three outputs:
+//! `params` and `sigma` of the same form as the inputs, and `profile_sigma` (`[1, 3]`, the
+//! standard deviation of the radial profile, the share by which a point at 0.5, 0.75 and 1
+//! of the corner's radius moves); and metadata: `reading` (`lines-v1`), `lens_features`,
 //! and the main model's `target_mean` and `target_scale`, which must match.
 //! `training/train_head.py` writes such files.
 
@@ -16,6 +18,9 @@ use std::sync::Arc;
 use tract_onnx::prelude::*;
 
 use super::{invalid_model, output_row, parse_number_list, LensHeadOutput, ModelInfo, Plan};
+
+/// Points of the radial profile (`profile_sigma`).
+pub(super) const PROFILE_POINTS: usize = 3;
 use crate::parameters::PARAMETER_COUNT;
 use crate::refine::LENS_FEATURES;
 use crate::Error;
@@ -75,9 +80,9 @@ impl LensHead {
         let model = onnx
             .model_for_proto_model(&proto)
             .map_err(|_| invalid_model("the lens head's graph cannot be read"))?;
-        if model.inputs.len() != 4 || model.outputs.len() != 2 {
+        if model.inputs.len() != 4 || model.outputs.len() != 3 {
             return Err(invalid_model(
-                "a lens head needs four inputs (params, sigma, size, lens) and two outputs",
+                "a lens head needs four inputs (params, sigma, size, lens) and three outputs",
             ));
         }
         let typed = model
@@ -87,12 +92,17 @@ impl LensHead {
             .and_then(|m| m.with_input_fact(3, f32::fact([1, LENS_FEATURES]).into()))
             .and_then(|m| m.into_optimized())
             .map_err(|_| invalid_model("the lens head's inputs are not as documented"))?;
-        for slot in 0..2 {
+        for (slot, width) in [PARAMETER_COUNT, PARAMETER_COUNT, PROFILE_POINTS]
+            .into_iter()
+            .enumerate()
+        {
             let output = typed
                 .output_fact(slot)
                 .map_err(|_| invalid_model("a lens head output cannot be typed"))?;
-            if output.shape.as_concrete() != Some(&[1, PARAMETER_COUNT][..]) {
-                return Err(invalid_model("a lens head output is not [1, 8]"));
+            if output.shape.as_concrete() != Some(&[1, width][..]) {
+                return Err(invalid_model(
+                    "the lens head's outputs are not [1, 8], [1, 8] and [1, 3]",
+                ));
             }
         }
         let plan = typed
@@ -120,6 +130,10 @@ impl LensHead {
             .plan
             .run(tvec!(row(&params)?, row(&sigma)?, row(&size)?, row(&lens)?))
             .map_err(|_| invalid_model("the lens head failed to run"))?;
-        Ok((output_row(&outputs, 0)?, output_row(&outputs, 1)?))
+        Ok(LensHeadOutput {
+            params: output_row(&outputs, 0)?,
+            sigma: output_row(&outputs, 1)?,
+            profile_sigma: output_row(&outputs, 2)?,
+        })
     }
 }
