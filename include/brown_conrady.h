@@ -590,6 +590,41 @@ enum bc_status bc_estimator_estimate_sigma_u8(const struct bc_estimator *est, co
 
 #if defined(BC_FEATURE_ONNX)
 /**
+ * Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
+ * and the error to expect of its distortion at the image corners into `*expected_error`
+ * (may be NULL), as a fraction of the width (the unit of the refinement report's
+ * `expected_error`): the lens head's standard deviation of the corner displacement. An
+ * estimator without a lens head (`bc_estimator_has_lens_head` is 0) writes NaN there.
+ * Nothing is written on failure.
+ *
+ * @pre
+ * As `bc_estimator_estimate_u8`; `expected_error` is NULL or points to a writable double.
+ *
+ * @par Thread safety
+ * Reentrant; one estimator may serve calls on many threads at once (it is
+ * read-only once loaded).
+ */
+enum bc_status bc_estimator_estimate_error_u8(const struct bc_estimator *est, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, uint32_t channels, struct bc_camera *out, double *expected_error);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+/**
+ * 1 when the estimator reads the photo's lines through a lens head (the built-in model
+ * does: `bc_estimator_new` with a NULL path), which gives k1-k3 and an expected error;
+ * 0 when it does not or `est` is NULL.
+ *
+ * @pre
+ * `est` is NULL or comes from `bc_estimator_new` and is not freed.
+ *
+ * @par Thread safety
+ * Reentrant; one estimator may serve calls on many threads at once (it is
+ * read-only once loaded).
+ */
+int32_t bc_estimator_has_lens_head(const struct bc_estimator *est);
+#endif
+
+#if defined(BC_FEATURE_ONNX)
+/**
  * 1 when the estimator's model predicts its own uncertainty (a second output `sigma`),
  * 0 when it does not or `est` is NULL.
  *

@@ -405,6 +405,19 @@ public:
         return {camera(out), sigma};
     }
 
+    /// Whether estimates read the photo's lines through a lens head (the built-in model's do).
+    bool has_lens_head() const noexcept { return bc_estimator_has_lens_head(e_) == 1; }
+
+    /// The network's camera and the error to expect of its distortion at the image corners, a
+    /// fraction of the width (NaN without a lens head).
+    std::pair<camera, double> estimate_with_error(const_image_view<std::uint8_t> photo) const {
+        bc_camera out{};
+        double expected_error = 0.0;
+        check(bc_estimator_estimate_error_u8(e_, photo.data, photo.width, photo.height, photo.stride, photo.channels,
+                                             &out, &expected_error));
+        return {camera(out), expected_error};
+    }
+
     /// The network's camera refined with the photo's straight lines.
     camera estimate_refined(const_image_view<std::uint8_t> photo, const refine_options& options = refine_options(),
                             bc_refine_report* report = nullptr) const {

@@ -127,6 +127,69 @@ pub unsafe extern "C" fn bc_estimator_estimate_sigma_u8(
     })
 }
 
+/// Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
+/// and the error to expect of its distortion at the image corners into `*expected_error`
+/// (may be NULL), as a fraction of the width (the unit of the refinement report's
+/// `expected_error`): the lens head's standard deviation of the corner displacement. An
+/// estimator without a lens head (`bc_estimator_has_lens_head` is 0) writes NaN there.
+/// Nothing is written on failure.
+///
+/// # Safety
+/// As `bc_estimator_estimate_u8`; `expected_error` is NULL or points to a writable double.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_estimate_error_u8(
+    est: *const bc_estimator,
+    pixels: *const u8,
+    width: u32,
+    height: u32,
+    stride: usize,
+    channels: u32,
+    out: *mut bc_camera,
+    expected_error: *mut f64,
+) -> bc_status {
+    boundary(|| {
+        crate::guard::check_pointer(est, "est")?;
+        // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+        let estimator = unsafe { &(*est).inner };
+        let out = output!(out);
+        if !expected_error.is_null() {
+            crate::guard::check_pointer(expected_error, "expected_error")?;
+        }
+        // SAFETY: the caller's contract: the photo's bytes at `pixels`.
+        let data = unsafe { photo(pixels, width, height, stride, channels)? };
+        let estimate = estimator.estimate_u8(data, width, height, stride, channels)?;
+        *out = bc_camera::from_camera(&estimate.camera);
+        if !expected_error.is_null() {
+            // SAFETY: non-null and aligned (checked); the caller's contract: writable.
+            unsafe { *expected_error = estimate.expected_error.unwrap_or(f64::NAN) };
+        }
+        Ok(())
+    })
+}
+
+/// 1 when the estimator reads the photo's lines through a lens head (the built-in model
+/// does: `bc_estimator_new` with a NULL path), which gives k1-k3 and an expected error;
+/// 0 when it does not or `est` is NULL.
+///
+/// # Safety
+/// `est` is NULL or comes from `bc_estimator_new` and is not freed.
+///
+/// # Thread safety
+/// Reentrant; one estimator may serve calls on many threads at once (it is
+/// read-only once loaded).
+#[no_mangle]
+pub unsafe extern "C" fn bc_estimator_has_lens_head(est: *const bc_estimator) -> i32 {
+    if crate::guard::check_pointer(est, "est").is_err() {
+        return 0;
+    }
+    // SAFETY: non-null and aligned (checked); the caller passes a live estimator.
+    i32::from(unsafe { (*est).inner.has_lens_head() })
+}
+
 /// 1 when the estimator's model predicts its own uncertainty (a second output `sigma`),
 /// 0 when it does not or `est` is NULL.
 ///

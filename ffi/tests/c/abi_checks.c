@@ -634,6 +634,20 @@ static void estimator(void) {
     for (int i = 0; i < 8; ++i) EXPECT(isnan(sigma[i]));
     EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, &same, NULL), BC_OK);
     EXPECT_STATUS(bc_estimator_estimate_sigma_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, sigma), BC_NULL_POINTER);
+    /* No lens head: no expected error. */
+    double expected = 0.0;
+    EXPECT(bc_estimator_has_lens_head(est) == 0 && bc_estimator_has_lens_head(NULL) == 0);
+    EXPECT_STATUS(bc_estimator_estimate_error_u8(est, pixels, 64, 48, 64 * 3, 3, &same, &expected), BC_OK);
+    EXPECT(same.fx == cam.fx && same.k1 == cam.k1 && isnan(expected));
+    EXPECT_STATUS(bc_estimator_estimate_error_u8(est, pixels, 64, 48, 64 * 3, 3, &same, NULL), BC_OK);
+    EXPECT_STATUS(bc_estimator_estimate_error_u8(NULL, pixels, 64, 48, 64 * 3, 3, &same, &expected), BC_NULL_POINTER);
+    EXPECT_STATUS(bc_estimator_estimate_error_u8(est, pixels, 64, 48, 64 * 3, 3, NULL, &expected), BC_NULL_POINTER);
+    bc_estimator_free(est);
+    /* The built-in model has one: a positive, finite expected error. */
+    EXPECT_STATUS(bc_estimator_new(NULL, &est), BC_OK);
+    EXPECT(bc_estimator_has_lens_head(est) == 1);
+    EXPECT_STATUS(bc_estimator_estimate_error_u8(est, pixels, 64, 48, 64 * 3, 3, &same, &expected), BC_OK);
+    EXPECT(expected > 0.0 && isfinite(expected));
     bc_estimator_free(est);
     /* One that has: positive, finite standard deviations. */
     const char *with_sigma = getenv("BC_SIGMA_MODEL");

@@ -125,6 +125,7 @@ int main() {
         EXPECT(bc_estimator_estimate_u8(moved.raw(), src.data(), W, H, row_bytes, 3, &direct) == BC_OK);
         EXPECT(std::memcmp(&moved.estimate(photo).raw(), &direct, sizeof direct) == 0);
         EXPECT(!moved.has_uncertainty() && std::isnan(moved.estimate_with_sigma(photo).second[0]));
+        EXPECT(!moved.has_lens_head() && std::isnan(moved.estimate_with_error(photo).second));
         bc_refine_report r{};
         moved.estimate_refined(photo, bc::refine_options(), &r);
         EXPECT(std::memcmp(&r.first_estimate, &direct, sizeof direct) == 0);
