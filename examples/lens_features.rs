@@ -1,6 +1,6 @@
 //! The training inputs of the shipped model's lens head: for each image of a generated
 //! dataset, the shipped network's prediction and what the image's lines say about the lens
-//! ([`brown_conrady::refine::read_lens_image`]).
+//! (`Estimator::read_lens_image`, as the estimator reads them).
 //!
 //! ```text
 //! cargo run --release --features onnx --example lens_features -- --data DIR [--jobs J]
@@ -16,7 +16,6 @@ use std::io::Write;
 use std::process::ExitCode;
 
 use brown_conrady::estimator::{Estimator, SHIPPED_MODEL};
-use brown_conrady::refine::read_lens_image;
 use serde_json::{json, Value};
 
 fn run() -> Result<(), String> {
@@ -66,7 +65,8 @@ fn run() -> Result<(), String> {
                         let image = brown_conrady::open_image(format!("{data}/{name}"))
                             .map_err(|e| format!("{name}: {e}"))?;
                         let estimate = base.estimate_image(&image).map_err(|e| e.to_string())?;
-                        let reading = read_lens_image(&image).map_err(|e| e.to_string())?;
+                        let reading =
+                            Estimator::read_lens_image(&image).map_err(|e| e.to_string())?;
                         *line = json!({
                             "file": name,
                             "base": estimate.parameters.0,

@@ -410,10 +410,19 @@ impl Estimator {
 
     /// The estimate from a luma plane (`f32` grey levels in `[0, 255]`).
     pub(crate) fn estimate_gray(&self, gray: &[f32], size: ImageSize) -> Result<Estimate, Error> {
-        self.estimate_reading(gray, size, || match reading_plane(gray, size) {
-            Some((plane, smaller)) => read_lens_gray(&plane, smaller),
-            None => read_lens_gray(gray, size),
-        })
+        self.estimate_reading(gray, size, || lens_reading(gray, size))
+    }
+
+    /// What a lens head reads of an `image` crate image: its lines' reading
+    /// ([`crate::refine::read_lens_image`]) as the estimator makes it, at up to 1280 px on
+    /// the long side (larger photos box-filtered down). A head's training data
+    /// (`examples/lens_features`) is read this way.
+    ///
+    /// # Errors
+    /// As [`crate::refine::read_lens_image`].
+    pub fn read_lens_image(image: &image::DynamicImage) -> Result<LensReading, Error> {
+        let (gray, size) = luma_from_image(image)?;
+        lens_reading(&gray, size)
     }
 
     /// [`Estimator::estimate_gray`], with the lines' reading (for a lens head) from `read`.
@@ -552,6 +561,15 @@ fn box_resize(
 /// first, which keeps the reading (a corner displacement in fractions of the width) and
 /// costs a fraction of the time.
 const READING_MAX_SIDE: u32 = 1280;
+
+/// The lines' reading of a luma plane for a lens head: at its own size up to
+/// [`READING_MAX_SIDE`], box-filtered down to it beyond.
+fn lens_reading(gray: &[f32], size: ImageSize) -> Result<LensReading, Error> {
+    match reading_plane(gray, size) {
+        Some((plane, smaller)) => read_lens_gray(&plane, smaller),
+        None => read_lens_gray(gray, size),
+    }
+}
 
 /// A luma plane larger than [`READING_MAX_SIDE`] box-filtered down to it (aspect kept),
 /// with its size; `None` for one no larger.

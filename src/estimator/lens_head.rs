@@ -18,12 +18,12 @@ use std::sync::Arc;
 use tract_onnx::prelude::*;
 
 use super::{invalid_model, output_row, parse_number_list, LensHeadOutput, ModelInfo, Plan};
-
-/// Points of the radial profile (`profile_sigma`).
-pub(super) const PROFILE_POINTS: usize = 3;
 use crate::parameters::PARAMETER_COUNT;
 use crate::refine::LENS_FEATURES;
 use crate::Error;
+
+/// Points of the radial profile (`profile_sigma`).
+pub(super) const PROFILE_POINTS: usize = 3;
 
 /// The head shipped with the crate (see `models/README.md`).
 pub const SHIPPED_HEAD: &[u8] = include_bytes!("../../models/dbc-lens-head.onnx");
