@@ -3,7 +3,8 @@
 
 Runs `cargo bench --features onnx --bench refine` (the whole refinement, one thread: edges,
 chains, straight pieces, Levenberg-Marquardt) and the edge stage alone (the ignored test
-`edge_stage_timing`, best of 15 on the same rendered street), then times OpenCV's Gaussian
+`edge_stage_timing`, best of 15 on the same rendered street) and the curve stage (edges, frame,
+thin ridges and chains: the ignored test `curve_stage_timing`), then times OpenCV's Gaussian
 blur + Canny (one thread) on that street. OpenCV has no plumb-line calibration, so Canny
 is the yardstick: the first stage any edge-based refinement needs. Prints milliseconds and
 the ratio (OpenCV time / ours: > 1 means ours is faster).
@@ -32,6 +33,10 @@ def main():
                            "edge_stage_timing", "--", "--ignored", "--nocapture"],
                           cwd=ROOT, check=True, capture_output=True, text=True)
     edges = float(re.search(r"edges ([0-9.]+) ms", test.stdout).group(1)) / 1e3
+    test = subprocess.run(["cargo", "test", "--release", "--all-features", "--lib",
+                           "curve_stage_timing", "--", "--ignored", "--nocapture"],
+                          cwd=ROOT, check=True, capture_output=True, text=True)
+    curves = float(re.search(r"curves ([0-9.]+) ms", test.stdout).group(1)) / 1e3
     cv2.setNumThreads(1)
     gray = cv2.cvtColor(cv2.imread(str(PHOTO)), cv2.COLOR_BGR2GRAY)
     canny = best_of(lambda: cv2.Canny(cv2.GaussianBlur(gray, (7, 7), 1.0), 20, 40,
@@ -40,7 +45,9 @@ def main():
     print(f"{name:<75} {ours * 1e3:8.2f} ms vs {canny * 1e3:8.2f} ms  ratio {canny / ours:5.2f}")
     name = "edge stage 1920x1080 (ours) vs cv2 GaussianBlur + Canny"
     print(f"{name:<75} {edges * 1e3:8.2f} ms vs {canny * 1e3:8.2f} ms  ratio {canny / edges:5.2f}")
-    print(json.dumps({"refine_ms": ours * 1e3, "edges_ms": edges * 1e3,
+    name = "curve stage 1920x1080 (ours: edges, frame, ridges, chains) vs cv2 blur + Canny"
+    print(f"{name:<75} {curves * 1e3:8.2f} ms vs {canny * 1e3:8.2f} ms  ratio {canny / curves:5.2f}")
+    print(json.dumps({"refine_ms": ours * 1e3, "edges_ms": edges * 1e3, "curves_ms": curves * 1e3,
                       "opencv_canny_ms": canny * 1e3}))
 
 

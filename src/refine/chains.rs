@@ -22,8 +22,8 @@ pub(crate) type Chain = Vec<usize>;
 /// point has a gradient magnitude of at least `high`.
 pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<Chain> {
     let n = edges.points.len();
-    let ahead: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, 1.0)).collect();
-    let behind: Vec<Option<usize>> = (0..n).map(|i| best_neighbour(edges, i, -1.0)).collect();
+    let (ahead, behind): (Vec<Option<usize>>, Vec<Option<usize>>) =
+        (0..n).map(|i| best_neighbours(edges, i)).unzip();
     // A link is kept when the neighbour chose this point too, on either of its sides (its
     // sides are swapped where the contrast flips).
     let chose = |j: usize, i: usize| ahead[j] == Some(i) || behind[j] == Some(i);
@@ -67,13 +67,14 @@ pub(crate) fn chain_edges(edges: &EdgeMap, high: f32, min_points: usize) -> Vec<
     chains
 }
 
-/// The nearest of the 8 neighbours of point `i` lying ahead (`side` 1) or behind (`side`
-/// -1) along its edge tangent, with a similar edge orientation.
-fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
+/// The nearest of the 8 neighbours of point `i` lying ahead along its edge tangent, and
+/// the nearest lying behind, each with a similar edge orientation (one pass over the
+/// neighbours for both).
+fn best_neighbours(edges: &EdgeMap, i: usize) -> (Option<usize>, Option<usize>) {
     let p = edges.points[i];
-    let (tx, ty) = (-p.ny * side, p.nx * side);
+    let (tx, ty) = (-p.ny, p.nx);
     let (px, py) = (pixel_of(p.x), pixel_of(p.y));
-    let mut best: Option<(f32, usize)> = None;
+    let mut best: [Option<(f32, usize)>; 2] = [None; 2];
     for dy in -1..=1 {
         for dx in -1..=1 {
             if dx == 0 && dy == 0 {
@@ -86,18 +87,20 @@ fn best_neighbour(edges: &EdgeMap, i: usize, side: f32) -> Option<usize> {
             let (ox, oy) = (q.x - p.x, q.y - p.y);
             let along = ox * tx + oy * ty;
             let distance = (ox * ox + oy * oy).sqrt();
-            if along <= 0.0
+            if along == 0.0
                 || distance > MAX_LINK_PX
                 || (p.nx * q.nx + p.ny * q.ny).abs() < MIN_ORIENTATION_COSINE
             {
                 continue;
             }
-            if best.is_none_or(|(d, _)| distance < d) {
-                best = Some((distance, j));
+            let side = &mut best[usize::from(along < 0.0)];
+            if side.is_none_or(|(d, _)| distance < d) {
+                *side = Some((distance, j));
             }
         }
     }
-    best.map(|(_, j)| j)
+    let [ahead, behind] = best.map(|b| b.map(|(_, j)| j));
+    (ahead, behind)
 }
 
 #[cfg(test)]

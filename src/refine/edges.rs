@@ -7,6 +7,8 @@ use crate::ImageSize;
 
 /// Radius of the smoothing kernel, in multiples of its sigma.
 const KERNEL_RADIUS_SIGMAS: f32 = 3.0;
+/// Steps across an edge that [`EdgeMap::on_thin_ridge`] looks up at a time.
+const RIDGE_LANES: usize = 8;
 /// Sub-pixel offsets beyond this (in pixels along the gradient) are not a maximum at this
 /// pixel and are dropped.
 const MAX_SUBPIXEL_OFFSET: f32 = 0.5;
@@ -25,6 +27,14 @@ pub(crate) fn pixel_of(v: f32) -> i64 {
     } else {
         whole
     }
+}
+
+/// [`pixel_of`] as an `i32`, for coordinates within `i32`'s range.
+#[inline(always)]
+fn pixel_of_i32(v: f32) -> i32 {
+    let whole = v as i32;
+    let fraction = v - whole as f32;
+    whole + i32::from(fraction >= 0.5) - i32::from(fraction <= -0.5)
 }
 
 /// One edge point.
@@ -115,30 +125,46 @@ impl EdgeMap {
     /// Whether point `i` is one side of a thin ridge: an edge point of opposite gradient
     /// direction lies within `max_width` pixels of it across the edge (ahead of it for a
     /// bright line, whose gradients point into it; behind it for a dark one).
+    ///
+    /// The pixels at half-pixel steps across the edge are looked up [`RIDGE_LANES`] at a
+    /// time, without branches, and only the few that hold a point are judged (what a pixel
+    /// says does not depend on the step that reached it).
     fn on_thin_ridge(&self, i: usize, max_width: f32) -> bool {
         let p = self.points[i];
-        let steps = (2.0 * max_width).ceil() as i32;
-        [1.0f32, -1.0].iter().any(|&side| {
-            // Half-pixel steps meet most pixels twice in a row: each is looked at once (what
-            // a pixel says does not depend on the step that reached it).
-            let mut last = None;
-            (1..=steps).any(|step| {
-                let t = 0.5 * step as f32;
-                let pixel = (
-                    pixel_of(p.x + side * t * p.nx),
-                    pixel_of(p.y + side * t * p.ny),
-                );
-                if last.replace(pixel) == Some(pixel) {
-                    return false;
+        let steps = (2.0 * max_width).ceil() as usize;
+        let (w, h) = (self.size.width() as i32, self.size.height() as i32);
+        let judge = |side: f32, j: u32| {
+            let q = self.points[j as usize - 1];
+            let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
+            let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
+            opposite && across > 0.5 && across <= max_width
+        };
+        for side in [1.0f32, -1.0] {
+            for first in (1..=steps).step_by(RIDGE_LANES) {
+                let mut xs = [0f32; RIDGE_LANES];
+                let mut ys = [0f32; RIDGE_LANES];
+                for k in 0..RIDGE_LANES {
+                    let t = 0.5 * (first + k) as f32;
+                    xs[k] = p.x + side * t * p.nx;
+                    ys[k] = p.y + side * t * p.ny;
                 }
-                self.at(pixel.0, pixel.1).is_some_and(|j| {
-                    let q = self.points[j];
-                    let across = side * ((q.x - p.x) * p.nx + (q.y - p.y) * p.ny);
-                    let opposite = q.nx * p.nx + q.ny * p.ny < -0.7;
-                    opposite && across > 0.5 && across <= max_width
-                })
-            })
-        })
+                let mut at = [-1i32; RIDGE_LANES];
+                for k in 0..RIDGE_LANES {
+                    let (x, y) = (pixel_of_i32(xs[k]), pixel_of_i32(ys[k]));
+                    let inside = (first + k <= steps) & (x >= 0) & (y >= 0) & (x < w) & (y < h);
+                    at[k] = if inside { y * w + x } else { -1 };
+                }
+                for &a in &at {
+                    if a >= 0 {
+                        let j = self.index[a as usize];
+                        if j > 0 && judge(side, j) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// The point at pixel `(x, y)`, if any (coordinates outside the image have none).
@@ -376,7 +402,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pixel_of_is_round() {
+    fn pixel_of_and_its_i32_form_are_round() {
         let mut values = vec![
             0.0f32,
             -0.0,
@@ -392,6 +418,7 @@ mod tests {
         values.extend([8_388_607.5f32, -8_388_607.5, 8_388_607.0]);
         for v in values {
             assert_eq!(pixel_of(v), v.round() as i64, "{v}");
+            assert_eq!(i64::from(pixel_of_i32(v)), pixel_of(v), "{v}");
         }
     }
 

@@ -946,3 +946,38 @@ mod tests {
         assert!(!long_and_nearly_straight(&[], size));
     }
 }
+
+/// Times the curve stage (edges, frame, thin ridges, chains: [`image_curves`]) on the
+/// rendered 1920×1080 street of `edge_stage_timing`, one thread:
+/// `cargo test --release --all-features --lib curve_stage_timing -- --ignored --nocapture`
+/// (`benches/compare_refine.py` prints it beside OpenCV's blur + Canny).
+#[cfg(all(test, feature = "synth"))]
+mod timing {
+    use super::*;
+
+    #[test]
+    #[ignore = "a measurement, run by hand"]
+    fn curve_stage_timing() {
+        let size = ImageSize::new(1920, 1080).unwrap();
+        let sample = crate::synth::DatasetConfig::new(size, 11)
+            .sample(4, &[])
+            .unwrap();
+        let (gray, _) =
+            crate::gray::luma_from_u8(sample.image.as_raw(), 1920, 1080, 1920 * 3, 3).unwrap();
+        let options = RefineOptions::default();
+        let mut best = f64::MAX;
+        let (mut count, mut sum) = (0, 0.0f64);
+        for _ in 0..15 {
+            let t = std::time::Instant::now();
+            let found = image_curves(&gray, size, &options);
+            best = best.min(t.elapsed().as_secs_f64());
+            count = found.curves.len();
+            sum = found.curves.iter().flatten().map(|p| p.x + 3.0 * p.y).sum();
+        }
+        assert!(count > 10, "a street has curves");
+        println!(
+            "curves {:.2} ms (best of 15), {count} curves, checksum {sum:.6}",
+            best * 1e3
+        );
+    }
+}
