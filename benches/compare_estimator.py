@@ -28,7 +28,8 @@ def main():
         subprocess.run(["cargo", "bench", "--features", "onnx", "--bench", "estimator"],
                        cwd=ROOT, check=True)
     ours = {n: criterion_seconds("estimator", n) for n in
-            ["estimate_1920x1080", "preprocess_1920x1080", "network"]}
+            ["estimate_1920x1080", "preprocess_1920x1080", "network", "estimate_photo_1920x1080",
+             "estimate_photo_1920x1080_network_only"]}
     options = ort.SessionOptions()
     options.intra_op_num_threads = 1
     options.inter_op_num_threads = 1
@@ -48,9 +49,13 @@ def main():
         ("preprocess 1920x1080 (ours vs PIL)", ours["preprocess_1920x1080"], pil_pre),
         ("whole estimate 1920x1080 (ours vs onnxruntime + PIL)", ours["estimate_1920x1080"],
          ort_net + pil_pre),
+        ("estimate bridge.jpg, with the lens head (vs onnxruntime + PIL)",
+         ours["estimate_photo_1920x1080"], ort_net + pil_pre),
+        ("estimate bridge.jpg, the network alone (vs onnxruntime + PIL)",
+         ours["estimate_photo_1920x1080_network_only"], ort_net + pil_pre),
     ]
     for name, a, b in rows:
-        print(f"{name:<55} {a * 1e3:8.2f} ms vs {b * 1e3:8.2f} ms  ratio {b / a:5.2f}")
+        print(f"{name:<64} {a * 1e3:8.2f} ms vs {b * 1e3:8.2f} ms  ratio {b / a:5.2f}")
     print(json.dumps({name: {"ours_ms": a * 1e3, "reference_ms": b * 1e3} for name, a, b in rows}))
 
 

@@ -29,9 +29,11 @@ use crate::refine::{
 use crate::{Camera, Error, ImageSize};
 
 mod lens_head;
+mod resize;
 
 use lens_head::LensHead;
 pub use lens_head::SHIPPED_HEAD;
+use resize::box_resize;
 
 /// The model shipped with the crate (see `models/README.md`).
 pub const SHIPPED_MODEL: &[u8] = include_bytes!("../models/dbc-compact.onnx");
@@ -520,37 +522,11 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
         (0, 0, ow, oh)
     };
     // Each pass rounded to 8 bits as PIL's are.
-    let plane = box_resize(gray, (w, h), (cw, ch), |v| v.round().clamp(0.0, 255.0));
+    let plane = box_resize(gray, (w, h), (cw, ch), resize::pil_level);
     let mut out = vec![LETTERBOX_PAD; ow * oh];
     for (y, row) in plane.chunks_exact(cw).enumerate() {
         for (x, v) in row.iter().enumerate() {
             out[(y0 + y) * ow + x0 + x] = v / 255.0;
-        }
-    }
-    out
-}
-
-/// A `from` (width, height) plane box-filtered to `to` ([`box_weights`]), rows first,
-/// then columns, each pass's samples passed through `level`.
-fn box_resize(
-    gray: &[f32],
-    from: (usize, usize),
-    to: (usize, usize),
-    level: impl Fn(f32) -> f32,
-) -> Vec<f32> {
-    let ((w, h), (cw, ch)) = (from, to);
-    let horizontal = box_weights(w, cw);
-    let vertical = box_weights(h, ch);
-    let mut rows = vec![0f32; cw * h];
-    for y in 0..h {
-        for (x, taps) in horizontal.iter().enumerate() {
-            rows[y * cw + x] = level(taps.iter().map(|&(i, wt)| wt * gray[y * w + i]).sum());
-        }
-    }
-    let mut out = vec![0f32; cw * ch];
-    for (y, taps) in vertical.iter().enumerate() {
-        for x in 0..cw {
-            out[y * cw + x] = level(taps.iter().map(|&(i, wt)| wt * rows[i * cw + x]).sum());
         }
     }
     out
@@ -585,31 +561,6 @@ fn reading_plane(gray: &[f32], size: ImageSize) -> Option<(Vec<f32>, ImageSize)>
     let (cw, ch) = (smaller.width() as usize, smaller.height() as usize);
     let out = box_resize(gray, (w as usize, h as usize), (cw, ch), |v| v);
     Some((out, smaller))
-}
-
-/// For each output sample of a `from → to` resize, the input samples its box takes and
-/// their weights, as PIL's `BOX` filter (`Resample.c`) takes them: the samples whose
-/// centres fall inside the box (open on the left), equally weighted.
-fn box_weights(from: usize, to: usize) -> Vec<Vec<(usize, f32)>> {
-    let scale = from as f64 / to as f64;
-    let filter_scale = scale.max(1.0);
-    let support = 0.5 * filter_scale;
-    (0..to)
-        .map(|o| {
-            let centre = (o as f64 + 0.5) * scale;
-            // PIL truncates toward zero; both bounds are non-negative here.
-            let lo = (centre - support + 0.5).max(0.0) as usize;
-            let hi = ((centre + support + 0.5) as usize).min(from);
-            let taken: Vec<usize> = (lo..hi)
-                .filter(|&i| {
-                    let x = (i as f64 - centre + 0.5) / filter_scale;
-                    x > -0.5 && x <= 0.5
-                })
-                .collect();
-            let weight = 1.0 / taken.len().max(1) as f32;
-            taken.into_iter().map(|i| (i, weight)).collect()
-        })
-        .collect()
 }
 
 fn read_metadata(props: &[tract_onnx::pb::StringStringEntryProto]) -> Result<ModelInfo, Error> {
@@ -790,16 +741,6 @@ fn parse_number_list(text: &str) -> Option<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn box_weights_cover_each_output_once() {
-        for (from, to) in [(1920, 192), (100, 30), (7, 7), (5, 8)] {
-            for taps in box_weights(from, to) {
-                let total: f32 = taps.iter().map(|t| t.1).sum();
-                assert!((total - 1.0).abs() < 1e-5, "{from}->{to}: {total}");
-            }
-        }
-    }
 
     #[test]
     fn number_lists_parse_strictly() {

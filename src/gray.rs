@@ -25,18 +25,28 @@ pub(crate) fn luma_from_u8(
     let mut gray = vec![0f32; size.pixel_count()];
     for (y, row) in gray.chunks_exact_mut(w).enumerate() {
         let src = &pixels[y * stride..y * stride + w * c];
-        for (g, px) in row.iter_mut().zip(src.chunks_exact(c)) {
-            *g = if c == 1 {
-                f32::from(px[0])
-            } else {
-                let l = u32::from(px[0]) * LUMA_WEIGHTS[0]
-                    + u32::from(px[1]) * LUMA_WEIGHTS[1]
-                    + u32::from(px[2]) * LUMA_WEIGHTS[2];
-                ((l + 0x8000) >> 16) as f32
-            };
+        // One loop per channel count, so that each knows its step (and vectorizes).
+        match c {
+            1 => luma_row::<1>(src, row),
+            3 => luma_row::<3>(src, row),
+            _ => luma_row::<4>(src, row),
         }
     }
     Ok((gray, size))
+}
+
+/// One row of [`luma_from_u8`] with `C` channels.
+fn luma_row<const C: usize>(src: &[u8], row: &mut [f32]) {
+    for (g, px) in row.iter_mut().zip(src.chunks_exact(C)) {
+        *g = if C == 1 {
+            f32::from(px[0])
+        } else {
+            let l = u32::from(px[0]) * LUMA_WEIGHTS[0]
+                + u32::from(px[1]) * LUMA_WEIGHTS[1]
+                + u32::from(px[2]) * LUMA_WEIGHTS[2];
+            ((l + 0x8000) >> 16) as f32
+        };
+    }
 }
 
 /// [`luma_from_u8`] for an `image` crate image (any colour type, via 8-bit RGB).
