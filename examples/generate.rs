@@ -5,8 +5,8 @@
 //! cargo run --release --example generate -- --out DIR --count N --width W --height H --seed S
 //!     [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F]
 //!     [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S]
-//!     [--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--board-share F]
-//!     [--artifact-share F]
+//!     [--real-lens-gain G] [--barrel-share F] [--barrel-corner MIN,MAX] [--photo PHOTO]...
+//!     [--photo-share F] [--board-share F] [--artifact-share F]
 //!     [--supersampling N] [--noise SIGMA] [--quiet]
 //! ```
 //!
@@ -20,7 +20,11 @@
 //! lensfun profiles of `brown_conrady::synth::real_lenses`, tangential terms of standard
 //! deviation `--tangential-sigma`, default 5e-4) instead of the paper's adaptive ranges;
 //! `--real-lens-gain G` multiplies their radial terms (default 1), for a training
-//! curriculum that starts on stronger distortion of the same shapes.
+//! curriculum that starts on stronger distortion of the same shapes. `--barrel-share F`
+//! draws that share of the distorted cameras (before the real-lens share takes its part of
+//! the rest) as fixed-lens barrel cameras (`brown_conrady::synth::barrel_lens`: webcams,
+//! car and machine-vision cameras), their corner displacement uniform in `--barrel-corner`
+//! (fractions of the width, default 0.01,0.05).
 //!
 //! Writes `DIR/images/<index>.png` and `DIR/labels.jsonl`, one JSON object per image in
 //! index order: `index`, `file` (relative to DIR), `width`, `height`, `hfov_deg`, `fx`,
@@ -56,8 +60,8 @@ struct Options {
 const USAGE: &str = "usage: generate --out DIR --count N --width W --height H --seed S \
 [--shard i/n] [--jobs J] [--texture PHOTO]... [--hfov MIN,MAX] [--principal-offset F] \
 [--max-shift F] [--zero-share F] [--real-lens-share F] [--tangential-sigma S] \
-[--real-lens-gain G] [--photo PHOTO]... [--photo-share F] [--board-share F] [--artifact-share F] \
-[--supersampling N] [--noise SIGMA] [--quiet]";
+[--real-lens-gain G] [--barrel-share F] [--barrel-corner MIN,MAX] [--photo PHOTO]... \
+[--photo-share F] [--board-share F] [--artifact-share F] [--supersampling N] [--noise SIGMA] [--quiet]";
 
 /// The repository's lensfun table (CC BY-SA 3.0), for the program's life.
 fn real_lenses() -> Result<&'static [LensProfile], String> {
@@ -111,6 +115,13 @@ fn parse() -> Result<Options, String> {
             "--real-lens-share" => c.cameras.real_lens_share = number(f, args.next())?,
             "--tangential-sigma" => c.cameras.tangential_sigma = number(f, args.next())?,
             "--real-lens-gain" => c.cameras.real_lens_gain = number(f, args.next())?,
+            "--barrel-share" => c.cameras.barrel_share = number(f, args.next())?,
+            "--barrel-corner" => {
+                let v = args.next().ok_or("--barrel-corner needs MIN,MAX")?;
+                let (lo, hi) = v.split_once(',').ok_or("--barrel-corner needs MIN,MAX")?;
+                c.cameras.barrel_corner =
+                    [number(f, Some(lo.into()))?, number(f, Some(hi.into()))?];
+            }
             "--photo" => options
                 .photos
                 .push(args.next().ok_or("--photo needs a file")?),

@@ -286,6 +286,42 @@ fn real_lens_cameras_look_like_real_lenses() {
     assert!(config.camera_of(0).is_err(), "a share needs profiles");
 }
 
+#[test]
+fn barrel_cameras_move_the_corner_as_asked_and_share_the_draws() {
+    let size = ImageSize::new(1280, 720).unwrap();
+    let mut config = DatasetConfig::new(size, 33);
+    config.cameras.zero_distortion_share = 0.0;
+    config.cameras.real_lens_share = 1.0;
+    config.cameras.real_lenses = real_lenses();
+    config.cameras.barrel_share = 1.0;
+    config.cameras.barrel_corner = [0.02, 0.03];
+    for i in 0..60 {
+        let camera = config.camera_of(i).unwrap();
+        assert!(camera.image_in_domain(size));
+        let corner = corner_displacement(&camera, size).unwrap() / 1280.0;
+        // The lens's bisection stops just below the displacement asked for.
+        assert!((0.0199..0.03).contains(&corner), "{i}: {corner}");
+        assert!(camera.distortion().k1 < 0.0, "barrel");
+    }
+    // Half barrel cameras, half real lenses (whose median is 1.5 % of the width).
+    config.cameras.barrel_share = 0.5;
+    config.cameras.barrel_corner = [0.06, 0.07];
+    let strong = (0..200)
+        .filter(|&i| {
+            corner_displacement(&config.camera_of(i).unwrap(), size).unwrap() > 0.059 * 1280.0
+        })
+        .count();
+    assert!(
+        (70..130).contains(&strong),
+        "{strong} of 200 barrel cameras"
+    );
+    config.cameras.barrel_share = 1.5;
+    assert!(config.camera_of(0).is_err());
+    config.cameras.barrel_share = 0.5;
+    config.cameras.barrel_corner = [0.03, 0.02];
+    assert!(config.camera_of(0).is_err(), "an empty corner range");
+}
+
 /// A 120×90 test photo: red and green ramps, blue 200 everywhere.
 fn ramp_photo() -> RgbImage {
     RgbImage::from_fn(120, 90, |x, y| {

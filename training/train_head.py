@@ -113,6 +113,26 @@ class LensHead(nn.Module):
         return (values - self.mean) / self.scale, sds / self.scale, sd_profile
 
 
+class LensHeadEnsemble(LensHead):
+    """Members trained apart (different seeds) as one head: the mean of their profiles,
+    and the standard deviation of the mixture (their mean variance plus the variance of
+    their means)."""
+
+    def __init__(self, members):
+        first = members[0]
+        super().__init__(first.mean.numpy(), first.scale.numpy(), first.profile_mean.numpy(),
+                         first.profile_scale.numpy(), hidden=1)
+        del self.net
+        self.members = nn.ModuleList(members)
+
+    def raw(self, params, size, lens):
+        outs = torch.stack([m.raw(params, size, lens) for m in self.members])
+        mu = outs[:, :, :3]
+        var = torch.exp(2 * outs[:, :, 3:].clamp(*LOG_SIGMA_RANGE))
+        mixture = var.mean(0) + mu.var(0, unbiased=False)
+        return torch.cat([mu.mean(0), 0.5 * torch.log(mixture)], dim=1)
+
+
 def profile_of(targets, size):
     """The radial profile of paper targets [hfov, k1, k2, k3, ...] at size (w, h)."""
     aspect = size[:, 1] / size[:, 0]
@@ -131,8 +151,9 @@ def main():
     ap.add_argument("--weight-decay", type=float, default=1e-3)
     ap.add_argument("--hidden", type=int, default=64)
     ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--ensemble", type=int, default=1,
+                    help="members trained with seeds seed, seed + 1, ... and shipped as one")
     args = ap.parse_args()
-    torch.manual_seed(args.seed)
     torch.set_num_threads(2)
     mean, scale, base_meta = base_normalization(args.base)
     base, sigma, size, feats, truth, split = load(args.data)
@@ -146,34 +167,40 @@ def main():
     test = torch.tensor(split == "test")
     pm = target[train].mean(0).numpy()
     ps = target[train].std(0).numpy()
-    model = LensHead(mean, scale, pm, ps, args.hidden)
     y = (target - torch.tensor(pm)) / torch.tensor(ps)
-    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.epochs)
     idx = torch.nonzero(train).flatten()
-    gen = torch.Generator().manual_seed(args.seed)
 
     def loss_of(out, y):
         mu, log_sigma = out[:, :3], out[:, 3:].clamp(*LOG_SIGMA_RANGE)
         z2 = (y - mu.detach()) ** 2 * torch.exp(-2 * log_sigma)
         return F.mse_loss(mu, y) + (log_sigma + 0.5 * z2).mean()
 
-    for epoch in range(args.epochs):
-        model.train()
-        perm = idx[torch.randperm(len(idx), generator=gen)]
-        for b in perm.split(128):
-            opt.zero_grad()
-            loss = loss_of(model.raw(params_n[b], size_n[b], feats[b]), y[b])
-            loss.backward()
-            opt.step()
-        sched.step()
-        if epoch % 50 == 49 or epoch == args.epochs - 1:
-            model.eval()
-            with torch.no_grad():
-                out = model.raw(params_n[val], size_n[val], feats[val])
-                mse = F.mse_loss(out[:, :3], y[val]).item()
-            print(f"epoch {epoch + 1}: val profile MSE {mse:.4f} (1 = the constant mean)")
-    model.eval()
+    def trained(seed):
+        torch.manual_seed(seed)
+        model = LensHead(mean, scale, pm, ps, args.hidden)
+        opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.epochs)
+        gen = torch.Generator().manual_seed(seed)
+        for epoch in range(args.epochs):
+            model.train()
+            perm = idx[torch.randperm(len(idx), generator=gen)]
+            for b in perm.split(128):
+                opt.zero_grad()
+                loss = loss_of(model.raw(params_n[b], size_n[b], feats[b]), y[b])
+                loss.backward()
+                opt.step()
+            sched.step()
+            if epoch % 50 == 49 or epoch == args.epochs - 1:
+                model.eval()
+                with torch.no_grad():
+                    out = model.raw(params_n[val], size_n[val], feats[val])
+                    mse = F.mse_loss(out[:, :3], y[val]).item()
+                print(f"seed {seed}, epoch {epoch + 1}: val profile MSE {mse:.4f} "
+                      "(1 = the constant mean)")
+        return model.eval()
+
+    members = [trained(args.seed + i) for i in range(args.ensemble)]
+    model = members[0] if len(members) == 1 else LensHeadEnsemble(members).eval()
     with torch.no_grad():
         for name, mask in [("val", val), ("test", test)]:
             out = model.raw(params_n[mask], size_n[mask], feats[mask])
@@ -205,7 +232,8 @@ def export(model, args, mean, scale):
             "target_mean": json.dumps(list(map(float, mean))),
             "target_scale": json.dumps(list(map(float, scale))),
             "training": json.dumps({"data": args.data, "epochs": args.epochs, "lr": args.lr,
-                                    "hidden": args.hidden, "seed": args.seed})}
+                                    "hidden": args.hidden, "seed": args.seed,
+                                    "ensemble": args.ensemble})}
     for k, v in meta.items():
         p = m.metadata_props.add()
         p.key, p.value = k, v

@@ -1,6 +1,7 @@
 //! Cameras drawn as in the paper: H-FOV from a range, a principal point near the centre,
 //! the five coefficients from the adaptive ranges, and a share without distortion; or, for
-//! a share of them, from real lenses (the lensfun profiles of [`super::real_lenses`]).
+//! a share of them, from real lenses (the lensfun profiles of [`super::real_lenses`]) or
+//! as a fixed-lens barrel camera ([`super::barrel_lens`]).
 
 use super::random::Rng;
 use super::real_lenses::LensProfile;
@@ -43,6 +44,13 @@ pub struct CameraRanges {
     /// goes from strong distortion to real lenses. Cameras it takes out of the valid domain
     /// are drawn again.
     pub real_lens_gain: f64,
+    /// Share of the *distorted* cameras drawn as a fixed-lens barrel camera, in `[0, 1]`
+    /// (0: none), before [`Self::real_lens_share`] applies to the rest: the lens shape of
+    /// [`barrel_lens`](super::barrel_lens) (webcams, car and machine-vision cameras), its
+    /// corner displacement uniform in [`Self::barrel_corner`].
+    pub barrel_share: f64,
+    /// The corner displacements of barrel cameras, `[min, max)`, fractions of the width.
+    pub barrel_corner: [f64; 2],
 }
 
 impl Default for CameraRanges {
@@ -58,6 +66,8 @@ impl Default for CameraRanges {
             real_lenses: &[],
             tangential_sigma: 5e-4,
             real_lens_gain: 1.0,
+            barrel_share: 0.0,
+            barrel_corner: [0.01, 0.05],
         }
     }
 }
@@ -110,6 +120,16 @@ impl CameraRanges {
                 "must be positive and finite",
             ));
         }
+        if !(0.0..=1.0).contains(&self.barrel_share) {
+            return Err(Error::invalid("barrel_share", "must be in [0, 1]"));
+        }
+        let [lo, hi] = self.barrel_corner;
+        if !(lo > 0.0 && lo < hi && hi <= 0.2) {
+            return Err(Error::invalid(
+                "barrel_corner",
+                "needs 0 < min < max <= 0.2 (of the width)",
+            ));
+        }
         Ok(())
     }
 
@@ -134,7 +154,9 @@ impl CameraRanges {
                 return pinhole.with_distortion(Distortion::NONE);
             }
             // Only a positive share draws here, so the paper's recipe keeps its streams.
-            let drawn = if self.real_lens_share > 0.0 && rng.unit() < self.real_lens_share {
+            let drawn = if self.barrel_share > 0.0 && rng.unit() < self.barrel_share {
+                self.barrel(&pinhole, size, rng)
+            } else if self.real_lens_share > 0.0 && rng.unit() < self.real_lens_share {
                 self.real_lens(size, cx, cy, rng)
             } else {
                 pinhole.sample_distortion(size, &self.shift_budget(size), rng.inner())
@@ -145,6 +167,18 @@ impl CameraRanges {
             }
         }
         Err(last)
+    }
+
+    /// A fixed-lens barrel camera on `pinhole`, as [`Self::barrel_share`] describes.
+    fn barrel(
+        &self,
+        pinhole: &Camera<f64>,
+        size: ImageSize,
+        rng: &mut Rng,
+    ) -> Result<Camera<f64>, Error> {
+        let corner = rng.uniform_f64(self.barrel_corner[0], self.barrel_corner[1]);
+        let camera = super::barrel_lens(pinhole, size, corner, rng.inner().next_u64())?;
+        in_domain_in_f32(camera, size)
     }
 
     /// A camera of a real lens, as [`Self::real_lens_share`] describes.
@@ -180,16 +214,21 @@ impl CameraRanges {
                 p2: self.tangential_sigma * rng.normal(),
             };
             let camera = Camera::from_hfov(hfov, size, cx, cy)?.with_distortion(distortion)?;
-            // The street renderer works in f32: its camera must hold the image too.
-            let in_f32 = camera
-                .convert::<f32>()
-                .is_ok_and(|c| c.image_in_domain(size));
-            return if camera.image_in_domain(size) && in_f32 {
-                Ok(camera)
-            } else {
-                Err(Error::OutOfDomain)
-            };
+            return in_domain_in_f32(camera, size);
         }
+        Err(Error::OutOfDomain)
+    }
+}
+
+/// `camera` where the image lies in its valid domain, in f64 and in f32 (the street
+/// renderer works in f32: its camera must hold the image too).
+fn in_domain_in_f32(camera: Camera<f64>, size: ImageSize) -> Result<Camera<f64>, Error> {
+    let in_f32 = camera
+        .convert::<f32>()
+        .is_ok_and(|c| c.image_in_domain(size));
+    if camera.image_in_domain(size) && in_f32 {
+        Ok(camera)
+    } else {
         Err(Error::OutOfDomain)
     }
 }
