@@ -35,21 +35,22 @@ python3 training/train.py \
     --out models/dbc-compact.onnx --epochs 20 --batch 64 --lr 2e-3 --seed 2026 --threads 2 \
     --targets corner --target-clip 4 --letterbox --uncertainty --size-jitter 240,3840 \
     --checkpoint "$data/checkpoint.pt"
-# The lens head (models/dbc-lens-head.onnx): photo-sized images of the same mix with
-# chessboards, the network's prediction and the lines' reading of each
-# (examples/lens_features), then training/train_head.py (about 7 minutes of generation,
+# The lens head (models/dbc-lens-head.onnx): photo-sized images with chessboards, half of
+# the distorted cameras fixed-lens barrel cameras (corner 1-5 % of the width) and half
+# lensfun lenses, the network's prediction and the lines' reading of each
+# (examples/lens_features), then training/train_head.py (about 8 minutes of generation,
 # 80 s of reading and 10 s of training on 2 cores).
 cargo build --release --features onnx --example lens_features
 dataset_head() { # DIR COUNT WIDTH HEIGHT SEED PHOTO_SHARE BOARD_SHARE [--shard i/n]
     [ -f "$data/$1/lens.jsonl" ] && return
     [ -f "$data/$1/labels.jsonl" ] ||
         ./target/release/examples/generate --out "$data/$1" --count "$2" --width "$3" \
-            --height "$4" --seed "$5" --real-lens-share 1.0 --hfov 40,120 \
+            --height "$4" --seed "$5" --real-lens-share 1.0 --barrel-share 0.5 --hfov 40,120 \
             --artifact-share 0.5 --photo-share "$6" --board-share "$7" "${@:8}" \
             "${photos[@]}" --quiet
     ./target/release/examples/lens_features --data "$data/$1" --jobs 2
 }
-dataset_head head480 1600 640 480 5202 0.3 0.4
-dataset_head head720 2400 1280 720 5201 0.35 0.25 --shard 0/2
-python3 training/train_head.py --data "$data/head480" "$data/head720" \
+dataset_head head480-barrel 1600 640 480 5202 0.3 0.4
+dataset_head head720-barrel 2400 1280 720 5201 0.35 0.25 --shard 0/2
+python3 training/train_head.py --data "$data/head480-barrel" "$data/head720-barrel" \
     --base models/dbc-compact.onnx --out models/dbc-lens-head.onnx --epochs 200
