@@ -3,14 +3,15 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example evaluate -- --data DIR [--data DIR]...
-//!     [--split test] [--model MODEL.onnx] [--limit N] [--refine [--paper-lenses]] [--json]
+//!     [--split test|all] [--model MODEL.onnx] [--limit N] [--refine [--paper-lenses]] [--json]
 //! ```
 //!
 //! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
-//! the chosen split (default `test`) are estimated as they are and after each transform
-//! (seeded by the image index). Yardsticks beside the model: for the MSE the constant guess
-//! of the training mean, for the line errors a pinhole guess (the mean H-FOV and principal
-//! point, no distortion). With `--refine`, the untransformed images are also refined with
+//! the chosen split (default `test`; `all` for every image) are estimated as they are and
+//! after each transform (seeded by the image index). Yardsticks beside the model: for the
+//! MSE the constant guess of the training mean, for the line errors and the corner
+//! displacement's error (pixels, `corner_error_px` in `--json`) a pinhole guess (the mean
+//! H-FOV and principal point, no distortion). With `--refine`, the untransformed images are also refined with
 //! their straight lines, and the refined cameras get a Table 2 of their own, beside how
 //! each refinement ended and how many images it made better (by their mean error map).
 //! The refinement assumes real lenses (`RefineOptions::real_lens_prior`); `--paper-lenses`
@@ -27,7 +28,7 @@ use brown_conrady::parameters::{CameraParameters, Parameter, PARAMETER_NAMES};
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::remap::ImageMut;
 use brown_conrady::sampler::SplitMix64;
-use brown_conrady::synth::{Degradation, DegradationKind};
+use brown_conrady::synth::{corner_displacement, Degradation, DegradationKind};
 use brown_conrady::{Camera, ImageSize};
 use serde_json::{json, Value};
 
@@ -70,7 +71,7 @@ fn parse() -> Result<Options, String> {
         }
     }
     if o.data.is_empty() {
-        return Err("usage: evaluate --data DIR [--data DIR]... [--split test] [--model M] [--limit N] [--refine [--paper-lenses]] [--json]".into());
+        return Err("usage: evaluate --data DIR [--data DIR]... [--split test|all] [--model M] [--limit N] [--refine [--paper-lenses]] [--json]".into());
     }
     Ok(o)
 }
@@ -121,6 +122,10 @@ fn run(o: &Options) -> Result<(), String> {
     let mut z: Vec<[f64; 8]> = Vec::new();
     let mut sigmas: Vec<[f64; 8]> = Vec::new();
     let mut abs_errors: Vec<[f64; 8]> = Vec::new();
+    // Per untransformed image: how far the estimate's corner displacement is from the
+    // truth's, pixels (and the truth's own, which the pinhole guess misses by).
+    let mut corner_errors: Vec<f64> = Vec::new();
+    let mut true_corners: Vec<f64> = Vec::new();
     // The mean camera without distortion.
     let mut pinhole_guess = CameraParameters(norm.mean);
     for p in [
@@ -141,7 +146,7 @@ fn run(o: &Options) -> Result<(), String> {
                 break;
             }
             let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
-            if v["split"].as_str() != Some(o.split.as_str()) {
+            if o.split != "all" && v["split"].as_str() != Some(o.split.as_str()) {
                 continue;
             }
             let (truth, size) = label_camera(line)?;
@@ -209,6 +214,11 @@ fn run(o: &Options) -> Result<(), String> {
                         sigmas.push(sigma);
                         abs_errors.push(error);
                     }
+                    let corner = |c: &Camera<f64>| corner_displacement(c, size);
+                    if let (Some(t), Some(e)) = (corner(&truth), corner(&estimate.camera)) {
+                        corner_errors.push((e - t).abs());
+                        true_corners.push(t);
+                    }
                     scaled += usize::from(estimate.distortion_scale < 1.0);
                     if !o.refine {
                         add_error_map(&mut maps, &truth, &estimate.camera, size)?;
@@ -241,6 +251,10 @@ fn run(o: &Options) -> Result<(), String> {
     if !z.is_empty() {
         report["sigma_calibration"] = sigma_calibration(&z, &sigmas, &abs_errors);
     }
+    if !corner_errors.is_empty() {
+        report["corner_error_px"] = median_and_mean(&corner_errors);
+        report["pinhole_guess_corner_error_px"] = median_and_mean(&true_corners);
+    }
     let refined_table2 = line_table(&tally.maps)?;
     if o.refine {
         report["refined_line_errors"] = json!(refined_table2);
@@ -268,6 +282,18 @@ fn run(o: &Options) -> Result<(), String> {
             "estimates scaled into the valid domain: {:.1} %",
             100.0 * scaled as f64 / n
         );
+        if let (Some(c), Some(p)) = (
+            report.get("corner_error_px"),
+            report.get("pinhole_guess_corner_error_px"),
+        ) {
+            println!(
+                "corner displacement error, pixels: median {:.2}, mean {:.2} (pinhole guess: median {:.2}, mean {:.2})",
+                c["median"].as_f64().unwrap_or(f64::NAN),
+                c["mean"].as_f64().unwrap_or(f64::NAN),
+                p["median"].as_f64().unwrap_or(f64::NAN),
+                p["mean"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
         println!("line errors of the mean error map, fraction of the width (Table 2):");
         let mut tables = vec![("model", &table2), ("pinhole guess", &pinhole_table2)];
         if o.refine {
@@ -311,6 +337,14 @@ fn run(o: &Options) -> Result<(), String> {
 
 /// Per parameter: the shares of estimates within one and two predicted sigmas of the
 /// truth, the median sigma and the median absolute error.
+/// `{"median", "mean"}` of some values.
+fn median_and_mean(values: &[f64]) -> Value {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    json!({"median": sorted[sorted.len() / 2],
+           "mean": sorted.iter().sum::<f64>() / sorted.len() as f64})
+}
+
 fn sigma_calibration(z: &[[f64; 8]], sigmas: &[[f64; 8]], errors: &[[f64; 8]]) -> Value {
     let median = |rows: &[[f64; 8]], i: usize| {
         let mut v: Vec<f64> = rows.iter().map(|r| r[i]).collect();

@@ -315,6 +315,20 @@ fn evaluate_reports_both_tables_with_and_without_refinement() {
         .map(|n| n.as_u64().unwrap())
         .sum();
     assert_eq!(outcomes, images);
+    for key in ["corner_error_px", "pinhole_guess_corner_error_px"] {
+        let c = &v[key];
+        assert!(c["median"].as_f64().unwrap() >= 0.0, "{key} in {v}");
+        assert!(c["mean"].as_f64().unwrap() >= 0.0, "{key} in {v}");
+    }
+    // Every image, whatever its split.
+    let out = succeeds(
+        Command::new(example("evaluate"))
+            .arg("--data")
+            .arg(&dir)
+            .args(["--split", "all", "--json"]),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["images"], 40, "{v}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
