@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! cargo run --release --features onnx --example evaluate -- --data DIR [--data DIR]...
-//!     [--split test|all] [--model MODEL.onnx] [--limit N] [--refine [--paper-lenses]] [--json]
+//!     [--split test|all] [--model MODEL.onnx] [--lens-head HEAD.onnx] [--limit N]
+//!     [--refine [--paper-lenses]] [--json]
 //! ```
 //!
 //! `DIR` holds `labels.jsonl` and images as written by the `generate` example. Images of
@@ -11,9 +12,11 @@
 //! after each transform (seeded by the image index). Yardsticks beside the model: for the
 //! MSE the constant guess of the training mean, for the line errors and the corner
 //! displacement's error (pixels, `corner_error_px` in `--json`) a pinhole guess (the mean
-//! H-FOV and principal point, no distortion). With `--refine`, the untransformed images are also refined with
-//! their straight lines, and the refined cameras get a Table 2 of their own, beside how
-//! each refinement ended and how many images it made better (by their mean error map).
+//! H-FOV and principal point, no distortion). The shipped model runs with its lens head, a
+//! model from `--model` without one; `--lens-head` puts another head on either. With
+//! `--refine`, the untransformed images are also refined with their straight lines, and
+//! the refined cameras get a Table 2 of their own, beside how each refinement ended and
+//! how many images it made better (by their mean error map).
 //! The refinement assumes real lenses (`RefineOptions::real_lens_prior`); `--paper-lenses`
 //! tells it that the cameras were drawn from the paper's ranges, as `generate` draws them,
 //! with tangential terms no real lens has.
@@ -36,6 +39,8 @@ struct Options {
     data: Vec<String>,
     split: String,
     model: Option<String>,
+    /// A lens head put on the model (replacing the shipped model's own).
+    lens_head: Option<String>,
     limit: usize,
     refine: bool,
     paper_lenses: bool,
@@ -47,6 +52,7 @@ fn parse() -> Result<Options, String> {
         data: Vec::new(),
         split: "test".into(),
         model: None,
+        lens_head: None,
         limit: usize::MAX,
         refine: false,
         paper_lenses: false,
@@ -58,6 +64,7 @@ fn parse() -> Result<Options, String> {
             "--data" => o.data.push(args.next().ok_or("--data needs a directory")?),
             "--split" => o.split = args.next().ok_or("--split needs a name")?,
             "--model" => o.model = Some(args.next().ok_or("--model needs a file")?),
+            "--lens-head" => o.lens_head = Some(args.next().ok_or("--lens-head needs a file")?),
             "--limit" => {
                 o.limit = args
                     .next()
@@ -71,7 +78,7 @@ fn parse() -> Result<Options, String> {
         }
     }
     if o.data.is_empty() {
-        return Err("usage: evaluate --data DIR [--data DIR]... [--split test|all] [--model M] [--limit N] [--refine [--paper-lenses]] [--json]".into());
+        return Err("usage: evaluate --data DIR [--data DIR]... [--split test|all] [--model M] [--lens-head H] [--limit N] [--refine [--paper-lenses]] [--json]".into());
     }
     Ok(o)
 }
@@ -104,11 +111,17 @@ struct RefineTally {
 }
 
 fn run(o: &Options) -> Result<(), String> {
-    let estimator = match &o.model {
+    let mut estimator = match &o.model {
         Some(p) => Estimator::from_path(p),
         None => Estimator::shipped(),
     }
     .map_err(|e| e.to_string())?;
+    if let Some(head) = &o.lens_head {
+        let bytes = std::fs::read(head).map_err(|e| format!("{head}: {e}"))?;
+        estimator = estimator
+            .with_lens_head(&bytes)
+            .map_err(|e| format!("{head}: {e}"))?;
+    }
     let norm = estimator.info().normalization;
     let mean_guess = CameraParameters(norm.mean);
     let mut mse = [0.0f64; TRANSFORMS.len()];

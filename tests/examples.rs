@@ -329,6 +329,15 @@ fn evaluate_reports_both_tables_with_and_without_refinement() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     assert_eq!(v["images"], 40, "{v}");
+    // A lens head that is not one is an error, not an evaluation without it.
+    let bad = Command::new(example("evaluate"))
+        .arg("--data")
+        .arg(&dir)
+        .arg("--lens-head")
+        .arg(dir.join("labels.jsonl"))
+        .output()
+        .expect("runs");
+    assert!(!bad.status.success() && bad.stdout.is_empty());
     std::fs::remove_dir_all(&dir).ok();
 }
 
