@@ -947,33 +947,66 @@ mod tests {
     }
 }
 
-/// Times the curve stage (edges, frame, thin ridges, chains: [`image_curves`]) on the
-/// rendered 1920×1080 street of `edge_stage_timing`, one thread:
-/// `cargo test --release --all-features --lib curve_stage_timing -- --ignored --nocapture`
-/// (`benches/compare_refine.py` prints it beside OpenCV's blur + Canny).
+/// Times the edge stage and the curve stage (edges, frame, thin ridges, chains:
+/// [`image_curves`]) on a rendered 1920×1080 street, one thread:
+/// `cargo test --release --all-features --lib stage_timing -- --ignored --nocapture`
+/// (`benches/compare_refine.py` runs each and prints it beside OpenCV's blur + Canny on
+/// the same image; `benches/README.md` has the figures).
 #[cfg(all(test, feature = "synth"))]
 mod timing {
     use super::*;
 
-    #[test]
-    #[ignore = "a measurement, run by hand"]
-    fn curve_stage_timing() {
+    /// The street's luma plane.
+    fn street() -> (Vec<f32>, ImageSize) {
         let size = ImageSize::new(1920, 1080).unwrap();
         let sample = crate::synth::DatasetConfig::new(size, 11)
             .sample(4, &[])
             .unwrap();
         let (gray, _) =
             crate::gray::luma_from_u8(sample.image.as_raw(), 1920, 1080, 1920 * 3, 3).unwrap();
-        let options = RefineOptions::default();
+        (gray, size)
+    }
+
+    /// The best of 15 runs of `stage`, seconds, and its last result.
+    fn best_of_15<T>(mut stage: impl FnMut() -> T) -> (f64, T) {
         let mut best = f64::MAX;
-        let (mut count, mut sum) = (0, 0.0f64);
+        let mut last = None;
         for _ in 0..15 {
             let t = std::time::Instant::now();
-            let found = image_curves(&gray, size, &options);
+            let out = stage();
             best = best.min(t.elapsed().as_secs_f64());
-            count = found.curves.len();
-            sum = found.curves.iter().flatten().map(|p| p.x + 3.0 * p.y).sum();
+            last = Some(out);
         }
+        (best, last.unwrap())
+    }
+
+    #[test]
+    #[ignore = "a measurement, run by hand"]
+    fn edge_stage_timing() {
+        let (gray, size) = street();
+        // The default options' low threshold (half of `edge_threshold`).
+        let (best, e) = best_of_15(|| edges::detect_edges(&gray, size, 1.0, 3.0));
+        let n = e.points.len();
+        let sum: f64 = e
+            .points
+            .iter()
+            .map(|p| f64::from(p.x) + f64::from(p.y) * 3.0 + f64::from(p.magnitude))
+            .sum();
+        assert!(n > 1000, "a street has edges");
+        println!(
+            "edges {:.2} ms (best of 15), {n} points, checksum {sum:.6}",
+            best * 1e3
+        );
+    }
+
+    #[test]
+    #[ignore = "a measurement, run by hand"]
+    fn curve_stage_timing() {
+        let (gray, size) = street();
+        let options = RefineOptions::default();
+        let (best, found) = best_of_15(|| image_curves(&gray, size, &options));
+        let count = found.curves.len();
+        let sum: f64 = found.curves.iter().flatten().map(|p| p.x + 3.0 * p.y).sum();
         assert!(count > 10, "a street has curves");
         println!(
             "curves {:.2} ms (best of 15), {count} curves, checksum {sum:.6}",
