@@ -317,14 +317,16 @@ impl Estimator {
             options.validate()?;
             let curves = image_curves(gray, size, options);
             let network = self.estimate_reading(gray, size, || read_lens_curves(&curves, size))?;
-            let refinement = refine_curves(&network.camera, &curves, size, options)?;
+            let options = with_first_error(options, &network);
+            let refinement = refine_curves(&network.camera, &curves, size, &options)?;
             return Ok(RefinedEstimate {
                 network,
                 refinement,
             });
         }
         let network = self.estimate_gray(gray, size)?;
-        let refinement = refine_gray(&network.camera, gray, size, options)?;
+        let options = with_first_error(options, &network);
+        let refinement = refine_gray(&network.camera, gray, size, &options)?;
         Ok(RefinedEstimate {
             network,
             refinement,
@@ -530,6 +532,15 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
         }
     }
     out
+}
+
+/// `options` with the network's own expected error as the first estimate's, where the
+/// caller gave none ([`RefineOptions::first_expected_error`]).
+fn with_first_error(options: &RefineOptions, network: &Estimate) -> RefineOptions {
+    RefineOptions {
+        first_expected_error: options.first_expected_error.or(network.expected_error),
+        ..*options
+    }
 }
 
 /// The longest side, pixels, at which a photo's lines are read for the lens head: the

@@ -31,7 +31,10 @@
 //!    lower cost under the first estimate's prior wins (for a real lens, under the nearer
 //!    of that prior and the one without tangential terms): a first estimate that bends the
 //!    lines the wrong way cannot hold them back, nor can a coarse vote discard what it
-//!    knows.
+//!    knows. A vote the lines' own lenses do not agree on is not tried where the first
+//!    estimate says it is sure to well within the vote's distance
+//!    ([`RefineOptions::first_expected_error`], [`MAX_VOTE_SHIFT`]): scenes with long arcs
+//!    (pipes, fenders) vote for the strong barrel lens that straightens them.
 //! 5. The refined camera is kept only when it lowers the residual of lines judged the same
 //!    for both cameras (those straight through either).
 //!
@@ -165,6 +168,15 @@ const MIN_CONSENSUS_GAIN: f64 = 3.0;
 /// 0.03 was chosen on tuning seed 1 of `refine_starts` (0.01, 0.02 and 0.03 tried:
 /// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
 const START_ABOVE_CONSENSUS: f64 = 0.03;
+/// A vote of the lines that they do not agree on (consensus gain below
+/// [`MIN_CONSENSUS_GAIN`]) is tried only within this many times the first estimate's own
+/// expected error of it ([`RefineOptions::first_expected_error`]), measured at the corner
+/// that moves most. On re-imaged photographs of a motorcycle in a garage the vote ran to
+/// strong barrel lenses that straighten its pipes and fenders, and every refinement from
+/// the lens head's estimate made the camera worse. 3 was chosen on the tuning seeds 1 and 2
+/// of `refine_starts` (2 and 3 tried: alike on the motorcycle, 2 kept fewer of the votes
+/// that a narrow expected error needed on `photos`; `models/README.md`).
+pub const MAX_VOTE_SHIFT: f64 = 3.0;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
 /// counts as determined by the lines.
 const DETERMINED_SD: f64 = 0.5;
@@ -205,6 +217,13 @@ pub struct RefineOptions {
     /// ([`crate::estimator::Estimate::sigma`]); `None` (the default) derives them all from
     /// [`RefineOptions::prior_sigma`].
     pub parameter_sigma: Option<[f64; 7]>,
+    /// The error the first estimate expects of itself at the image corners, as a fraction
+    /// of the width, as the lens head gives it
+    /// ([`crate::estimator::Estimate::expected_error`]; the estimator's refinements fill it
+    /// in where it is `None`). Where it is known, a camera the lines vote for but do not
+    /// agree on, whose corners lie more than [`MAX_VOTE_SHIFT`] times it from the first
+    /// estimate's, is not tried as a start. `None` (the default): every vote is tried.
+    pub first_expected_error: Option<f64>,
 }
 
 impl Default for RefineOptions {
@@ -219,6 +238,7 @@ impl Default for RefineOptions {
             max_iterations: 30,
             real_lens_prior: true,
             parameter_sigma: None,
+            first_expected_error: None,
         }
     }
 }
@@ -256,6 +276,12 @@ impl RefineOptions {
             .is_some_and(|sigma| !sigma.iter().all(|&s| positive(s)))
         {
             return Err(Error::invalid("parameter_sigma", "must be finite and > 0"));
+        }
+        if self.first_expected_error.is_some_and(|e| !positive(e)) {
+            return Err(Error::invalid(
+                "first_expected_error",
+                "must be finite and > 0",
+            ));
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return Err(Error::invalid("min_confidence", "must be in [0, 1]"));
@@ -479,7 +505,19 @@ pub(crate) fn refine_curves(
     // the first estimate knows (tangential terms, k3). The solution that makes the lines
     // straighter wins.
     let lens_like = options.real_lens_prior.then(|| without_tangential(initial));
-    let voted = evidence_start(curves, initial, lens_like, size, margin, &search_rule);
+    let (voted, agreement) = evidence_start(curves, initial, lens_like, size, margin, &search_rule);
+    // A vote the lines do not agree on, far beyond where the first estimate expects its
+    // own error, is not tried: on cluttered photographs the vote runs to strong barrel
+    // lenses that straighten the scene's own arcs (a motorcycle's pipes and fenders).
+    let voted = match options.first_expected_error {
+        Some(e)
+            if agreement < MIN_CONSENSUS_GAIN
+                && corner_shift(&voted, initial, size) > MAX_VOTE_SHIFT * e * w =>
+        {
+            *initial
+        }
+        _ => voted,
+    };
     let mut attempts = Vec::with_capacity(2);
     for centre in core::iter::once(voted).chain((voted != *initial).then_some(*initial)) {
         let attempt = cut_and_solve(
@@ -808,7 +846,7 @@ fn noise_scale(lines: &Problem<'_>, camera: &Camera<f64>) -> f64 {
 /// tangential terms, for a real lens), or the Brown-Conrady fit of a division model, which
 /// has no tangential terms. That model is the one the lines vote for ([`search`]), unless
 /// the lines agree on their own lenses ([`consensus`]): then it is a little stronger than
-/// what they agree on.
+/// what they agree on. With it, the gain of that agreement ([`consensus::Reading::gain`]).
 fn evidence_start(
     curves: &[Vec<DVec2>],
     initial: &Camera<f64>,
@@ -816,7 +854,7 @@ fn evidence_start(
     size: ImageSize,
     margin: u32,
     rule: &SegmentRule,
-) -> Camera<f64> {
+) -> (Camera<f64>, f64) {
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let reading = consensus::read(curves, initial, size, rule);
     let lambda = if reading.gain >= MIN_CONSENSUS_GAIN {
@@ -842,7 +880,25 @@ fn evidence_start(
             best = (candidate, support);
         }
     }
-    best.0
+    (best.0, reading.gain)
+}
+
+/// The farthest the ideal position of an image corner moves from `a` to `b`, pixels
+/// (infinite where either camera does not undistort a corner).
+fn corner_shift(a: &Camera<f64>, b: &Camera<f64>, size: ImageSize) -> f64 {
+    let criteria = Criteria::default();
+    size.corner_pixels()
+        .iter()
+        .map(|&c| {
+            match (
+                a.undistort_pixel(c, &criteria),
+                b.undistort_pixel(c, &criteria),
+            ) {
+                (Ok(p), Ok(q)) => (p.point - q.point).length(),
+                _ => f64::INFINITY,
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// `camera` with its tangential terms set to zero; `camera` itself if that camera is
