@@ -168,8 +168,8 @@ const MIN_CONSENSUS_GAIN: f64 = 3.0;
 /// 0.03 was chosen on tuning seed 1 of `refine_starts` (0.01, 0.02 and 0.03 tried:
 /// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
 const START_ABOVE_CONSENSUS: f64 = 0.03;
-/// A vote of the lines that they do not agree on (consensus gain below
-/// [`MIN_CONSENSUS_GAIN`]) is tried only within this many times the first estimate's own
+/// A vote of the lines that their own lenses do not agree on (a consensus gain below 3, the
+/// gain from which their agreement replaces the vote) is tried only within this many times the first estimate's own
 /// expected error of it ([`RefineOptions::first_expected_error`]), measured at the corner
 /// that moves most. On re-imaged photographs of a motorcycle in a garage the vote ran to
 /// strong barrel lenses that straighten its pipes and fenders, and every refinement from
