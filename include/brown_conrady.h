@@ -593,7 +593,8 @@ enum bc_status bc_estimator_estimate_sigma_u8(const struct bc_estimator *est, co
  * Predicts the camera of an 8-bit photo as `bc_estimator_estimate_u8` does into `*out`,
  * and the error to expect of its distortion at the image corners into `*expected_error`
  * (may be NULL), as a fraction of the width (the unit of the refinement report's
- * `expected_error`): the lens head's standard deviation of the corner displacement. An
+ * `expected_error`): the lens head's standard deviation of the corner displacement,
+ * widened to hold for re-imaged photographs (`models/README.md`). An
  * estimator without a lens head (`bc_estimator_has_lens_head` is 0) writes NaN there.
  * Nothing is written on failure.
  *

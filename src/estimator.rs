@@ -83,7 +83,8 @@ pub struct Estimate {
     pub lens: Option<LensReading>,
     /// The error to expect of the distortion at the image corners, as a fraction of the
     /// width (the unit of [`crate::refine::Refinement::expected_error`]): the lens head's
-    /// standard deviation of the corner's displacement. `None` without a head. How well it
+    /// standard deviation of the corner's displacement, widened by 1.3 to hold for
+    /// re-imaged photographs as well as renders. `None` without a head. How well it
     /// predicts the actual error is measured in `models/README.md`.
     pub expected_error: Option<f64>,
 }
@@ -452,7 +453,7 @@ impl Estimator {
             (raw, raw_sigma) = (out.params, Some(out.sigma));
             lens = Some(reading);
             let (w, h) = (f64::from(size.width()), f64::from(size.height()));
-            expected_error = Some(corner_sigma * 0.5 * w.hypot(h) / w);
+            expected_error = Some(EXPECTED_ERROR_SCALE * corner_sigma * 0.5 * w.hypot(h) / w);
         }
         let normalized = raw.map(f64::from);
         let parameters = self.info.normalization.denormalize(&normalized);
@@ -533,6 +534,14 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
     }
     out
 }
+
+/// The lens head's corner standard deviation is widened by this factor to make
+/// [`Estimate::expected_error`]: trained on rendered images, the head is surer of itself
+/// than it should be on re-imaged photographs. 1.3 is the smallest factor that puts the
+/// actual error (the paper's figure for the image) within twice the expected one on 95 %
+/// of the network starts of the tuning seeds 1 and 2 of `refine_starts` (88 % unscaled);
+/// on the held-out seeds 3 and 11 it puts 90 % there (84 % unscaled; `models/README.md`).
+const EXPECTED_ERROR_SCALE: f64 = 1.3;
 
 /// `options` with the network's own expected error as the first estimate's, where the
 /// caller gave none ([`RefineOptions::first_expected_error`]).

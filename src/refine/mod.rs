@@ -169,14 +169,15 @@ const MIN_CONSENSUS_GAIN: f64 = 3.0;
 /// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
 const START_ABOVE_CONSENSUS: f64 = 0.03;
 /// A vote of the lines that their own lenses do not agree on (a consensus gain below 3, the
-/// gain from which their agreement replaces the vote) is tried only within this many times the first estimate's own
-/// expected error of it ([`RefineOptions::first_expected_error`]), measured at the corner
-/// that moves most. On re-imaged photographs of a motorcycle in a garage the vote ran to
-/// strong barrel lenses that straighten its pipes and fenders, and every refinement from
-/// the lens head's estimate made the camera worse. 3 was chosen on the tuning seeds 1 and 2
-/// of `refine_starts` (2 and 3 tried: alike on the motorcycle, 2 kept fewer of the votes
-/// that a narrow expected error needed on `photos`; `models/README.md`).
-pub const MAX_VOTE_SHIFT: f64 = 3.0;
+/// gain from which their agreement replaces the vote) is tried only within this many times
+/// the first estimate's own expected error ([`RefineOptions::first_expected_error`]),
+/// measured at the corner that moves most. On re-imaged photographs of a motorcycle in a
+/// garage the vote ran to strong barrel lenses that straighten its pipes and fenders, and
+/// every refinement from the lens head's estimate made the camera worse. Chosen on the
+/// tuning seeds 1 and 2 of `refine_starts`, with the head's expected error before its
+/// widening by 1.3: 2 and 3 tried, alike on the motorcycle, 2 kept fewer of the votes that
+/// a narrow expected error needed on `photos`; 3 then is 2.3 now (`models/README.md`).
+pub const MAX_VOTE_SHIFT: f64 = 2.3;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
 /// counts as determined by the lines.
 const DETERMINED_SD: f64 = 0.5;
@@ -368,8 +369,10 @@ pub struct Refinement {
     /// the width (the unit of the paper's error maps): the root-mean-square standard
     /// deviation of the corners' ideal positions after the solve when refined (with the
     /// edge noise scaled up when the lines stay more bent than straight lines do), or under the
-    /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands. How well
-    /// it predicts the actual error is measured in `models/README.md`.
+    /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands, unless
+    /// the first estimate said what to expect of itself
+    /// ([`RefineOptions::first_expected_error`]): then that. How well it predicts the actual
+    /// error is measured in `models/README.md`.
     pub expected_error: f64,
     /// The parameters the lines determined (of `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy`):
     /// those whose posterior standard deviation is at most half the prior's. All seven are
@@ -478,11 +481,12 @@ pub(crate) fn refine_curves(
     let sigma = options
         .parameter_sigma
         .unwrap_or_else(|| prior_sigmas(initial, size, options.prior_sigma * w));
-    let prior_error = problem(&[], size, 0, initial, sigma)
-        .corner_spread(&IDENTITY, &ALL, initial)
-        .1
-        / w;
-    result.expected_error = prior_error;
+    result.expected_error = options.first_expected_error.unwrap_or_else(|| {
+        problem(&[], size, 0, initial, sigma)
+            .corner_spread(&IDENTITY, &ALL, initial)
+            .1
+            / w
+    });
     // The refined camera keeps a margin of valid domain around the image (points just
     // outside it are undistorted too, by remaps and error maps), as far as the first
     // estimate has one.
