@@ -25,8 +25,6 @@
 //! `--prior-sigma S` sets the refinement's prior (`RefineOptions::prior_sigma`, a fraction
 //! of the width; default 0.03) for every start, `--min-confidence C` the confidence below
 //! which a refinement keeps its start (`RefineOptions::min_confidence`, default 0.15).
-//! The network's estimate is refined as the estimator refines it, with the lens head's
-//! expected error as `RefineOptions::first_expected_error`.
 //! `--network-sigma` refines the network's estimate with the network's own standard
 //! deviations as the prior (`RefineOptions::parameter_sigma`) instead of the default one.
 //! `--model` starts from another network than the shipped one. `--dump DIR` writes each
@@ -558,9 +556,6 @@ fn run(o: &Options) -> Result<serde_json::Value, String> {
                             parameter_sigma: network_sigma.filter(|_| *start == "network"),
                             prior_sigma: o.prior_sigma,
                             min_confidence: o.min_confidence,
-                            first_expected_error: estimate
-                                .expected_error
-                                .filter(|_| *start == "network"),
                             ..RefineOptions::default()
                         },
                     )

@@ -318,16 +318,14 @@ impl Estimator {
             options.validate()?;
             let curves = image_curves(gray, size, options);
             let network = self.estimate_reading(gray, size, || read_lens_curves(&curves, size))?;
-            let options = with_first_error(options, &network);
-            let refinement = refine_curves(&network.camera, &curves, size, &options)?;
+            let refinement = refine_curves(&network.camera, &curves, size, options)?;
             return Ok(RefinedEstimate {
                 network,
                 refinement,
             });
         }
         let network = self.estimate_gray(gray, size)?;
-        let options = with_first_error(options, &network);
-        let refinement = refine_gray(&network.camera, gray, size, &options)?;
+        let refinement = refine_gray(&network.camera, gray, size, options)?;
         Ok(RefinedEstimate {
             network,
             refinement,
@@ -542,15 +540,6 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
 /// of the network starts of the tuning seeds 1 and 2 of `refine_starts` (88 % unscaled);
 /// on the held-out seeds 3 and 11 it puts 90 % there (84 % unscaled; `models/README.md`).
 const EXPECTED_ERROR_SCALE: f64 = 1.3;
-
-/// `options` with the network's own expected error as the first estimate's, where the
-/// caller gave none ([`RefineOptions::first_expected_error`]).
-fn with_first_error(options: &RefineOptions, network: &Estimate) -> RefineOptions {
-    RefineOptions {
-        first_expected_error: options.first_expected_error.or(network.expected_error),
-        ..*options
-    }
-}
 
 /// The longest side, pixels, at which a photo's lines are read for the lens head: the
 /// largest of the head's training images. A larger photo is box-filtered down to it

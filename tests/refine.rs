@@ -276,14 +276,6 @@ fn bad_input_is_an_error() {
             parameter_sigma: Some([0.1, 0.1, 0.0, 1e-3, 1e-3, 10.0, 10.0]),
             ..options
         },
-        RefineOptions {
-            first_expected_error: Some(f64::NAN),
-            ..options
-        },
-        RefineOptions {
-            first_expected_error: Some(-0.01),
-            ..options
-        },
     ] {
         assert!(
             matches!(
@@ -830,65 +822,4 @@ fn real_photographs_without_a_lens_of_their_own_keep_the_true_camera() {
         worst_ratio <= 2.0,
         "a refined view at {worst_ratio:.2} times its expected error"
     );
-}
-
-#[test]
-fn a_vote_the_lines_do_not_agree_on_leaves_a_sure_first_estimate_alone() {
-    // The motorcycle's views (a rectified stereo pair, as above) re-imaged through barrel
-    // lenses, each refined from a first estimate as a lens head gives one: the true camera
-    // with two thirds of its distortion, sure of itself to 1 % of the width at the corners.
-    // The scene's pipes, fenders and tank are arcs that a strong barrel lens straightens,
-    // and the lines vote for one without agreeing on it; a refinement that follows that
-    // vote makes the camera worse. Said how sure the first estimate is
-    // (`RefineOptions::first_expected_error`), the mean error map must not get worse
-    // (without it, the last view was refined from 0.0142 to 0.0231 and the mean map went
-    // from 0.0101 to 0.0111).
-    let size = ImageSize::new(1280, 720).unwrap();
-    let photos = [
-        test_photo("motorcycle-left.png"),
-        test_photo("motorcycle-right.png"),
-    ];
-    let (mut before, mut after) = (
-        brown_conrady::metrics::MeanMap::new(size),
-        brown_conrady::metrics::MeanMap::new(size),
-    );
-    let mut errors = vec![0.0; size.pixel_count()];
-    for seed in 0..8u64 {
-        let i = (seed % 4) as f64;
-        let pinhole = (55.0 + 12.0 * i, 641.5, 362.5);
-        let photo = &photos[(seed % 2) as usize];
-        let (view, truth) = reimaged(photo, pinhole, 0.02 + 0.01 * i, 9400 + seed, seed);
-        let d = *truth.distortion();
-        let first = with(
-            &truth,
-            Distortion {
-                k1: d.k1 * 0.67,
-                k2: d.k2 * 0.67,
-                k3: d.k3 * 0.67,
-                ..d
-            },
-        );
-        let options = RefineOptions {
-            first_expected_error: Some(0.01),
-            ..RefineOptions::default()
-        };
-        let refined = refine_image(&first, &view, &options).unwrap();
-        error_map(&truth, &first, size, &mut errors).unwrap();
-        before.add(&errors).unwrap();
-        error_map(&truth, &refined.camera, size, &mut errors).unwrap();
-        after.add(&errors).unwrap();
-        eprintln!(
-            "view {seed}: {:?} conf {:.2} expected {:.4} {:.4} -> {:.4}",
-            refined.outcome,
-            refined.confidence,
-            refined.expected_error,
-            worst_line_of(&truth, &first, size),
-            worst_line_of(&truth, &refined.camera, size)
-        );
-    }
-    let (b, a) = (
-        before.line_profiles().unwrap().worst(),
-        after.line_profiles().unwrap().worst(),
-    );
-    assert!(a <= b, "the mean map went from {b:.4} to {a:.4}");
 }

@@ -31,10 +31,7 @@
 //!    lower cost under the first estimate's prior wins (for a real lens, under the nearer
 //!    of that prior and the one without tangential terms): a first estimate that bends the
 //!    lines the wrong way cannot hold them back, nor can a coarse vote discard what it
-//!    knows. A vote the lines' own lenses do not agree on is not tried where the first
-//!    estimate says it is sure to well within the vote's distance
-//!    ([`RefineOptions::first_expected_error`], [`MAX_VOTE_SHIFT`]): scenes with long arcs
-//!    (pipes, fenders) vote for the strong barrel lens that straightens them.
+//!    knows.
 //! 5. The refined camera is kept only when it lowers the residual of lines judged the same
 //!    for both cameras (those straight through either).
 //!
@@ -168,16 +165,6 @@ const MIN_CONSENSUS_GAIN: f64 = 3.0;
 /// 0.03 was chosen on tuning seed 1 of `refine_starts` (0.01, 0.02 and 0.03 tried:
 /// alike, but below 0.03 a start at the true camera was left on `photos-hd`).
 const START_ABOVE_CONSENSUS: f64 = 0.03;
-/// A vote of the lines that their own lenses do not agree on (a consensus gain below 3, the
-/// gain from which their agreement replaces the vote) is tried only within this many times
-/// the first estimate's own expected error ([`RefineOptions::first_expected_error`]),
-/// measured at the corner that moves most. On re-imaged photographs of a motorcycle in a
-/// garage the vote ran to strong barrel lenses that straighten its pipes and fenders, and
-/// every refinement from the lens head's estimate made the camera worse. Chosen on the
-/// tuning seeds 1 and 2 of `refine_starts`, with the head's expected error before its
-/// widening by 1.3: 2 and 3 tried, alike on the motorcycle, 2 kept fewer of the votes that
-/// a narrow expected error needed on `photos`; 3 then is 2.3 now (`models/README.md`).
-pub const MAX_VOTE_SHIFT: f64 = 2.3;
 /// A parameter whose posterior standard deviation is at most this fraction of its prior's
 /// counts as determined by the lines.
 const DETERMINED_SD: f64 = 0.5;
@@ -218,13 +205,6 @@ pub struct RefineOptions {
     /// ([`crate::estimator::Estimate::sigma`]); `None` (the default) derives them all from
     /// [`RefineOptions::prior_sigma`].
     pub parameter_sigma: Option<[f64; 7]>,
-    /// The error the first estimate expects of itself at the image corners, as a fraction
-    /// of the width, as the lens head gives it
-    /// ([`crate::estimator::Estimate::expected_error`]; the estimator's refinements fill it
-    /// in where it is `None`). Where it is known, a camera the lines vote for but do not
-    /// agree on, whose corners lie more than [`MAX_VOTE_SHIFT`] times it from the first
-    /// estimate's, is not tried as a start. `None` (the default): every vote is tried.
-    pub first_expected_error: Option<f64>,
 }
 
 impl Default for RefineOptions {
@@ -239,7 +219,6 @@ impl Default for RefineOptions {
             max_iterations: 30,
             real_lens_prior: true,
             parameter_sigma: None,
-            first_expected_error: None,
         }
     }
 }
@@ -277,12 +256,6 @@ impl RefineOptions {
             .is_some_and(|sigma| !sigma.iter().all(|&s| positive(s)))
         {
             return Err(Error::invalid("parameter_sigma", "must be finite and > 0"));
-        }
-        if self.first_expected_error.is_some_and(|e| !positive(e)) {
-            return Err(Error::invalid(
-                "first_expected_error",
-                "must be finite and > 0",
-            ));
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return Err(Error::invalid("min_confidence", "must be in [0, 1]"));
@@ -369,10 +342,8 @@ pub struct Refinement {
     /// the width (the unit of the paper's error maps): the root-mean-square standard
     /// deviation of the corners' ideal positions after the solve when refined (with the
     /// edge noise scaled up when the lines stay more bent than straight lines do), or under the
-    /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands, unless
-    /// the first estimate said what to expect of itself
-    /// ([`RefineOptions::first_expected_error`]): then that. How well it predicts the actual
-    /// error is measured in `models/README.md`.
+    /// prior alone ([`RefineOptions::prior_sigma`]) when the first estimate stands. How well
+    /// it predicts the actual error is measured in `models/README.md`.
     pub expected_error: f64,
     /// The parameters the lines determined (of `k1`, `k2`, `k3`, `p1`, `p2`, `cx`, `cy`):
     /// those whose posterior standard deviation is at most half the prior's. All seven are
@@ -481,12 +452,11 @@ pub(crate) fn refine_curves(
     let sigma = options
         .parameter_sigma
         .unwrap_or_else(|| prior_sigmas(initial, size, options.prior_sigma * w));
-    result.expected_error = options.first_expected_error.unwrap_or_else(|| {
-        problem(&[], size, 0, initial, sigma)
-            .corner_spread(&IDENTITY, &ALL, initial)
-            .1
-            / w
-    });
+    let prior_error = problem(&[], size, 0, initial, sigma)
+        .corner_spread(&IDENTITY, &ALL, initial)
+        .1
+        / w;
+    result.expected_error = prior_error;
     // The refined camera keeps a margin of valid domain around the image (points just
     // outside it are undistorted too, by remaps and error maps), as far as the first
     // estimate has one.
@@ -509,19 +479,7 @@ pub(crate) fn refine_curves(
     // the first estimate knows (tangential terms, k3). The solution that makes the lines
     // straighter wins.
     let lens_like = options.real_lens_prior.then(|| without_tangential(initial));
-    let (voted, agreement) = evidence_start(curves, initial, lens_like, size, margin, &search_rule);
-    // A vote the lines do not agree on, far beyond where the first estimate expects its
-    // own error, is not tried: on cluttered photographs the vote runs to strong barrel
-    // lenses that straighten the scene's own arcs (a motorcycle's pipes and fenders).
-    let voted = match options.first_expected_error {
-        Some(e)
-            if agreement < MIN_CONSENSUS_GAIN
-                && corner_shift(&voted, initial, size) > MAX_VOTE_SHIFT * e * w =>
-        {
-            *initial
-        }
-        _ => voted,
-    };
+    let voted = evidence_start(curves, initial, lens_like, size, margin, &search_rule);
     let mut attempts = Vec::with_capacity(2);
     for centre in core::iter::once(voted).chain((voted != *initial).then_some(*initial)) {
         let attempt = cut_and_solve(
@@ -850,7 +808,7 @@ fn noise_scale(lines: &Problem<'_>, camera: &Camera<f64>) -> f64 {
 /// tangential terms, for a real lens), or the Brown-Conrady fit of a division model, which
 /// has no tangential terms. That model is the one the lines vote for ([`search`]), unless
 /// the lines agree on their own lenses ([`consensus`]): then it is a little stronger than
-/// what they agree on. With it, the gain of that agreement ([`consensus::Reading::gain`]).
+/// what they agree on.
 fn evidence_start(
     curves: &[Vec<DVec2>],
     initial: &Camera<f64>,
@@ -858,7 +816,7 @@ fn evidence_start(
     size: ImageSize,
     margin: u32,
     rule: &SegmentRule,
-) -> (Camera<f64>, f64) {
+) -> Camera<f64> {
     let diagonal = f64::from(size.width()).hypot(f64::from(size.height()));
     let reading = consensus::read(curves, initial, size, rule);
     let lambda = if reading.gain >= MIN_CONSENSUS_GAIN {
@@ -884,25 +842,7 @@ fn evidence_start(
             best = (candidate, support);
         }
     }
-    (best.0, reading.gain)
-}
-
-/// The farthest the ideal position of an image corner moves from `a` to `b`, pixels
-/// (infinite where either camera does not undistort a corner).
-fn corner_shift(a: &Camera<f64>, b: &Camera<f64>, size: ImageSize) -> f64 {
-    let criteria = Criteria::default();
-    size.corner_pixels()
-        .iter()
-        .map(|&c| {
-            match (
-                a.undistort_pixel(c, &criteria),
-                b.undistort_pixel(c, &criteria),
-            ) {
-                (Ok(p), Ok(q)) => (p.point - q.point).length(),
-                _ => f64::INFINITY,
-            }
-        })
-        .fold(0.0, f64::max)
+    best.0
 }
 
 /// `camera` with its tangential terms set to zero; `camera` itself if that camera is
