@@ -348,8 +348,6 @@ fn run(o: &Options) -> Result<(), String> {
     Ok(())
 }
 
-/// Per parameter: the shares of estimates within one and two predicted sigmas of the
-/// truth, the median sigma and the median absolute error.
 /// `{"median", "mean"}` of some values.
 fn median_and_mean(values: &[f64]) -> Value {
     let mut sorted = values.to_vec();
@@ -358,6 +356,8 @@ fn median_and_mean(values: &[f64]) -> Value {
            "mean": sorted.iter().sum::<f64>() / sorted.len() as f64})
 }
 
+/// Per parameter: the shares of estimates within one and two predicted sigmas of the
+/// truth, the median sigma and the median absolute error.
 fn sigma_calibration(z: &[[f64; 8]], sigmas: &[[f64; 8]], errors: &[[f64; 8]]) -> Value {
     let median = |rows: &[[f64; 8]], i: usize| {
         let mut v: Vec<f64> = rows.iter().map(|r| r[i]).collect();

@@ -320,6 +320,9 @@ fn evaluate_reports_both_tables_with_and_without_refinement() {
         assert!(c["median"].as_f64().unwrap() >= 0.0, "{key} in {v}");
         assert!(c["mean"].as_f64().unwrap() >= 0.0, "{key} in {v}");
     }
+    // The pinhole guess misses each corner by the lens's own displacement, and the
+    // paper's sampler draws no camera without distortion.
+    assert!(v["pinhole_guess_corner_error_px"]["mean"].as_f64().unwrap() > 0.0);
     // Every image, whatever its split.
     let out = succeeds(
         Command::new(example("evaluate"))
