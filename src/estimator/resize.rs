@@ -55,6 +55,11 @@ pub(super) fn box_taps(from: usize, to: usize) -> Vec<BoxTap> {
         .collect()
 }
 
+/// Rows the horizontal pass of [`box_resize`] filters at a time: 2.1 ms against 3.9 ms for
+/// 1920×1080 → 192 columns, 6.3 ms against 14.6 ms → 1280, one row at a time (a scratch
+/// timing on a busy machine; the same sums to the bit).
+const ROW_LANES: usize = 8;
+
 /// A `from` (width, height) plane box-filtered to `to` ([`box_taps`]), rows first, then
 /// columns, each pass's samples passed through `level`. Each sample is the sum, in order, of
 /// its weighted inputs.
@@ -68,7 +73,29 @@ pub(super) fn box_resize(
     let horizontal = box_taps(w, cw);
     let vertical = box_taps(h, ch);
     let mut rows = vec![0f32; cw * h];
-    for (src, dst) in gray.chunks_exact(w).zip(rows.chunks_exact_mut(cw)) {
+    // [`ROW_LANES`] rows at a time, each output's sums side by side (this vectorizes, and
+    // each sum is still taken in order), then the rows left over one by one.
+    let mut blocks = gray.chunks_exact(ROW_LANES * w);
+    let mut outputs = rows.chunks_exact_mut(ROW_LANES * cw);
+    for (src, dst) in (&mut blocks).zip(&mut outputs) {
+        for (x, tap) in horizontal.iter().enumerate() {
+            let runs: [&[f32]; ROW_LANES] = core::array::from_fn(|r| {
+                let first = r * w + tap.start;
+                &src[first..first + tap.count]
+            });
+            let mut sums = [0f32; ROW_LANES];
+            for i in 0..tap.count {
+                for (sum, run) in sums.iter_mut().zip(&runs) {
+                    *sum += tap.weight * run[i];
+                }
+            }
+            for (r, sum) in sums.into_iter().enumerate() {
+                dst[r * cw + x] = level(sum);
+            }
+        }
+    }
+    let rest = blocks.remainder().chunks_exact(w);
+    for (src, dst) in rest.zip(outputs.into_remainder().chunks_exact_mut(cw)) {
         for (d, tap) in dst.iter_mut().zip(&horizontal) {
             let mut sum = 0.0;
             for v in &src[tap.start..tap.start + tap.count] {
