@@ -83,8 +83,8 @@ pub struct Estimate {
     pub lens: Option<LensReading>,
     /// The error to expect of the distortion at the image corners, as a fraction of the
     /// width (the unit of [`crate::refine::Refinement::expected_error`]): the lens head's
-    /// standard deviation of the corner's displacement, widened by 1.3 to hold for
-    /// re-imaged photographs as well as renders. `None` without a head. How well it
+    /// standard deviation of the corner's displacement, widened by 1.9 to hold for
+    /// re-imaged photographs and strong lenses as well as renders. `None` without a head. How well it
     /// predicts the actual error is measured in `models/README.md`.
     pub expected_error: Option<f64>,
 }
@@ -535,11 +535,14 @@ fn network_input(gray: &[f32], size: ImageSize, info: &ModelInfo) -> Vec<f32> {
 
 /// The lens head's corner standard deviation is widened by this factor to make
 /// [`Estimate::expected_error`]: trained on rendered images, the head is surer of itself
-/// than it should be on re-imaged photographs. 1.3 is the smallest factor that puts the
-/// actual error (the paper's figure for the image) within twice the expected one on 95 %
-/// of the network starts of the tuning seeds 1 and 2 of `refine_starts` (88 % unscaled);
-/// on the held-out seeds 3 and 11 it puts 90 % there (84 % unscaled; `models/README.md`).
-const EXPECTED_ERROR_SCALE: f64 = 1.3;
+/// than it should be on re-imaged photographs and strong lenses. 1.9 is the smallest factor
+/// that puts the actual error (the paper's figure for the image) within twice the expected
+/// one on 95 % of the network starts of the tuning seeds 1 and 2 of `refine_starts`, the
+/// issue's barrel lenses (corner 1-5 % of the width) and strong ones (6-9 %) together
+/// (86 % at 1.3, the factor chosen for the previous head on the first family alone; 62-83 %
+/// unscaled); on the held-out seeds 3 and 11 it puts 97 % of the first family there and
+/// 93 % of the second (`models/README.md`).
+const EXPECTED_ERROR_SCALE: f64 = 1.9;
 
 /// The longest side, pixels, at which a photo's lines are read for the lens head: the
 /// largest of the head's training images. A larger photo is box-filtered down to it

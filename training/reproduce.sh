@@ -36,10 +36,11 @@ python3 training/train.py \
     --targets corner --target-clip 4 --letterbox --uncertainty --size-jitter 240,3840 \
     --checkpoint "$data/checkpoint.pt"
 # The lens head (models/dbc-lens-head.onnx): photo-sized images with chessboards, half of
-# the distorted cameras fixed-lens barrel cameras (corner 1-5 % of the width) and half
-# lensfun lenses, the network's prediction and the lines' reading of each
-# (examples/lens_features), then training/train_head.py (about 8 minutes of generation,
-# 80 s of reading and 10 s of training on 2 cores).
+# the distorted cameras fixed-lens barrel cameras and half lensfun lenses, twice: the
+# barrel cameras' corner moved by 1-5 % of the width, then by 1-10 %; the network's
+# prediction and the lines' reading of each (examples/lens_features), then
+# training/train_head.py (about 16 minutes of generation, 160 s of reading and 15 s of
+# training on 2 cores).
 cargo build --release --features onnx --example lens_features
 dataset_head() { # DIR COUNT WIDTH HEIGHT SEED PHOTO_SHARE BOARD_SHARE [--shard i/n]
     [ -f "$data/$1/lens.jsonl" ] && return
@@ -52,5 +53,10 @@ dataset_head() { # DIR COUNT WIDTH HEIGHT SEED PHOTO_SHARE BOARD_SHARE [--shard 
 }
 dataset_head head480-barrel 1600 640 480 5202 0.3 0.4
 dataset_head head720-barrel 2400 1280 720 5201 0.35 0.25 --shard 0/2
+# The same scenes again through stronger barrel cameras (corner 1-10 % of the width).
+dataset_head head480-barrel10 1600 640 480 5202 0.3 0.4 --barrel-corner 0.01,0.10
+dataset_head head720-barrel10 2400 1280 720 5201 0.35 0.25 --shard 0/2 \
+    --barrel-corner 0.01,0.10
 python3 training/train_head.py --data "$data/head480-barrel" "$data/head720-barrel" \
+    "$data/head480-barrel10" "$data/head720-barrel10" \
     --base models/dbc-compact.onnx --out models/dbc-lens-head.onnx --epochs 200
