@@ -8,7 +8,8 @@
 //! prints them readably, or with `--json` as one JSON object with `width`, `height`,
 //! `hfov_deg`, `fx`, `fy`, `cx`, `cy`, `k1`, `k2`, `k3`, `p1`, `p2` (the camera file of the
 //! `error_map` example). `--undistorted` writes the photo undistorted with the prediction.
-//! Without IMAGE it renders a synthetic street through a known camera and compares.
+//! Without IMAGE it renders a synthetic street through a known fixed-lens barrel camera
+//! and compares: the line errors of the uncorrected image and of each estimate.
 //!
 //! The network's prediction is then refined with the photo's straight lines (`--refine`,
 //! the default; `--no-refine` skips it). Where the lines do not suffice the network's
@@ -37,7 +38,7 @@ use brown_conrady::maps::OutputCamera;
 use brown_conrady::metrics::{error_map, line_profiles};
 use brown_conrady::parameters::Parameter;
 use brown_conrady::refine::RefineOptions;
-use brown_conrady::synth::DatasetConfig;
+use brown_conrady::synth::{CameraRanges, DatasetConfig};
 use brown_conrady::{Camera, ImageSize};
 use serde_json::json;
 
@@ -124,9 +125,18 @@ fn run(o: &Options) -> Result<(), String> {
         ),
         None => {
             let size = ImageSize::new(960, 540).map_err(|e| e.to_string())?;
-            let sample = DatasetConfig::new(size, 7)
-                .sample(3, &[])
-                .map_err(|e| e.to_string())?;
+            // A fixed-lens barrel camera, as webcams and car cameras have (the paper's
+            // sampler would give it tangential terms no real lens has).
+            let demo = DatasetConfig {
+                cameras: CameraRanges {
+                    hfov_deg: [45.0, 100.0],
+                    zero_distortion_share: 0.0,
+                    barrel_share: 1.0,
+                    ..CameraRanges::default()
+                },
+                ..DatasetConfig::new(size, 7)
+            };
+            let sample = demo.sample(3, &[]).map_err(|e| e.to_string())?;
             (DynamicImage::ImageRgb8(sample.image), Some(sample.camera))
         }
     };
@@ -243,6 +253,9 @@ fn run(o: &Options) -> Result<(), String> {
                     })
                     .map_err(|e| e.to_string())
             };
+            let none = Camera::new(*truth.intrinsics(), brown_conrady::Distortion::NONE)
+                .map_err(|e| e.to_string())?;
+            report("uncorrected image", &none)?;
             report("network estimate", &estimate.camera)?;
             if refinement.as_ref().is_some_and(|r| r.refined()) {
                 report("refined estimate", &camera)?;
