@@ -184,21 +184,25 @@ mod tests {
             let v = k as f32 * 0.002_637;
             assert_eq!(pil_level(v).to_bits(), pil(v).to_bits(), "{v}");
         }
-        for to in [(192, 108), (37, 200), (333, 201), (500, 300)] {
-            for rounded in [false, true] {
-                let ours = box_resize(
-                    &gray,
-                    (w, h),
-                    to,
-                    |v| if rounded { pil_level(v) } else { v },
-                );
-                let theirs = reference(&gray, (w, h), to, |v| if rounded { pil(v) } else { v });
-                assert!(
-                    ours.iter()
-                        .zip(&theirs)
-                        .all(|(a, b)| a.to_bits() == b.to_bits()),
-                    "{to:?}, rounded {rounded}"
-                );
+        // 201 rows: whole blocks of `ROW_LANES` and one row left over; the 5-row strip
+        // (its first rows) has no whole block.
+        for (from, targets) in [
+            ((w, h), vec![(192, 108), (37, 200), (333, 201), (500, 300)]),
+            ((w, 5), vec![(100, 3), (333, 5), (40, 9)]),
+        ] {
+            let plane = &gray[..from.0 * from.1];
+            for to in targets {
+                for rounded in [false, true] {
+                    let ours =
+                        box_resize(plane, from, to, |v| if rounded { pil_level(v) } else { v });
+                    let theirs = reference(plane, from, to, |v| if rounded { pil(v) } else { v });
+                    assert!(
+                        ours.iter()
+                            .zip(&theirs)
+                            .all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{from:?} -> {to:?}, rounded {rounded}"
+                    );
+                }
             }
         }
     }
