@@ -84,8 +84,8 @@ pub struct Estimate {
     /// The error to expect of the distortion at the image corners, as a fraction of the
     /// width (the unit of [`crate::refine::Refinement::expected_error`]): the lens head's
     /// standard deviation of the corner's displacement, widened by 1.9 to hold for
-    /// re-imaged photographs and strong lenses as well as renders. `None` without a head. How well it
-    /// predicts the actual error is measured in `models/README.md`.
+    /// re-imaged photographs and strong lenses as well as renders. `None` without a head.
+    /// How well it predicts the actual error is measured in `models/README.md`.
     pub expected_error: Option<f64>,
 }
 

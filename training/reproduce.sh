@@ -39,7 +39,7 @@ python3 training/train.py \
 # the distorted cameras fixed-lens barrel cameras and half lensfun lenses, twice: the
 # barrel cameras' corner moved by 1-5 % of the width, then by 1-10 %; the network's
 # prediction and the lines' reading of each (examples/lens_features), then
-# training/train_head.py (about 16 minutes of generation, 160 s of reading and 15 s of
+# training/train_head.py (about 16 minutes of generation, 160 s of reading and 11 s of
 # training on 2 cores).
 cargo build --release --features onnx --example lens_features
 dataset_head() { # DIR COUNT WIDTH HEIGHT SEED PHOTO_SHARE BOARD_SHARE [--shard i/n]
