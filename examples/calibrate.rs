@@ -39,7 +39,7 @@ use brown_conrady::metrics::{error_map, line_profiles};
 use brown_conrady::parameters::Parameter;
 use brown_conrady::refine::RefineOptions;
 use brown_conrady::synth::{CameraRanges, DatasetConfig};
-use brown_conrady::{Camera, ImageSize};
+use brown_conrady::{Camera, Distortion, ImageSize};
 use serde_json::json;
 
 struct Options {
@@ -253,8 +253,8 @@ fn run(o: &Options) -> Result<(), String> {
                     })
                     .map_err(|e| e.to_string())
             };
-            let none = Camera::new(*truth.intrinsics(), brown_conrady::Distortion::NONE)
-                .map_err(|e| e.to_string())?;
+            let none =
+                Camera::new(*truth.intrinsics(), Distortion::NONE).map_err(|e| e.to_string())?;
             report("uncorrected image", &none)?;
             report("network estimate", &estimate.camera)?;
             if refinement.as_ref().is_some_and(|r| r.refined()) {

@@ -452,11 +452,10 @@ pub(crate) fn refine_curves(
     let sigma = options
         .parameter_sigma
         .unwrap_or_else(|| prior_sigmas(initial, size, options.prior_sigma * w));
-    let prior_error = problem(&[], size, 0, initial, sigma)
+    result.expected_error = problem(&[], size, 0, initial, sigma)
         .corner_spread(&IDENTITY, &ALL, initial)
         .1
         / w;
-    result.expected_error = prior_error;
     // The refined camera keeps a margin of valid domain around the image (points just
     // outside it are undistorted too, by remaps and error maps), as far as the first
     // estimate has one.
